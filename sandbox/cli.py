@@ -1,0 +1,129 @@
+"""The `mlmove` command line."""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+
+import typer
+
+app = typer.Typer(help="MLMove sandbox: human-like Counter-Strike retakes agents on de_dust2.",
+                  no_args_is_help=True)  # fmt: skip
+map_app = typer.Typer(help="The de_dust2 world model: build its asset, render it, check it.",
+                      no_args_is_help=True)  # fmt: skip
+bench_app = typer.Typer(help="Benchmarks that print JSON.", no_args_is_help=True)
+app.add_typer(map_app, name="map")
+app.add_typer(bench_app, name="bench")
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(2)
+
+
+@app.command()
+def serve() -> None:
+    """Start the sandbox. The service is not built yet: prints the map summary and exits."""
+    typer.echo("The sandbox service is not built yet; the world model it will host:")
+    map_summary()
+
+
+@map_app.command("summary")
+def map_summary() -> None:
+    """Print counts of areas, connections and places, and the bombsite plant spots."""
+    from simulator.map import SITES, load_map
+
+    m = load_map()
+    info = {
+        "areas": m.n_areas,
+        "connections": int(len(m.nav.connections)),
+        "places": list(m.places),
+        "plant_positions": {s: m.plant_position(s).round(1).tolist() for s in SITES},
+        "source": "awpy 1.3.1 (MIT)",
+    }
+    typer.echo(json.dumps(info, indent=2))
+
+
+@map_app.command("build")
+def map_build(
+    sdist: Path = typer.Option(None, help="awpy-1.3.1.tar.gz to read (default: download it)"),
+    check: bool = typer.Option(False, "--check", help="Verify the committed asset instead."),
+) -> None:
+    """Derive the map asset from the awpy 1.3.1 sdist on PyPI and write it into the package."""
+    from simulator.map import MapError
+    from simulator.map._build import ASSET_DIR, build_asset_files, check_asset, download_sdist
+    from simulator.map._cache import cache_dir
+
+    try:
+        files = build_asset_files(sdist or download_sdist(cache_dir() / "awpy"))
+    except MapError as exc:
+        _fail(str(exc))
+    if check:
+        differ = check_asset(files, ASSET_DIR)
+        if differ:
+            _fail(f"committed asset differs from a fresh build: {', '.join(differ)}")
+        typer.echo(f"asset in {ASSET_DIR} matches a fresh build ({len(files)} files)")
+        return
+    from simulator.map._build import write_asset
+
+    write_asset(files, ASSET_DIR)
+    typer.echo(f"wrote {', '.join(files)} to {ASSET_DIR}")
+
+
+@map_app.command("check-visibility")
+def map_check_visibility(
+    reference: Path = typer.Option(..., help="engine-traced area visibility (.area.vis.gz)"),
+    as_json: bool = typer.Option(False, "--json", help="Print JSON only."),
+) -> None:
+    """Compare the project's area PVS with an engine-traced one: precision, recall, F1."""
+    from simulator.map import MapError, load_map
+    from simulator.map._reference import compare_pvs, read_area_vis
+
+    m = load_map()
+    try:
+        scores = compare_pvs(m.pvs, read_area_vis(reference, m.n_areas))
+    except MapError as exc:
+        _fail(str(exc))
+    if as_json:
+        typer.echo(json.dumps(scores))
+    else:
+        typer.echo("precision {precision:.3f}  recall {recall:.3f}  F1 {f1:.3f}".format(**scores))
+
+
+@map_app.command("render")
+def map_render(
+    out: Path = typer.Option(Path("map.png"), help="PNG file to write."),
+    area: int = typer.Option(None, help="Nav area id whose visible and danger areas to show."),
+    scale: int = typer.Option(2, min=1, max=4, help="Multiple of the 1024-px radar."),
+) -> None:
+    """Draw the top-down map: areas shaded by floor height, places, bombsites."""
+    from simulator.map import MapError, load_map
+    from simulator.map._render import render_map
+
+    m = load_map()
+    try:
+        index = None if area is None else int(m.index_of(area)[0])
+    except MapError as exc:
+        _fail(str(exc))
+    image = render_map(m, area=index, scale=scale)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile(dir=out.parent, suffix=".png", delete=False) as tmp:
+        image.save(tmp, format="PNG")
+    Path(tmp.name).replace(out)
+    typer.echo(f"wrote {out}")
+
+
+@bench_app.command("map")
+def bench_map_cmd(
+    as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+) -> None:
+    """Point -> area (10 points) in µs and line of sight (45 pairs) in ms, one thread."""
+    from sandbox.bench import bench_map
+
+    result = bench_map()
+    typer.echo(json.dumps(result) if as_json else "\n".join(f"{k}: {v}" for k, v in result.items()))
+
+
+if __name__ == "__main__":
+    app()

@@ -1,0 +1,126 @@
+"""Point -> nav area queries, compiled with numba (called per tick for every player)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ._asset import NavData
+
+BUCKET = 64.0  # units per side of the coarse grid that lists candidate areas
+FLOOR_TOLERANCE = 18.0  # a point up to a step height below a floor still stands on it
+
+
+@dataclass(frozen=True)
+class AreaIndex:
+    """Areas bucketed on a coarse xy grid (CSR lists) for constant-time candidate lookup."""
+
+    origin: np.ndarray  # (2,) grid origin
+    shape: tuple[int, int]
+    starts: np.ndarray  # (cells + 1,) int64 offsets into members
+    members: np.ndarray  # area indices
+    box: np.ndarray  # (n, 4) min_x, min_y, max_x, max_y
+    corner_z: np.ndarray  # (n, 2)
+
+
+def build_area_index(nav: NavData) -> AreaIndex:
+    origin = nav.box_min.min(axis=0) - BUCKET
+    lo = ((nav.box_min - origin) // BUCKET).astype(np.int64)
+    hi = ((nav.box_max - origin) // BUCKET).astype(np.int64)
+    shape = tuple(int(v) + 2 for v in hi.max(axis=0))
+    lists: list[list[int]] = [[] for _ in range(shape[0] * shape[1])]
+    for a, ((x0, y0), (x1, y1)) in enumerate(zip(lo, hi, strict=True)):
+        for i in range(x0, x1 + 1):
+            for j in range(y0, y1 + 1):
+                lists[i * shape[1] + j].append(a)
+    starts = np.cumsum([0] + [len(m) for m in lists]).astype(np.int64)
+    members = np.array([a for m in lists for a in m], dtype=np.int64)
+    box = np.column_stack([nav.box_min, nav.box_max])
+    return AreaIndex(origin, shape, starts, members, box, nav.corner_z)
+
+
+@numba.njit(cache=True)
+def floor_at(box: np.ndarray, corner_z: np.ndarray, a: int, x: float, y: float) -> float:
+    """Floor z of area a at (x, y): the nav file gives the NW and SE corner heights, so the
+    floor is interpolated along the box diagonal (exact for flat areas and diagonal slopes)."""
+    w = max(box[a, 2] - box[a, 0], 1e-6)
+    h = max(box[a, 3] - box[a, 1], 1e-6)
+    u = min(max((x - box[a, 0]) / w, 0.0), 1.0)
+    v = min(max((y - box[a, 1]) / h, 0.0), 1.0)
+    return corner_z[a, 0] + (corner_z[a, 1] - corner_z[a, 0]) * 0.5 * (u + v)
+
+
+@numba.njit(cache=True)
+def _locate(points, origin, ny, nx, starts, members, box, corner_z, tol):
+    out = np.full(points.shape[0], -1, dtype=np.int64)
+    for p in range(points.shape[0]):
+        x, y, z = points[p, 0], points[p, 1], points[p, 2]
+        i = int((x - origin[0]) // BUCKET)
+        j = int((y - origin[1]) // BUCKET)
+        if i < 0 or j < 0 or i >= nx or j >= ny:
+            continue
+        cell = i * ny + j
+        best_below, best_below_z = -1, -np.inf
+        best_above, best_above_z = -1, np.inf
+        for k in range(starts[cell], starts[cell + 1]):
+            a = members[k]
+            if x < box[a, 0] or x > box[a, 2] or y < box[a, 1] or y > box[a, 3]:
+                continue
+            fz = floor_at(box, corner_z, a, x, y)
+            if fz <= z + tol:
+                if fz > best_below_z:
+                    best_below, best_below_z = a, fz
+            elif fz < best_above_z:
+                best_above, best_above_z = a, fz
+        out[p] = best_below if best_below >= 0 else best_above
+    return out
+
+
+@numba.njit(cache=True)
+def _nearest(points, box, corner_z):
+    out = np.empty(points.shape[0], dtype=np.int64)
+    for p in range(points.shape[0]):
+        best, best_d = 0, np.inf
+        for a in range(box.shape[0]):
+            dx = max(box[a, 0] - points[p, 0], 0.0, points[p, 0] - box[a, 2])
+            dy = max(box[a, 1] - points[p, 1], 0.0, points[p, 1] - box[a, 3])
+            x = min(max(points[p, 0], box[a, 0]), box[a, 2])
+            y = min(max(points[p, 1], box[a, 1]), box[a, 3])
+            dz = points[p, 2] - floor_at(box, corner_z, a, x, y)
+            d = dx * dx + dy * dy + dz * dz
+            if d < best_d:
+                best, best_d = a, d
+        out[p] = best
+    return out
+
+
+@numba.njit(cache=True)
+def _floors(points, areas, box, corner_z):
+    out = np.full(points.shape[0], np.nan)
+    for p in range(points.shape[0]):
+        if areas[p] >= 0:
+            out[p] = floor_at(box, corner_z, areas[p], points[p, 0], points[p, 1])
+    return out
+
+
+def locate(index: AreaIndex, points: np.ndarray) -> np.ndarray:
+    """Area index containing each point in xy whose floor is at or just below it (the highest
+    such floor, so stacked floors resolve by height); else the lowest floor above; -1 off mesh."""
+    nx, ny = index.shape
+    return _locate(points, index.origin, ny, nx, index.starts, index.members, index.box,
+                   index.corner_z, FLOOR_TOLERANCE)  # fmt: skip
+
+
+def nearest(index: AreaIndex, points: np.ndarray) -> np.ndarray:
+    """The containing area where there is one, else the area whose floor box is closest in 3-D."""
+    found = locate(index, points)
+    off = found < 0
+    if off.any():
+        found[off] = _nearest(points[off], index.box, index.corner_z)
+    return found
+
+
+def floor_heights(index: AreaIndex, points: np.ndarray, areas: np.ndarray) -> np.ndarray:
+    return _floors(points, areas, index.box, index.corner_z)

@@ -1,0 +1,190 @@
+"""The shared de_dust2 world: one Map object answering vectorised queries over points."""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from . import _graph, _locate, _sight
+from ._asset import NavData, load_nav
+from ._build import ASSET_DIR
+from ._cache import cached_arrays
+from ._errors import MapError
+
+EYE_HEIGHT = 64.0
+SITES = ("A", "B")
+
+
+class Map:
+    """de_dust2's nav mesh, walking graph, visibility and bombsites.
+
+    Areas are addressed by index (0..n-1, ascending nav id); `index_of` converts nav ids.
+    Point arguments are arrays of shape (n, 3) or a single (3,) point.
+    """
+
+    def __init__(self, nav: NavData, sight: _sight.SightConfig | None = None):
+        self.nav = nav
+        self.sight_config = sight or _sight.SightConfig()
+        self.ids = nav.ids
+        self.n_areas = len(nav.ids)
+        self.places = nav.places
+        z = nav.corner_z.mean(axis=1)
+        self.centres = np.column_stack([(nav.box_min + nav.box_max) / 2, z])
+        self.eyes = self.centres + [0.0, 0.0, EYE_HEIGHT]
+        self.stuck = np.isin(nav.ids, _graph.STUCK_AREAS)
+        self._id_to_index = {int(a): i for i, a in enumerate(nav.ids)}
+        self._index = _locate.build_area_index(nav)
+        self._grid = _sight.build_sight_grid(nav, self.sight_config)
+        self.graph = _graph.walk_graph(nav.ids, nav.connections, self.centres)
+
+    # --- areas and points -------------------------------------------------------------------
+    def index_of(self, area_ids) -> np.ndarray:
+        """Area indices of nav area ids; unknown ids raise MapError naming them."""
+        ids = np.atleast_1d(np.asarray(area_ids)).ravel()
+        unknown = [int(a) for a in ids if int(a) not in self._id_to_index]
+        if unknown:
+            raise MapError(f"unknown nav area id(s) {unknown[:10]}; de_dust2 ids run "
+                           f"{self.ids[0]}..{self.ids[-1]} ({self.n_areas} areas)")  # fmt: skip
+        return np.array([self._id_to_index[int(a)] for a in ids], dtype=np.int64)
+
+    def area_at(self, points) -> np.ndarray:
+        """Index of the area under each point (the floor at or just below it), -1 off the mesh."""
+        return _locate.locate(self._index, _points(points))
+
+    def nearest_area(self, points) -> np.ndarray:
+        """Like area_at, but points off the mesh get the nearest area instead of -1."""
+        return _locate.nearest(self._index, _points(points))
+
+    def floor_z(self, points) -> np.ndarray:
+        """Floor height under each point (NaN off the mesh)."""
+        pts = _points(points)
+        return _locate.floor_heights(self._index, pts, _locate.locate(self._index, pts))
+
+    def place_at(self, points) -> list[str]:
+        """Place name under each point ('' off the mesh or in an unnamed area)."""
+        return self.place_of(self.area_at(points))
+
+    def place_of(self, areas) -> list[str]:
+        idx = np.atleast_1d(np.asarray(areas, dtype=np.int64))
+        places = self.nav.place[np.clip(idx, 0, self.n_areas - 1)]
+        named = (idx >= 0) & (places >= 0)
+        return [self.places[p] if ok else "" for ok, p in zip(named, places, strict=True)]
+
+    def areas_of_place(self, place: str) -> np.ndarray:
+        if place not in self.places:
+            raise MapError(f"unknown place {place!r}; places are {', '.join(self.places)}")
+        return np.flatnonzero(self.nav.place == self.places.index(place))
+
+    # --- walking ----------------------------------------------------------------------------
+    def path(self, start: int, goal: int) -> list[int]:
+        """A* path of area indices from start to goal, avoiding the stuck areas (SPEC §2)."""
+        self._check_areas([start, goal])
+        path = _graph.astar(self.graph, self.centres, int(start), int(goal), self.stuck)
+        if not path:
+            raise MapError(f"no walkable path from area {self.ids[start]} to {self.ids[goal]}")
+        return path
+
+    def path_between(self, a, b) -> list[int]:
+        """A* path between the nearest areas of two points."""
+        start, goal = self.nearest_area(np.vstack([_points(a), _points(b)]))
+        return self.path(start, goal)
+
+    @property
+    def geodesic(self) -> np.ndarray:
+        """(n, n) walking distance between area centres (inf where unreachable)."""
+        return self._derived["geodesic"]
+
+    # --- sight ------------------------------------------------------------------------------
+    def line_of_sight(self, a, b) -> np.ndarray:
+        """Whether each eye point in a sees the matching point in b (both (n, 3))."""
+        pa, pb = _points(a), _points(b)
+        if pa.shape != pb.shape:
+            raise MapError(f"line_of_sight needs equal shapes, got {pa.shape} and {pb.shape}")
+        g, c = self._grid, self.sight_config
+        return _sight.rays_clear(pa, pb, g.origin, g.cell, g.floors, g.counts, c.step,
+                                 c.tolerance, c.slab)  # fmt: skip
+
+    @property
+    def pvs(self) -> np.ndarray:
+        """(n, n) bool area visibility between area eye points (centre + 64), symmetric."""
+        return self._derived["pvs"]
+
+    @property
+    def danger(self) -> np.ndarray:
+        """(n, n) bool: danger[s, a] when a is visible from s and touches an area hidden from s."""
+        return self._derived["danger"]
+
+    def visible_areas(self, area: int) -> np.ndarray:
+        self._check_areas([area])
+        return np.flatnonzero(self.pvs[area])
+
+    def danger_areas(self, area: int) -> np.ndarray:
+        self._check_areas([area])
+        return np.flatnonzero(self.danger[area])
+
+    @functools.cached_property
+    def _derived(self) -> dict[str, np.ndarray]:
+        key = f"{self.nav.digest}|{asdict(self.sight_config)}|v1"
+        return cached_arrays("de_dust2-derived", key, self._compute_derived)
+
+    def _compute_derived(self) -> dict[str, np.ndarray]:
+        g, c = self._grid, self.sight_config
+        pvs = _sight.all_pairs_clear(self.eyes, g.origin, g.cell, g.floors, g.counts, c.step,
+                                     c.tolerance, c.slab)  # fmt: skip
+        adjacency = self.graph.toarray() > 0
+        return {
+            "pvs": pvs,
+            "danger": _sight.danger_matrix(pvs, adjacency),
+            "geodesic": _graph.geodesic_matrix(self.graph),
+        }
+
+    # --- bombsites --------------------------------------------------------------------------
+    def bombsite_areas(self, site: str) -> np.ndarray:
+        """Area indices of bombsite 'A' or 'B' (the BombsiteA/BombsiteB places)."""
+        return self.areas_of_place(f"Bombsite{_site(site)}")
+
+    def plant_position(self, site: str) -> np.ndarray:
+        """A plant spot on the site: the centre of the site area nearest the site's
+        area-weighted centroid, so it lies on open, walkable floor in the middle of the site."""
+        areas = self.bombsite_areas(site)
+        size = np.prod(self.nav.box_max[areas] - self.nav.box_min[areas], axis=1)
+        centroid = (self.centres[areas, :2] * size[:, None]).sum(axis=0) / size.sum()
+        best = areas[np.argmin(np.linalg.norm(self.centres[areas, :2] - centroid, axis=1))]
+        return self.centres[best].copy()
+
+    def _check_areas(self, areas) -> None:
+        bad = [int(a) for a in areas if not 0 <= int(a) < self.n_areas]
+        if bad:
+            raise MapError(f"area index {bad} out of range 0..{self.n_areas - 1}; "
+                           "use Map.index_of to convert nav area ids")  # fmt: skip
+
+
+def _points(points) -> np.ndarray:
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim == 1:
+        pts = pts[None, :]
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise MapError(f"points must have shape (n, 3) or (3,), got {np.shape(points)}")
+    if not np.isfinite(pts).all():
+        rows = np.flatnonzero(~np.isfinite(pts).all(axis=1))
+        raise MapError(f"points contain NaN or infinity at row(s) {rows[:10].tolist()}")
+    return np.ascontiguousarray(pts)
+
+
+def _site(site: str) -> str:
+    if site not in SITES:
+        raise MapError(f"unknown bombsite {site!r}; bombsites are 'A' and 'B'")
+    return site
+
+
+@functools.cache
+def _load_cached(asset_dir: Path) -> Map:
+    return Map(load_nav(asset_dir))
+
+
+def load_map(asset_dir: Path | None = None) -> Map:
+    """The Map for an asset folder (default: the committed one), loaded once per process."""
+    return _load_cached(Path(asset_dir or ASSET_DIR).resolve())
