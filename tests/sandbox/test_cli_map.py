@@ -1,0 +1,69 @@
+"""The `mlmove` command line: map render, visibility check, benchmark, errors."""
+
+import json
+
+import numpy as np
+from PIL import Image
+from typer.testing import CliRunner
+
+from sandbox.cli import app
+
+runner = CliRunner()
+
+
+def test_help_lists_every_subcommand():
+    result = runner.invoke(app, ["--help"])
+    assert result.exit_code == 0
+    for name in ("serve", "map", "bench"):
+        assert name in result.output
+    result = runner.invoke(app, ["map", "--help"])
+    for name in ("build", "render", "check-visibility", "summary"):
+        assert name in result.output
+
+
+def test_render_draws_the_map_and_one_areas_visibility(tmp_path):
+    plain, marked = tmp_path / "map.png", tmp_path / "area.png"
+    assert runner.invoke(app, ["map", "render", "--out", str(plain), "--scale", "1"]).exit_code == 0
+    result = runner.invoke(app, ["map", "render", "--out", str(marked), "--area", "1794",
+                                 "--scale", "1"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    a, b = (np.asarray(Image.open(p).convert("RGB")) for p in (plain, marked))
+    assert a.shape == b.shape == (1024, 1024, 3)
+    green = (b[..., 1] > 180) & (b[..., 0] < 100) & (b[..., 2] < 120)
+    assert green.sum() > 2000 and ((a[..., 1] > 180) & (a[..., 0] < 100)).sum() < green.sum() / 10
+
+
+def test_render_unknown_area_is_a_clear_error(tmp_path):
+    out = tmp_path / "x.png"
+    result = runner.invoke(app, ["map", "render", "--out", str(out), "--area", "61"])
+    assert result.exit_code == 2
+    assert "unknown nav area id(s) [61]" in result.output
+    assert not out.exists()
+
+
+def test_check_visibility_prints_scores(csknow):
+    ref = csknow / "de_dust2.area.vis.gz"
+    result = runner.invoke(app, ["map", "check-visibility", "--reference", str(ref), "--json"])
+    assert result.exit_code == 0, result.output
+    scores = json.loads(result.output)
+    assert set(scores) >= {"precision", "recall", "f1"} and scores["f1"] >= 0.9
+
+
+def test_check_visibility_missing_reference(tmp_path):
+    missing = tmp_path / "none.vis.gz"
+    result = runner.invoke(app, ["map", "check-visibility", "--reference", str(missing)])
+    assert result.exit_code == 2 and "cannot read reference visibility" in result.output
+
+
+def test_bench_map_prints_json():
+    result = runner.invoke(app, ["bench", "map"])
+    assert result.exit_code == 0, result.output
+    figures = json.loads(result.output)
+    assert figures["point_to_area_us"] > 0 and figures["los_45_pairs_ms"] > 0
+
+
+def test_summary_and_serve():
+    result = runner.invoke(app, ["map", "summary"])
+    info = json.loads(result.output)
+    assert info["areas"] == 1118 and set(info["plant_positions"]) == {"A", "B"}
+    assert runner.invoke(app, ["serve"]).exit_code == 0
