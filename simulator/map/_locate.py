@@ -24,6 +24,11 @@ class AreaIndex:
     box: np.ndarray  # (n, 4) min_x, min_y, max_x, max_y
     corner_z: np.ndarray  # (n, 2)
 
+    def kernel_args(self) -> tuple:
+        """The arguments locate_point takes after (x, y, z, tol)."""
+        nx, ny = self.shape
+        return self.origin, nx, ny, self.starts, self.members, self.box, self.corner_z
+
 
 def build_area_index(nav: NavData) -> AreaIndex:
     origin = nav.box_min.min(axis=0) - BUCKET
@@ -53,28 +58,39 @@ def floor_at(box: np.ndarray, corner_z: np.ndarray, a: int, x: float, y: float) 
 
 
 @numba.njit(cache=True)
-def _locate(points, origin, ny, nx, starts, members, box, corner_z, tol):
-    out = np.full(points.shape[0], -1, dtype=np.int64)
+def locate_point(x, y, z, tol, origin, nx, ny, starts, members, box, corner_z):
+    """(area, floor z) of the area under (x, y) whose floor is highest at or below z + tol,
+    else the lowest floor above; (-1, nan) when no area covers (x, y)."""
+    i = int((x - origin[0]) // BUCKET)
+    j = int((y - origin[1]) // BUCKET)
+    if i < 0 or j < 0 or i >= nx or j >= ny:
+        return -1, np.nan
+    cell = i * ny + j
+    below, below_z = -1, -np.inf
+    above, above_z = -1, np.inf
+    for k in range(starts[cell], starts[cell + 1]):
+        a = members[k]
+        if x < box[a, 0] or x > box[a, 2] or y < box[a, 1] or y > box[a, 3]:
+            continue
+        fz = floor_at(box, corner_z, a, x, y)
+        if fz <= z + tol:
+            if fz > below_z:
+                below, below_z = a, fz
+        elif fz < above_z:
+            above, above_z = a, fz
+    if below >= 0:
+        return below, below_z
+    if above >= 0:
+        return above, above_z
+    return -1, np.nan
+
+
+@numba.njit(cache=True)
+def _locate(points, tol, origin, nx, ny, starts, members, box, corner_z):
+    out = np.empty(points.shape[0], dtype=np.int64)
     for p in range(points.shape[0]):
         x, y, z = points[p, 0], points[p, 1], points[p, 2]
-        i = int((x - origin[0]) // BUCKET)
-        j = int((y - origin[1]) // BUCKET)
-        if i < 0 or j < 0 or i >= nx or j >= ny:
-            continue
-        cell = i * ny + j
-        best_below, best_below_z = -1, -np.inf
-        best_above, best_above_z = -1, np.inf
-        for k in range(starts[cell], starts[cell + 1]):
-            a = members[k]
-            if x < box[a, 0] or x > box[a, 2] or y < box[a, 1] or y > box[a, 3]:
-                continue
-            fz = floor_at(box, corner_z, a, x, y)
-            if fz <= z + tol:
-                if fz > best_below_z:
-                    best_below, best_below_z = a, fz
-            elif fz < best_above_z:
-                best_above, best_above_z = a, fz
-        out[p] = best_below if best_below >= 0 else best_above
+        out[p] = locate_point(x, y, z, tol, origin, nx, ny, starts, members, box, corner_z)[0]
     return out
 
 
@@ -108,9 +124,7 @@ def _floors(points, areas, box, corner_z):
 def locate(index: AreaIndex, points: np.ndarray) -> np.ndarray:
     """Area index containing each point in xy whose floor is at or just below it (the highest
     such floor, so stacked floors resolve by height); else the lowest floor above; -1 off mesh."""
-    nx, ny = index.shape
-    return _locate(points, index.origin, ny, nx, index.starts, index.members, index.box,
-                   index.corner_z, FLOOR_TOLERANCE)  # fmt: skip
+    return _locate(points, FLOOR_TOLERANCE, *index.kernel_args())
 
 
 def nearest(index: AreaIndex, points: np.ndarray) -> np.ndarray:

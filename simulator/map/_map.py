@@ -36,8 +36,9 @@ class Map:
         self.eyes = self.centres + [0.0, 0.0, EYE_HEIGHT]
         self.stuck = np.isin(nav.ids, _graph.STUCK_AREAS)
         self._id_to_index = {int(a): i for i, a in enumerate(nav.ids)}
-        self._index = _locate.build_area_index(nav)
-        self._grid = _sight.build_sight_grid(nav, self.sight_config)
+        # compiled kernels elsewhere (physics, combat) take these through kernel_args()
+        self.area_index = _locate.build_area_index(nav)
+        self.sight_grid = _sight.build_sight_grid(nav, self.sight_config)
         self.graph = _graph.walk_graph(nav.ids, nav.connections, self.centres)
 
     # --- areas and points -------------------------------------------------------------------
@@ -52,16 +53,16 @@ class Map:
 
     def area_at(self, points) -> np.ndarray:
         """Index of the area under each point (the floor at or just below it), -1 off the mesh."""
-        return _locate.locate(self._index, _points(points))
+        return _locate.locate(self.area_index, _points(points))
 
     def nearest_area(self, points) -> np.ndarray:
         """Like area_at, but points off the mesh get the nearest area instead of -1."""
-        return _locate.nearest(self._index, _points(points))
+        return _locate.nearest(self.area_index, _points(points))
 
     def floor_z(self, points) -> np.ndarray:
         """Floor height under each point (NaN off the mesh)."""
         pts = _points(points)
-        return _locate.floor_heights(self._index, pts, _locate.locate(self._index, pts))
+        return _locate.floor_heights(self.area_index, pts, _locate.locate(self.area_index, pts))
 
     def place_at(self, points) -> list[str]:
         """Place name under each point ('' off the mesh or in an unnamed area)."""
@@ -103,9 +104,7 @@ class Map:
         pa, pb = _points(a), _points(b)
         if pa.shape != pb.shape:
             raise MapError(f"line_of_sight needs equal shapes, got {pa.shape} and {pb.shape}")
-        g, c = self._grid, self.sight_config
-        return _sight.rays_clear(pa, pb, g.origin, g.cell, g.floors, g.counts, c.step,
-                                 c.tolerance, c.slab)  # fmt: skip
+        return _sight.rays_clear(pa, pb, *self.sight_grid.kernel_args())
 
     @property
     def pvs(self) -> np.ndarray:
@@ -131,9 +130,7 @@ class Map:
         return cached_arrays("de_dust2-derived", key, self._compute_derived)
 
     def _compute_derived(self) -> dict[str, np.ndarray]:
-        g, c = self._grid, self.sight_config
-        pvs = _sight.all_pairs_clear(self.eyes, g.origin, g.cell, g.floors, g.counts, c.step,
-                                     c.tolerance, c.slab)  # fmt: skip
+        pvs = _sight.all_pairs_clear(self.eyes, *self.sight_grid.kernel_args())
         adjacency = self.graph.toarray() > 0
         return {
             "pvs": pvs,

@@ -41,6 +41,14 @@ class SightGrid:
     cell: float
     floors: np.ndarray  # (nx, ny, layers) float64 ascending, +inf where unused
     counts: np.ndarray  # (nx, ny) int64
+    step: float
+    tolerance: float
+    slab: float
+
+    def kernel_args(self) -> tuple:
+        """The arguments ray_clear takes after the two points."""
+        return (self.origin, self.cell, self.floors, self.counts, self.step, self.tolerance,
+                self.slab)  # fmt: skip
 
 
 def build_sight_grid(nav: NavData, cfg: SightConfig = SightConfig()) -> SightGrid:
@@ -52,7 +60,7 @@ def build_sight_grid(nav: NavData, cfg: SightConfig = SightConfig()) -> SightGri
     _rasterize(box, nav.corner_z, origin, cfg.cell, cfg.dilation, cfg.merge, floors, counts)
     _fill_holes(floors, counts, cfg)
     floors.sort(axis=2)
-    return SightGrid(origin, cfg.cell, floors, counts)
+    return SightGrid(origin, cfg.cell, floors, counts, cfg.step, cfg.tolerance, cfg.slab)
 
 
 @numba.njit(cache=True)
