@@ -8,10 +8,13 @@ from pathlib import Path
 
 import typer
 
-app = typer.Typer(help="MLMove sandbox: human-like Counter-Strike retakes agents on de_dust2.",
-                  no_args_is_help=True)  # fmt: skip
-map_app = typer.Typer(help="The de_dust2 world model: build its asset, render it, check it.",
-                      no_args_is_help=True)  # fmt: skip
+app = typer.Typer(
+    help="MLMove sandbox: human-like Counter-Strike retakes agents on de_dust2.",
+    no_args_is_help=True,
+)
+map_app = typer.Typer(
+    help="The de_dust2 world model: build its asset, render it, check it.", no_args_is_help=True
+)
 bench_app = typer.Typer(help="Benchmarks that print JSON.", no_args_is_help=True)
 app.add_typer(map_app, name="map")
 app.add_typer(bench_app, name="bench")

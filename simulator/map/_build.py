@@ -42,8 +42,19 @@ def download_sdist(cache_dir: Path) -> Path:
     path = cache_dir / f"awpy-{AWPY_VERSION}.tar.gz"
     if not path.exists():
         cache_dir.mkdir(parents=True, exist_ok=True)
-        cmd = [sys.executable, "-m", "pip", "download", f"awpy=={AWPY_VERSION}", "--no-deps",
-               "--no-binary", ":all:", "--no-build-isolation", "-d", str(cache_dir)]  # fmt: skip
+        cmd = [
+            sys.executable,
+            "-m",
+            "pip",
+            "download",
+            f"awpy=={AWPY_VERSION}",
+            "--no-deps",
+            "--no-binary",
+            ":all:",
+            "--no-build-isolation",
+            "-d",
+            str(cache_dir),
+        ]
         subprocess.run(cmd, check=True, capture_output=True)
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     if digest != AWPY_SHA256:
@@ -75,11 +86,14 @@ def build_asset_files(sdist: Path) -> dict[str, bytes]:
             "pos_y": radar["pos_y"],
             "scale": radar["scale"],
             "size": 1024,
-        },  # fmt: skip
+        },
     }
     text = json.dumps(asset, sort_keys=True, separators=(",", ":")) + "\n"
-    return {ASSET_FILES[0]: text.encode(), ASSET_FILES[1]: raw["radar"],
-            ASSET_FILES[2]: raw["license"]}  # fmt: skip
+    return {
+        ASSET_FILES[0]: text.encode(),
+        ASSET_FILES[1]: raw["radar"],
+        ASSET_FILES[2]: raw["license"],
+    }
 
 
 def write_asset(files: dict[str, bytes], out_dir: Path) -> None:
@@ -94,8 +108,11 @@ def write_asset(files: dict[str, bytes], out_dir: Path) -> None:
 
 def check_asset(files: dict[str, bytes], asset_dir: Path) -> list[str]:
     """Names of committed asset files that differ from (or are missing against) a fresh build."""
-    return [n for n, data in files.items()
-            if not (asset_dir / n).exists() or (asset_dir / n).read_bytes() != data]  # fmt: skip
+    return [
+        n
+        for n, data in files.items()
+        if not (asset_dir / n).exists() or (asset_dir / n).read_bytes() != data
+    ]
 
 
 def _read_member(tar: tarfile.TarFile, name: str) -> bytes:

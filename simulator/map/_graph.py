@@ -11,10 +11,39 @@ from scipy.sparse import csgraph
 # SPEC.md §2: areas players get stuck on or in, and connections through wall clips and boxes,
 # which the published bot left out. The cut connections are impassable; A* paths avoid the
 # stuck areas unless they start or end there, while walking distances may cross them.
-STUCK_AREAS = (6938, 9026, 8251, 8631, 4417, 8531, 8753, 8550, 8574, 8594, 8600, 8601, 8602,
-               8607, 8966, 8967, 8970, 8969, 8968, 3973, 3999, 4000)  # fmt: skip
-CUT_CONNECTIONS = ((1650, 1644), (1650, 1683), (8547, 7911), (3743, 3745), (9034, 9031),
-                   (5241, 6714), (5241, 6700))  # fmt: skip
+STUCK_AREAS = (
+    6938,
+    9026,
+    8251,
+    8631,
+    4417,
+    8531,
+    8753,
+    8550,
+    8574,
+    8594,
+    8600,
+    8601,
+    8602,
+    8607,
+    8966,
+    8967,
+    8970,
+    8969,
+    8968,
+    3973,
+    3999,
+    4000,
+)
+CUT_CONNECTIONS = (
+    (1650, 1644),
+    (1650, 1683),
+    (8547, 7911),
+    (3743, 3745),
+    (9034, 9031),
+    (5241, 6714),
+    (5241, 6700),
+)
 
 
 def walk_graph(ids: np.ndarray, connections: np.ndarray, centres: np.ndarray) -> sparse.csr_array:

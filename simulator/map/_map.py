@@ -47,8 +47,10 @@ class Map:
         ids = np.atleast_1d(np.asarray(area_ids)).ravel()
         unknown = [int(a) for a in ids if int(a) not in self._id_to_index]
         if unknown:
-            raise MapError(f"unknown nav area id(s) {unknown[:10]}; de_dust2 ids run "
-                           f"{self.ids[0]}..{self.ids[-1]} ({self.n_areas} areas)")  # fmt: skip
+            raise MapError(
+                f"unknown nav area id(s) {unknown[:10]}; de_dust2 ids run "
+                f"{self.ids[0]}..{self.ids[-1]} ({self.n_areas} areas)"
+            )
         return np.array([self._id_to_index[int(a)] for a in ids], dtype=np.int64)
 
     def area_at(self, points) -> np.ndarray:
@@ -155,8 +157,10 @@ class Map:
     def _check_areas(self, areas) -> None:
         bad = [int(a) for a in areas if not 0 <= int(a) < self.n_areas]
         if bad:
-            raise MapError(f"area index {bad} out of range 0..{self.n_areas - 1}; "
-                           "use Map.index_of to convert nav area ids")  # fmt: skip
+            raise MapError(
+                f"area index {bad} out of range 0..{self.n_areas - 1}; "
+                "use Map.index_of to convert nav area ids"
+            )
 
 
 def _points(points) -> np.ndarray:

@@ -20,8 +20,9 @@ def read_area_vis(path: Path, n_areas: int) -> np.ndarray:
     row_bytes = len(raw) // n_areas
     if len(raw) % n_areas or row_bytes * 8 < n_areas:
         raise MapError(f"{path} holds {len(raw)} bytes: not {n_areas} rows of >= {n_areas} bits")
-    bits = np.unpackbits(np.frombuffer(raw, np.uint8).reshape(n_areas, row_bytes), axis=1,
-                         bitorder="little")[:, :n_areas].astype(bool)  # fmt: skip
+    bits = np.unpackbits(
+        np.frombuffer(raw, np.uint8).reshape(n_areas, row_bytes), axis=1, bitorder="little"
+    )[:, :n_areas].astype(bool)
     vis = bits | bits.T
     np.fill_diagonal(vis, False)
     return vis
@@ -35,5 +36,11 @@ def compare_pvs(ours: np.ndarray, reference: np.ndarray) -> dict[str, float]:
     precision = tp / max(p.sum(), 1)
     recall = tp / max(r.sum(), 1)
     f1 = 2 * precision * recall / max(precision + recall, 1e-12)
-    return {"precision": precision, "recall": recall, "f1": f1, "pairs": int(len(p)),
-            "visible_reference": int(r.sum()), "visible_ours": int(p.sum())}  # fmt: skip
+    return {
+        "precision": precision,
+        "recall": recall,
+        "f1": f1,
+        "pairs": int(len(p)),
+        "visible_reference": int(r.sum()),
+        "visible_ours": int(p.sum()),
+    }

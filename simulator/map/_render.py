@@ -54,8 +54,15 @@ def _label_places(m: Map, draw: ImageDraw.ImageDraw, scale: int) -> None:
     for place in m.places:
         areas = m.areas_of_place(place)
         at = world_to_radar(m, m.centres[areas, :2].mean(axis=0)) * scale
-        draw.text(tuple(at), place, fill=(255, 255, 255), font=font, anchor="mm",
-                  stroke_width=max(1, scale), stroke_fill=(0, 0, 0))  # fmt: skip
+        draw.text(
+            tuple(at),
+            place,
+            fill=(255, 255, 255),
+            font=font,
+            anchor="mm",
+            stroke_width=max(1, scale),
+            stroke_fill=(0, 0, 0),
+        )
 
 
 def _mark_sites(m: Map, draw: ImageDraw.ImageDraw, scale: int) -> None:
@@ -65,5 +72,12 @@ def _mark_sites(m: Map, draw: ImageDraw.ImageDraw, scale: int) -> None:
         r = 6 * scale
         draw.line([x - r, y - r, x + r, y + r], fill=(255, 60, 60), width=2 * scale)
         draw.line([x - r, y + r, x + r, y - r], fill=(255, 60, 60), width=2 * scale)
-        draw.text((x, y - 3 * r), site, fill=(255, 60, 60), font=font, anchor="mm",
-                  stroke_width=scale, stroke_fill=(0, 0, 0))  # fmt: skip
+        draw.text(
+            (x, y - 3 * r),
+            site,
+            fill=(255, 60, 60),
+            font=font,
+            anchor="mm",
+            stroke_width=scale,
+            stroke_fill=(0, 0, 0),
+        )

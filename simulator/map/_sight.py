@@ -47,8 +47,15 @@ class SightGrid:
 
     def kernel_args(self) -> tuple:
         """The arguments ray_clear takes after the two points."""
-        return (self.origin, self.cell, self.floors, self.counts, self.step, self.tolerance,
-                self.slab)  # fmt: skip
+        return (
+            self.origin,
+            self.cell,
+            self.floors,
+            self.counts,
+            self.step,
+            self.tolerance,
+            self.slab,
+        )
 
 
 def build_sight_grid(nav: NavData, cfg: SightConfig = SightConfig()) -> SightGrid:
@@ -138,8 +145,9 @@ def all_pairs_clear(eyes, origin, cell, floors, counts, step, tolerance, slab):
     out = np.zeros((n, n), dtype=np.bool_)
     for a in numba.prange(n):
         for b in range(a + 1, n):
-            out[a, b] = ray_clear(eyes[a], eyes[b], origin, cell, floors, counts, step,
-                                  tolerance, slab)  # fmt: skip
+            out[a, b] = ray_clear(
+                eyes[a], eyes[b], origin, cell, floors, counts, step, tolerance, slab
+            )
     return out | out.T
 
 

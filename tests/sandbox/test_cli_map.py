@@ -24,8 +24,9 @@ def test_help_lists_every_subcommand():
 def test_render_draws_the_map_and_one_areas_visibility(tmp_path):
     plain, marked = tmp_path / "map.png", tmp_path / "area.png"
     assert runner.invoke(app, ["map", "render", "--out", str(plain), "--scale", "1"]).exit_code == 0
-    result = runner.invoke(app, ["map", "render", "--out", str(marked), "--area", "1794",
-                                 "--scale", "1"])  # fmt: skip
+    result = runner.invoke(
+        app, ["map", "render", "--out", str(marked), "--area", "1794", "--scale", "1"]
+    )
     assert result.exit_code == 0, result.output
     a, b = (np.asarray(Image.open(p).convert("RGB")) for p in (plain, marked))
     assert a.shape == b.shape == (1024, 1024, 3)

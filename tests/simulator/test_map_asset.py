@@ -23,11 +23,33 @@ from simulator.map._cache import cache_dir
 from tests.simulator.navfile import read_nav
 
 SPEC_PLACES = {
-    "BombsiteA", "BombsiteB", "Catwalk", "TopofMid", "ExtendedA", "TRamp", "TunnelStairs",
-    "TSpawn", "OutsideTunnel", "UnderA", "Short", "UpperTunnel", "CTSpawn", "LongA", "LongDoors",
-    "OutsideLong", "LowerTunnel", "Hole", "ShortStairs", "Side", "MidDoors", "BDoors", "Ramp",
-    "ARamp", "Pit", "Middle",
-}  # fmt: skip
+    "BombsiteA",
+    "BombsiteB",
+    "Catwalk",
+    "TopofMid",
+    "ExtendedA",
+    "TRamp",
+    "TunnelStairs",
+    "TSpawn",
+    "OutsideTunnel",
+    "UnderA",
+    "Short",
+    "UpperTunnel",
+    "CTSpawn",
+    "LongA",
+    "LongDoors",
+    "OutsideLong",
+    "LowerTunnel",
+    "Hole",
+    "ShortStairs",
+    "Side",
+    "MidDoors",
+    "BDoors",
+    "Ramp",
+    "ARamp",
+    "Pit",
+    "Middle",
+}
 
 
 def test_asset_matches_the_games_nav_file(dust2, csknow):
@@ -80,7 +102,7 @@ def _fake_sdist(path, connections="1,2\n2,1\n"):
         "awpy/data/nav/de_dust2.txt": connections,
         "awpy/data/map/map_data.json": json.dumps(
             {"de_dust2": {"pos_x": -1, "pos_y": 2, "scale": 4.4}}
-        ),  # fmt: skip
+        ),
         "awpy/data/map/de_dust2.png": "png bytes",
         "LICENSE": "MIT License\n",
     }

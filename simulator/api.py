@@ -1,0 +1,161 @@
+"""What the Agent API hands out and takes in: commands, observations, events, results."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from . import layout as L
+from .constants import TICK_RATE
+from .weapons import WEAPON_NAMES
+
+
+class CommandError(ValueError):
+    """A command that cannot be applied; names the player and the field."""
+
+
+@dataclass(frozen=True)
+class Command:
+    """One player's user command for a tick, shaped like the game's: forward and side move in
+    -1..1 (keys give -1, 0, 1; bots may use any value), buttons, and view deltas in degrees
+    (yaw counter-clockwise, pitch positive looking down)."""
+
+    forward: float = 0.0
+    side: float = 0.0
+    walk: bool = False
+    crouch: bool = False
+    jump: bool = False
+    fire: bool = False
+    reload: bool = False
+    use: bool = False
+    yaw_delta: float = 0.0
+    pitch_delta: float = 0.0
+
+    @classmethod
+    def parse(cls, player: str, value: Command | dict) -> Command:
+        if isinstance(value, Command):
+            cmd = value
+        elif isinstance(value, dict):
+            unknown = set(value) - {f.name for f in fields(cls)}
+            if unknown:
+                allowed = ", ".join(f.name for f in fields(cls))
+                raise CommandError(
+                    f"{player}: unknown command field(s) {sorted(unknown)}; allowed: {allowed}"
+                )
+            cmd = cls(**value)
+        else:
+            raise CommandError(f"{player}: a command is a Command or a dict, got {type(value)}")
+        cmd.check(player)
+        return cmd
+
+    def check(self, player: str) -> None:
+        for name in ("forward", "side", "yaw_delta", "pitch_delta"):
+            v = getattr(self, name)
+            if not isinstance(v, int | float) or not math.isfinite(v):
+                raise CommandError(f"{player}.{name} must be a finite number, got {v!r}")
+        for name in ("forward", "side"):
+            if not -1.0 <= getattr(self, name) <= 1.0:
+                raise CommandError(f"{player}.{name} must lie in -1..1, got {getattr(self, name)}")
+
+    @property
+    def buttons(self) -> int:
+        return sum(bit for name, bit in L.BUTTONS.items() if getattr(self, name))
+
+
+@dataclass(frozen=True)
+class Event:
+    kind: str  # shoot | hurt | elimination
+    tick: int
+    source: str
+    target: str | None = None
+    damage: float = 0.0
+    headshot: bool = False
+    health_after: float = 0.0
+
+    @classmethod
+    def from_row(cls, row: np.ndarray) -> Event:
+        kind, _game, tick, source, target, damage, headshot, health = row
+        return cls(
+            L.EVENT_NAMES[int(kind)],
+            int(tick),
+            L.SLOT_NAMES[int(source)],
+            L.SLOT_NAMES[int(target)] if target >= 0 else None,
+            float(damage),
+            bool(headshot),
+            float(health),
+        )
+
+
+@dataclass(frozen=True)
+class RoundResult:
+    winner: str  # "CT" or "T"
+    reason: str  # bomb_exploded | bomb_defused | offense_eliminated
+    end_tick: int
+
+
+@dataclass(frozen=True)
+class Observation:
+    """The full state of one game at a tick (arrays over the 10 player slots, CT0-4 then T0-4;
+    absent slots have present=False) plus the events since the previous observe()."""
+
+    tick: int
+    names: tuple[str, ...]
+    present: np.ndarray
+    alive: np.ndarray
+    team: tuple[str, ...]
+    position: np.ndarray  # (10, 3) feet
+    velocity: np.ndarray  # (10, 3)
+    yaw: np.ndarray
+    pitch: np.ndarray
+    health: np.ndarray
+    armor: np.ndarray
+    helmet: np.ndarray
+    weapon: tuple[str, ...]
+    ammo: np.ndarray
+    walking: np.ndarray
+    crouching: np.ndarray
+    airborne: np.ndarray
+    defusing: np.ndarray
+    area: np.ndarray  # nav area index under each player
+    bombsite: str
+    bomb_position: np.ndarray
+    seconds_to_explosion: float
+    events: tuple[Event, ...]
+    result: RoundResult | None
+
+    @classmethod
+    def from_arrays(cls, pf, pi, gf, gi, events, result) -> Observation:
+        return cls(
+            tick=int(gi[L.TICK]),
+            names=L.SLOT_NAMES,
+            present=pi[:, L.PRESENT] == 1,
+            alive=pi[:, L.ALIVE] == 1,
+            team=tuple(
+                L.TEAM_NAMES[t] if ok else ""
+                for t, ok in zip(pi[:, L.TEAM], pi[:, L.PRESENT], strict=True)
+            ),
+            position=pf[:, L.X : L.Z + 1].copy(),
+            velocity=pf[:, L.VX : L.VZ + 1].copy(),
+            yaw=pf[:, L.YAW].copy(),
+            pitch=pf[:, L.PITCH].copy(),
+            health=pf[:, L.HEALTH].copy(),
+            armor=pf[:, L.ARMOR].copy(),
+            helmet=pi[:, L.HELMET] == 1,
+            weapon=tuple(WEAPON_NAMES[w] for w in pi[:, L.WEAPON]),
+            ammo=pi[:, L.AMMO].copy(),
+            walking=pi[:, L.WALKING] == 1,
+            crouching=pf[:, L.DUCK] >= 0.5,
+            airborne=pi[:, L.ON_GROUND] == 0,
+            defusing=pi[:, L.DEFUSING] == 1,
+            area=pi[:, L.AREA].copy(),
+            bombsite=L.SITE_NAMES[gi[L.SITE]],
+            bomb_position=gf[:3].copy(),
+            seconds_to_explosion=max(gi[L.EXPLODE_TICK] - gi[L.TICK], 0) / TICK_RATE,
+            events=tuple(events),
+            result=result,
+        )
+
+    def slot(self, name: str) -> int:
+        return self.names.index(name)
