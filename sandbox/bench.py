@@ -45,3 +45,61 @@ def bench_map(seed: int = 0, repeats: int = 2000) -> dict[str, float]:
         "map_load_s": load_s,
         "threads": 1,
     }
+
+
+def _retake_5v5(world, seed: int):
+    from simulator.scenario import RetakesConfig, random_retake
+
+    return random_retake(world, RetakesConfig(offense=5, defense=5), np.random.default_rng(seed))
+
+
+def _fixed_commands(cf: np.ndarray, cb: np.ndarray) -> None:
+    """Everyone runs forward-right while turning slowly and holding fire."""
+    from simulator import layout as L
+
+    cf[..., L.FORWARD], cf[..., L.SIDE], cf[..., L.DYAW] = 1.0, 0.5, 0.3
+    cb[...] = L.B_FIRE
+
+
+def bench_sim(seed: int = 0, batch: int = 64) -> dict[str, float]:
+    """A 10-player round through the Agent API (recording a trace), then `batch` games stepped
+    together by one kernel call per tick; one thread, fixed commands, 40 s rounds."""
+    from simulator import layout as L
+    from simulator.constants import ROUND_TIME, TICK_RATE
+    from simulator.games import Games
+    from simulator.sim import Simulator
+
+    numba.set_num_threads(1)
+    world = load_map()
+    sim = Simulator(world)
+    sim.reset(_retake_5v5(world, seed), seed=seed)
+    sim.run(16)  # compile outside the timing
+    sim.reset(_retake_5v5(world, seed), seed=seed)
+    _fixed_commands(sim.games.cf, sim.games.cb)
+    t0 = time.perf_counter()
+    sim.run(int(ROUND_TIME * TICK_RATE))
+    single = time.perf_counter() - t0
+    game_seconds = sim.tick / TICK_RATE
+
+    games = Games(world, batch, np.random.default_rng(seed))
+    for b in range(batch):
+        games.load(b, _retake_5v5(world, seed + b))
+    _fixed_commands(games.cf, games.cb)
+    player_ticks, t0 = 0, time.perf_counter()
+    for _ in range(int(ROUND_TIME * TICK_RATE)):
+        running = games.gi[:, L.OVER] == 0
+        if not running.any():
+            break
+        player_ticks += int(games.pi[running, :, L.ALIVE].sum())
+        games.step()
+    batch_s = time.perf_counter() - t0
+    return {
+        "realtime_factor": game_seconds / single,
+        "round_seconds": game_seconds,
+        "round_wall_s": single,
+        "round_result": sim.result.reason if sim.result else "",
+        "player_ticks_per_s_batch64": player_ticks / batch_s,
+        "batch": batch,
+        "batch_wall_s": batch_s,
+        "threads": 1,
+    }

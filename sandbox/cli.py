@@ -124,8 +124,21 @@ def bench_map_cmd(
     """Point -> area (10 points) in µs and line of sight (45 pairs) in ms, one thread."""
     from sandbox.bench import bench_map
 
-    result = bench_map()
+    _print(bench_map(), as_json)
+
+
+def _print(result: dict, as_json: bool) -> None:
     typer.echo(json.dumps(result) if as_json else "\n".join(f"{k}: {v}" for k, v in result.items()))
+
+
+@bench_app.command("sim")
+def bench_sim_cmd(
+    as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+) -> None:
+    """Real-time factor of one 10-player round, and player-ticks/s over 64 games, one thread."""
+    from sandbox.bench import bench_sim
+
+    _print(bench_sim(), as_json)
 
 
 if __name__ == "__main__":
