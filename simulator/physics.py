@@ -70,12 +70,16 @@ def wish_velocity(yaw_deg, forward, side, max_speed):
 
 
 @numba.njit(cache=True)
-def _accelerate(vx, vy, wx, wy, wish_speed, accel):
+def _accelerate(vx, vy, wx, wy, wish_speed, accel, rate_speed):
+    """Source's Accelerate: gain up to wish_speed along the wish direction, at most
+    accel × rate_speed per second. rate_speed is the unscaled wish speed: in the air Source
+    caps only the target (at 30), and CS accelerates walking and crouching players at their
+    running rate, so their stance speed is reached as quickly."""
     current = vx * wx + vy * wy
     add = wish_speed - current
     if add <= 0.0:
         return vx, vy
-    gain = min(accel * DT * wish_speed, add)
+    gain = min(accel * DT * rate_speed, add)
     return vx + gain * wx, vy + gain * wy
 
 
@@ -132,20 +136,19 @@ def move_player(b, p, pf, pi, cf, cb, weapons, loc):
     pi[b, p, WALKING] = 1 if walking else 0
     factor = CROUCH_FACTOR if duck >= 0.5 else (WALK_FACTOR if walking else 1.0)
     max_speed = weapons[pi[b, p, WEAPON], W_SPEED]
-    wx, wy, wish = wish_velocity(pf[b, p, YAW], cf[b, p, FORWARD], cf[b, p, SIDE], max_speed)
-    wish *= factor
+    wx, wy, run = wish_velocity(pf[b, p, YAW], cf[b, p, FORWARD], cf[b, p, SIDE], max_speed)
+    wish = run * factor
     vx, vy, vz = pf[b, p, VX], pf[b, p, VY], pf[b, p, VZ]
     on_ground = pi[b, p, ON_GROUND] == 1
     jump = (buttons & B_JUMP) != 0 and (pi[b, p, PREV_BUTTONS] & B_JUMP) == 0
     if on_ground and jump:
         on_ground = False
         vz = JUMP_SPEED
-        vx, vy = _accelerate(vx, vy, wx, wy, min(wish, AIR_WISH_CAP), AIR_ACCELERATE)
-    elif on_ground:
+    if on_ground:
         vx, vy = _friction(vx, vy)
-        vx, vy = _accelerate(vx, vy, wx, wy, wish, ACCELERATE)
+        vx, vy = _accelerate(vx, vy, wx, wy, wish, ACCELERATE, run)
     else:
-        vx, vy = _accelerate(vx, vy, wx, wy, min(wish, AIR_WISH_CAP), AIR_ACCELERATE)
+        vx, vy = _accelerate(vx, vy, wx, wy, min(wish, AIR_WISH_CAP), AIR_ACCELERATE, wish)
     pi[b, p, PREV_BUTTONS] = buttons
     height = HEIGHT_CROUCHED + (HEIGHT_STANDING - HEIGHT_CROUCHED) * (1.0 - duck)
     _slide(b, p, pf, pi, vx, vy, vz, on_ground, height, loc)
