@@ -58,7 +58,8 @@ class RetakesParallelEnv(ParallelEnv):
         return self._observations(obs), {a: {} for a in self.agents}
 
     def step(self, actions: dict[str, np.ndarray]):
-        self.sim.step({a: _command(v) for a, v in actions.items() if a in self.agents})
+        live = {a: v for a, v in actions.items() if a in self.agents and self.sim.is_alive(a)}
+        self.sim.step({a: _command(v) for a, v in live.items()})
         self.sim.run(self.ticks_per_step - 1)
         obs = self.sim.observe()
         over = obs.result is not None

@@ -69,7 +69,7 @@ class Simulator:
         self._meta = {
             "map": "de_dust2",
             "seed": seed,
-            "scenario": scenario.model_dump(),
+            "scenario": scenario.model_dump(mode="json"),
             "tick_rate": TICK_RATE,
         }
         self._record()
@@ -87,6 +87,9 @@ class Simulator:
         g = self.games
         events, self._pending = self._pending, []
         return Observation.from_arrays(g.pf[0], g.pi[0], g.gf[0], g.gi[0], events, self.result)
+
+    def is_alive(self, name: str) -> bool:
+        return name in L.SLOT_NAMES and bool(self.games.pi[0, L.SLOT_NAMES.index(name), L.ALIVE])
 
     @property
     def tick(self) -> int:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from simulator.constants import CROUCH_FACTOR, JUMP_SPEED, GRAVITY, WALK_FACTOR
+from simulator.constants import CROUCH_FACTOR, GRAVITY, JUMP_SPEED, WALK_FACTOR
 from tests.simulator.helpers import edge_run, hold, open_ground, solo, speed
 
 M4_SPEED = 225.0
