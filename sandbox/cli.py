@@ -18,6 +18,10 @@ map_app = typer.Typer(
 bench_app = typer.Typer(help="Benchmarks that print JSON.", no_args_is_help=True)
 app.add_typer(map_app, name="map")
 app.add_typer(bench_app, name="bench")
+scenario_app = typer.Typer(
+    help="Round start states (JSON): list and validate.", no_args_is_help=True
+)
+app.add_typer(scenario_app, name="scenario")
 
 
 def _fail(message: str) -> None:
@@ -115,6 +119,33 @@ def map_render(
         image.save(tmp, format="PNG")
     Path(tmp.name).replace(out)
     typer.echo(f"wrote {out}")
+
+
+@scenario_app.command("list")
+def scenario_list() -> None:
+    """The example scenarios shipped with the project."""
+    from simulator.scenario import bundled_scenarios
+
+    for name, path in bundled_scenarios().items():
+        typer.echo(f"{name}\t{path}")
+
+
+@scenario_app.command("check")
+def scenario_check(path: Path = typer.Argument(..., help="Scenario JSON file.")) -> None:
+    """Validate a scenario file (schema, team sizes, positions on the nav mesh)."""
+    from simulator.map import load_map
+    from simulator.scenario import ScenarioError, check_on_mesh, parse_scenario
+
+    try:
+        scenario = parse_scenario(path)
+        check_on_mesh(load_map(), scenario)
+    except ScenarioError as exc:
+        _fail(str(exc))
+    teams = [p.team for p in scenario.players]
+    typer.echo(
+        f"ok: site {scenario.bombsite}, {teams.count('CT')} CT vs {teams.count('T')} T, "
+        f"{scenario.time_left:g} s left"
+    )
 
 
 @bench_app.command("map")

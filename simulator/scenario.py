@@ -69,6 +69,13 @@ class Scenario(_Strict):
         return self
 
 
+def bundled_scenarios() -> dict[str, Path]:
+    """The example scenarios shipped in scenarios/ (name -> file); the folder sits beside the
+    simulator package both in a checkout and in an installed wheel."""
+    root = Path(__file__).resolve().parents[1] / "scenarios"
+    return {p.stem: p for p in sorted(root.glob("*.json"))}
+
+
 def parse_scenario(data: dict | str | Path) -> Scenario:
     """A Scenario from a dict, JSON text or a JSON file; errors name the field."""
     if isinstance(data, Path):

@@ -179,3 +179,13 @@ def test_off_mesh_positions_report_the_nearest_valid_point(dust2, tmp_path):
 def test_api_before_reset_is_a_clear_error(dust2):
     with pytest.raises(RuntimeError, match="call reset"):
         Simulator(dust2).step()
+
+
+def test_bundled_scenarios_start_rounds(dust2):
+    from simulator.scenario import bundled_scenarios
+
+    found = bundled_scenarios()
+    assert len(found) >= 2
+    for path in found.values():
+        obs = Simulator(dust2).reset(parse_scenario(path))
+        assert obs.present.sum() == len(json.loads(path.read_text())["players"])
