@@ -22,15 +22,15 @@ class AreaIndex:
     starts: np.ndarray  # (cells + 1,) int64 offsets into members
     members: np.ndarray  # area indices
     box: np.ndarray  # (n, 4) min_x, min_y, max_x, max_y
-    corner_z: np.ndarray  # (n, 2)
+    plane: np.ndarray  # (n, 3) floor planes
 
     def kernel_args(self) -> tuple:
         """The arguments locate_point takes after (x, y, z, tol)."""
         nx, ny = self.shape
-        return self.origin, nx, ny, self.starts, self.members, self.box, self.corner_z
+        return self.origin, nx, ny, self.starts, self.members, self.box, self.plane
 
 
-def build_area_index(nav: NavData) -> AreaIndex:
+def build_area_index(nav: NavData, plane: np.ndarray) -> AreaIndex:
     origin = nav.box_min.min(axis=0) - BUCKET
     lo = ((nav.box_min - origin) // BUCKET).astype(np.int64)
     hi = ((nav.box_max - origin) // BUCKET).astype(np.int64)
@@ -43,22 +43,21 @@ def build_area_index(nav: NavData) -> AreaIndex:
     starts = np.cumsum([0] + [len(m) for m in lists]).astype(np.int64)
     members = np.array([a for m in lists for a in m], dtype=np.int64)
     box = np.column_stack([nav.box_min, nav.box_max])
-    return AreaIndex(origin, shape, starts, members, box, nav.corner_z)
+    return AreaIndex(origin, shape, starts, members, box, plane)
 
 
 @numba.njit(cache=True)
-def floor_at(box: np.ndarray, corner_z: np.ndarray, a: int, x: float, y: float) -> float:
-    """Floor z of area a at (x, y): the nav file gives the NW and SE corner heights, so the
-    floor is interpolated along the box diagonal (exact for flat areas and diagonal slopes)."""
+def floor_at(box: np.ndarray, plane: np.ndarray, a: int, x: float, y: float) -> float:
+    """Floor z of area a at (x, y), from its floor plane (see _floors.floor_planes)."""
     w = max(box[a, 2] - box[a, 0], 1e-6)
     h = max(box[a, 3] - box[a, 1], 1e-6)
     u = min(max((x - box[a, 0]) / w, 0.0), 1.0)
     v = min(max((y - box[a, 1]) / h, 0.0), 1.0)
-    return corner_z[a, 0] + (corner_z[a, 1] - corner_z[a, 0]) * 0.5 * (u + v)
+    return plane[a, 0] + plane[a, 1] * u + plane[a, 2] * v
 
 
 @numba.njit(cache=True)
-def locate_point(x, y, z, tol, origin, nx, ny, starts, members, box, corner_z):
+def locate_point(x, y, z, tol, origin, nx, ny, starts, members, box, plane):
     """(area, floor z) of the area under (x, y) whose floor is highest at or below z + tol,
     else the lowest floor above; (-1, nan) when no area covers (x, y)."""
     i = int((x - origin[0]) // BUCKET)
@@ -72,7 +71,7 @@ def locate_point(x, y, z, tol, origin, nx, ny, starts, members, box, corner_z):
         a = members[k]
         if x < box[a, 0] or x > box[a, 2] or y < box[a, 1] or y > box[a, 3]:
             continue
-        fz = floor_at(box, corner_z, a, x, y)
+        fz = floor_at(box, plane, a, x, y)
         if fz <= z + tol:
             if fz > below_z:
                 below, below_z = a, fz
@@ -86,16 +85,16 @@ def locate_point(x, y, z, tol, origin, nx, ny, starts, members, box, corner_z):
 
 
 @numba.njit(cache=True)
-def _locate(points, tol, origin, nx, ny, starts, members, box, corner_z):
+def _locate(points, tol, origin, nx, ny, starts, members, box, plane):
     out = np.empty(points.shape[0], dtype=np.int64)
     for p in range(points.shape[0]):
         x, y, z = points[p, 0], points[p, 1], points[p, 2]
-        out[p] = locate_point(x, y, z, tol, origin, nx, ny, starts, members, box, corner_z)[0]
+        out[p] = locate_point(x, y, z, tol, origin, nx, ny, starts, members, box, plane)[0]
     return out
 
 
 @numba.njit(cache=True)
-def _nearest(points, box, corner_z):
+def _nearest(points, box, plane):
     out = np.empty(points.shape[0], dtype=np.int64)
     for p in range(points.shape[0]):
         best, best_d = 0, np.inf
@@ -104,7 +103,7 @@ def _nearest(points, box, corner_z):
             dy = max(box[a, 1] - points[p, 1], 0.0, points[p, 1] - box[a, 3])
             x = min(max(points[p, 0], box[a, 0]), box[a, 2])
             y = min(max(points[p, 1], box[a, 1]), box[a, 3])
-            dz = points[p, 2] - floor_at(box, corner_z, a, x, y)
+            dz = points[p, 2] - floor_at(box, plane, a, x, y)
             d = dx * dx + dy * dy + dz * dz
             if d < best_d:
                 best, best_d = a, d
@@ -113,11 +112,11 @@ def _nearest(points, box, corner_z):
 
 
 @numba.njit(cache=True)
-def _floors(points, areas, box, corner_z):
+def _floors(points, areas, box, plane):
     out = np.full(points.shape[0], np.nan)
     for p in range(points.shape[0]):
         if areas[p] >= 0:
-            out[p] = floor_at(box, corner_z, areas[p], points[p, 0], points[p, 1])
+            out[p] = floor_at(box, plane, areas[p], points[p, 0], points[p, 1])
     return out
 
 
@@ -132,9 +131,9 @@ def nearest(index: AreaIndex, points: np.ndarray) -> np.ndarray:
     found = locate(index, points)
     off = found < 0
     if off.any():
-        found[off] = _nearest(points[off], index.box, index.corner_z)
+        found[off] = _nearest(points[off], index.box, index.plane)
     return found
 
 
 def floor_heights(index: AreaIndex, points: np.ndarray, areas: np.ndarray) -> np.ndarray:
-    return _floors(points, areas, index.box, index.corner_z)
+    return _floors(points, areas, index.box, index.plane)

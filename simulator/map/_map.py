@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import hashlib
 from dataclasses import asdict
 from pathlib import Path
 
@@ -13,6 +14,7 @@ from ._asset import NavData, load_nav
 from ._build import ASSET_DIR
 from ._cache import cached_arrays
 from ._errors import MapError
+from ._floors import floor_planes
 
 EYE_HEIGHT = 64.0
 SITES = ("A", "B")
@@ -37,8 +39,9 @@ class Map:
         self.stuck = np.isin(nav.ids, _graph.STUCK_AREAS)
         self._id_to_index = {int(a): i for i, a in enumerate(nav.ids)}
         # compiled kernels elsewhere (physics, combat) take these through kernel_args()
-        self.area_index = _locate.build_area_index(nav)
-        self.sight_grid = _sight.build_sight_grid(nav, self.sight_config)
+        self.floor_plane = floor_planes(nav)
+        self.area_index = _locate.build_area_index(nav, self.floor_plane)
+        self.sight_grid = _sight.build_sight_grid(nav, self.floor_plane, self.sight_config)
         self.graph = _graph.walk_graph(nav.ids, nav.connections, self.centres)
 
     # --- areas and points -------------------------------------------------------------------
@@ -128,7 +131,8 @@ class Map:
 
     @functools.cached_property
     def _derived(self) -> dict[str, np.ndarray]:
-        key = f"{self.nav.digest}|{asdict(self.sight_config)}|v1"
+        floors = hashlib.sha256(self.floor_plane.tobytes()).hexdigest()
+        key = f"{self.nav.digest}|{floors}|{asdict(self.sight_config)}"
         return cached_arrays("de_dust2-derived", key, self._compute_derived)
 
     def _compute_derived(self) -> dict[str, np.ndarray]:

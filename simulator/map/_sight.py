@@ -58,20 +58,22 @@ class SightGrid:
         )
 
 
-def build_sight_grid(nav: NavData, cfg: SightConfig = SightConfig()) -> SightGrid:
+def build_sight_grid(
+    nav: NavData, plane: np.ndarray, cfg: SightConfig = SightConfig()
+) -> SightGrid:
     origin = nav.box_min.min(axis=0) - 4 * cfg.dilation
     nx, ny = ((nav.box_max.max(axis=0) + 4 * cfg.dilation - origin) // cfg.cell + 1).astype(int)
     box = np.column_stack([nav.box_min, nav.box_max])
     floors = np.full((nx, ny, cfg.layers), np.inf)
     counts = np.zeros((nx, ny), dtype=np.int64)
-    _rasterize(box, nav.corner_z, origin, cfg.cell, cfg.dilation, cfg.merge, floors, counts)
+    _rasterize(box, plane, origin, cfg.cell, cfg.dilation, cfg.merge, floors, counts)
     _fill_holes(floors, counts, cfg)
     floors.sort(axis=2)
     return SightGrid(origin, cfg.cell, floors, counts, cfg.step, cfg.tolerance, cfg.slab)
 
 
 @numba.njit(cache=True)
-def _rasterize(box, corner_z, origin, cell, dilation, merge, floors, counts):
+def _rasterize(box, plane, origin, cell, dilation, merge, floors, counts):
     nx, ny, layers = floors.shape
     for a in range(box.shape[0]):
         i0 = max(int(np.ceil((box[a, 0] - dilation - origin[0]) / cell - 0.5)), 0)
@@ -82,7 +84,7 @@ def _rasterize(box, corner_z, origin, cell, dilation, merge, floors, counts):
             for j in range(j0, j1 + 1):
                 x = origin[0] + (i + 0.5) * cell
                 y = origin[1] + (j + 0.5) * cell
-                z = floor_at(box, corner_z, a, x, y)
+                z = floor_at(box, plane, a, x, y)
                 merged = False
                 for k in range(counts[i, j]):
                     if abs(floors[i, j, k] - z) < merge:

@@ -1,0 +1,171 @@
+"""The team coordinator (SPEC.md §6): communication of sightings, each enemy's possible areas,
+and the ranking and assignment of danger areas."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from simulator.api import Observation
+from simulator.map import Map
+from simulator.spawns import SPAWNS
+
+ENEMY_SPEED = 250.0  # u/s: how fast an unseen enemy's possible areas grow
+COVERED_RANGE = 750.0  # visible areas this close to a teammate need no watching
+CHECK_MEMORY = 5.0  # s: a danger area looked at this recently ranks after unchecked ones
+REASSIGN_AFTER = 1.0  # s: a player's danger area changes at most this often
+
+
+@dataclass
+class Sighting:
+    position: np.ndarray
+    time: float
+    by: int  # slot of the teammate who saw it
+
+
+@dataclass
+class TeamState:
+    """What the viewer and tests read: per enemy slot its possible areas; per player slot its
+    danger area (-1 none)."""
+
+    possible: dict[int, np.ndarray] = field(default_factory=dict)  # enemy slot -> area indices
+    danger: dict[int, int] = field(default_factory=dict)
+    sightings: dict[int, Sighting] = field(default_factory=dict)
+
+
+class TeamCoordinator:
+    def __init__(self, world: Map, team: str, obs: Observation):
+        self.world, self.team = world, team
+        self.slots = [i for i, t in enumerate(obs.team) if t == team]
+        self.enemies = [i for i, t in enumerate(obs.team) if t and t != team]
+        g = world.graph.tocoo()
+        self._src, self._dst, self._w = g.row, g.col, g.data
+        self._adj = (world.graph.toarray() > 0) | (world.graph.toarray().T > 0)
+        self._adj_f = self._adj.astype(np.float32)
+        n = world.n_areas
+        start = np.zeros(n, dtype=bool)
+        enemy_team = "T" if team == "CT" else "CT"
+        start[world.index_of(SPAWNS[obs.bombsite][enemy_team])] = True
+        if enemy_team == "T":
+            start[world.bombsite_areas(obs.bombsite)] = True
+        self.possible = np.tile(start, (len(obs.names), 1))
+        self.arrival = np.zeros((len(obs.names), n))
+        self.sightings: dict[int, Sighting] = {}
+        self.danger: dict[int, int] = {}
+        self._assigned_at: dict[int, float] = {}
+        self.checked = np.full(n, -np.inf)
+        self.visible = np.zeros(n, dtype=bool)
+
+    # --- communication ----------------------------------------------------------------------
+    def hear(self, obs: Observation, seen: np.ndarray, now: float) -> None:
+        """Record every enemy a teammate sees this tick (shared with the whole team)."""
+        for e in self.enemies:
+            by = [s for s in self.slots if obs.alive[s] and seen[s, e]]
+            if by and obs.alive[e]:
+                self.sightings[e] = Sighting(obs.position[e].copy(), now, by[0])
+
+    # --- possible areas ---------------------------------------------------------------------
+    def update(self, obs: Observation, seen: np.ndarray, now: float, dt: float) -> None:
+        """Grow, prune and collapse every enemy's possible areas; then assign danger areas."""
+        mates = [s for s in self.slots if obs.alive[s] and obs.area[s] >= 0]
+        areas = obs.area[mates]
+        visible = self.world.pvs[areas].any(axis=0) if mates else np.zeros(self.world.n_areas, bool)
+        visible[areas] = True
+        visible |= self._adj[areas].any(axis=0) if mates else False
+        self.visible = visible
+        for e in self.enemies:
+            if not obs.alive[e]:
+                self.possible[e] = False
+            elif any(seen[s, e] for s in mates) and obs.area[e] >= 0:
+                self.possible[e] = False
+                self.possible[e, obs.area[e]] = True
+                self.arrival[e, obs.area[e]] = now
+            else:
+                self._grow(e, now, visible)
+        self._assign_danger(obs, mates, now)
+
+    def _grow(self, e: int, now: float, visible: np.ndarray) -> None:
+        possible, arrival = self.possible[e], self.arrival[e]
+        before = possible.copy()
+        src, dst, w = self._src, self._dst, self._w
+        for _ in range(8):  # several hops can open within one update
+            ok = possible[src] & ~possible[dst] & ~visible[dst]
+            reach = arrival[src] + w / ENEMY_SPEED
+            ok &= reach <= now
+            if not ok.any():
+                break
+            first = np.full(len(possible), np.inf)
+            np.minimum.at(first, dst[ok], reach[ok])
+            joined = np.isfinite(first)
+            possible |= joined
+            arrival[joined] = first[joined]
+        possible &= ~visible
+        if not possible.any():  # everything was seen: the enemy slipped just out of sight
+            ring = self._adj[before].any(axis=0) & ~visible
+            possible |= ring
+            arrival[ring] = now
+
+    # --- danger areas -----------------------------------------------------------------------
+    def _assign_danger(self, obs: Observation, mates: list[int], now: float) -> None:
+        world = self.world
+        if not mates:
+            self.danger = {}
+            return
+        pos = obs.position[mates]
+        near = np.linalg.norm(world.centres[None, :, :2] - pos[:, None, :2], axis=2)
+        covered = (world.pvs[obs.area[mates]] & (near <= COVERED_RANGE)).any(axis=0)
+        covered[obs.area[mates]] = True
+        touches_hidden = self._adj_f @ (~covered).astype(np.float32) > 0
+        union = self.possible[self.enemies].any(axis=0)
+        taken: set[int] = set()
+        for k, s in enumerate(mates):
+            keep = self.danger.get(s, -1)
+            if keep >= 0 and now - self._assigned_at.get(s, -np.inf) < REASSIGN_AFTER:
+                taken.add(keep)
+                continue
+            cand = np.flatnonzero(world.pvs[obs.area[s]] & touches_hidden & ~covered)
+            cand = np.array([a for a in cand if a not in taken], dtype=np.int64)
+            if len(cand) == 0:
+                self.danger[s] = -1
+                continue
+            if union.any():
+                reach = world.geodesic[np.ix_(np.flatnonzero(union), cand)].min(axis=0)
+                reach = reach / ENEMY_SPEED
+            else:
+                reach = np.zeros(len(cand))
+            recent = now - self.checked[cand] < CHECK_MEMORY
+            dist = np.linalg.norm(world.centres[cand, :2] - pos[k, :2], axis=1)
+            best = cand[np.lexsort((dist, recent, reach))[0]]
+            if best != keep:
+                self._assigned_at[s] = now
+            self.danger[s] = int(best)
+            taken.add(int(best))
+
+    def mark_checked(self, area: int, now: float) -> None:
+        self.checked[area] = now
+
+    # --- for the viewer ---------------------------------------------------------------------
+    def state(self) -> TeamState:
+        return TeamState(
+            possible={e: np.flatnonzero(self.possible[e]) for e in self.enemies},
+            danger=dict(self.danger),
+            sightings=dict(self.sightings),
+        )
+
+    def possible_area_lines(self, enemy: int) -> np.ndarray:
+        """(k, 2, 3): the diagonal of each possible area's box, floor to floor."""
+        a = np.flatnonzero(self.possible[enemy])
+        nav = self.world.nav
+        start = np.column_stack([nav.box_min[a], nav.corner_z[a, 0]])
+        end = np.column_stack([nav.box_max[a], nav.corner_z[a, 1]])
+        return np.stack([start, end], axis=1)
+
+    def danger_boxes(self) -> list[tuple[int, np.ndarray, np.ndarray]]:
+        """(player slot, box min corner, box max corner) of each assigned danger area."""
+        nav, out = self.world.nav, []
+        for s, a in self.danger.items():
+            if a >= 0:
+                z = nav.corner_z[a]
+                out.append((s, np.r_[nav.box_min[a], z.min()], np.r_[nav.box_max[a], z.max() + 72]))
+        return out

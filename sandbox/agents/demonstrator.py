@@ -1,0 +1,221 @@
+"""The scripted demonstrator: a stochastic, seeded movement policy for generating diverse
+training demonstrations when no human data is available.
+
+Offense players sample a route (the RuleMove routes plus flanks) by a softmax over route
+length, start after a random delay and sometimes wait at a waypoint for a teammate to get
+closer to the bomb. Defense players sample a hold spot near the site, preferring areas that
+the offense's possible areas cannot see (cover). On seeing an enemy, or hearing one fire
+nearby, a player samples a reaction: retreat, hold or push. Near possible enemies players
+may walk, or crouch over the last stretch to their goal. All randomness comes from the
+seeded generator and the
+DemonstratorConfig, so data can be made more or less diverse.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from simulator.map import Map
+
+from .movement import CROUCH, RUN, STAND_STILL, WALK, decode, direction_bin, encode
+from .routing import PathFollower, move_toward, waypoint_areas
+from .rulemove import OFFENSE_ROUTES
+from .view import TeamView
+
+FLANKS = {
+    "A": (
+        ("CTSpawn", "ShortStairs", "ExtendedA", "BombsiteA"),
+        ("LongDoors", "Side", "LongA", "BombsiteA"),
+    ),
+    "B": (
+        ("MidDoors", "BDoors", "BombsiteB"),
+        ("LowerTunnel", "TunnelStairs", "UpperTunnel", "BombsiteB"),
+    ),
+}
+HOLD_RANGE = 900.0  # walking distance from the bomb of candidate hold spots
+HEAR_RANGE = 1200.0
+NEAR_ENEMY = 700.0
+CROUCH_RANGE = 200.0
+REACTIONS = ("retreat", "hold", "push")
+
+
+@dataclass(frozen=True)
+class DemonstratorConfig:
+    route_temperature: float = 1.0  # softmax temperature over route length (× 500 units)
+    flank_probability: float = 0.3  # offense: consider the flank routes too
+    start_delay_max: float = 2.0  # s
+    wait_probability: float = 0.3  # at each waypoint: wait for a teammate to get ahead
+    wait_time_max: float = 3.0  # s
+    cover_weight: float = 1.0  # defense: how strongly hold spots avoid enemy possible areas
+    reaction_weights: tuple[float, float, float] = (0.3, 0.4, 0.3)  # retreat, hold, push
+    reaction_time: float = 1.5  # s a sampled reaction lasts
+    walk_near_enemy: float = 0.5  # chance to walk while enemies may be near
+    crouch_near_goal: float = 0.3  # chance to crouch-walk the last 200 units near enemies
+    direction_noise: float = 0.1  # probability mass moved to the two neighbouring directions
+
+    def __post_init__(self):
+        for name in (
+            "flank_probability",
+            "wait_probability",
+            "walk_near_enemy",
+            "crouch_near_goal",
+            "direction_noise",
+        ):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"DemonstratorConfig.{name} must lie in 0..1")
+        if self.route_temperature <= 0 or min(self.reaction_weights) < 0:
+            raise ValueError("DemonstratorConfig: route_temperature > 0, reaction weights >= 0")
+
+
+class Demonstrator:
+    def __init__(
+        self, world: Map, rng: np.random.Generator, config: DemonstratorConfig | None = None
+    ):
+        self.world, self.rng = world, rng
+        self.config = config or DemonstratorConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        self.state: dict[str, dict] = {}
+        self.followers: dict[str, PathFollower] = {}
+
+    def query(self, view: TeamView) -> dict[str, np.ndarray]:
+        out = {}
+        for name in view.players:
+            if name not in self.state:
+                self._start(view, name)
+            out[name] = self._distribution(self._move(view, name))
+        return out
+
+    # --- plans ------------------------------------------------------------------------------
+    def _start(self, view: TeamView, name: str) -> None:
+        cfg, rng = self.config, self.rng
+        state = {
+            "delay_until": view.now + rng.uniform(0, cfg.start_delay_max),
+            "waypoint": 0,
+            "wait_until": 0.0,
+            "reaction": None,
+            "reaction_until": 0.0,
+            "walk": rng.random() < cfg.walk_near_enemy,
+            "crouch": rng.random() < cfg.crouch_near_goal,
+        }
+        if view.team == "CT":
+            state["route"] = self._sample_route(view, name)
+        else:
+            state["spot"] = self._sample_spot(view, name)
+        self.state[name] = state
+        self.followers[name] = PathFollower(self.world)
+
+    def _sample_route(self, view: TeamView, name: str) -> tuple:
+        world, obs = self.world, view.obs
+        routes = list(OFFENSE_ROUTES[obs.bombsite])
+        if self.rng.random() < self.config.flank_probability:
+            routes += FLANKS[obs.bombsite]
+        area = obs.area[view.slot(name)]
+        cost = np.array([world.geodesic[area, waypoint_areas(world, r[0])].min() for r in routes])
+        cost = np.where(np.isfinite(cost), cost, 1e6)
+        return routes[self._softmax_choice(-cost / (500.0 * self.config.route_temperature))]
+
+    def _sample_spot(self, view: TeamView, name: str) -> np.ndarray:
+        world, obs = self.world, view.obs
+        bomb = int(world.nearest_area(obs.bomb_position + [0, 0, 1])[0])
+        near = (world.geodesic[:, bomb] <= HOLD_RANGE) & world.pvs[bomb] & ~world.stuck
+        near[bomb] = True
+        cand = np.flatnonzero(near)
+        threat = view.coordinator.possible[view.coordinator.enemies].any(axis=0)
+        exposure = (
+            world.pvs[np.ix_(cand, np.flatnonzero(threat))].mean(axis=1)
+            if threat.any()
+            else np.zeros(len(cand))
+        )
+        score = -self.config.cover_weight * 10.0 * exposure + self.rng.normal(0, 0.5, len(cand))
+        return world.centres[cand[self._softmax_choice(score)]]
+
+    def _softmax_choice(self, logits: np.ndarray) -> int:
+        p = np.exp(logits - logits.max())
+        return int(self.rng.choice(len(p), p=p / p.sum()))
+
+    # --- per decision -----------------------------------------------------------------------
+    def _move(self, view: TeamView, name: str) -> int:
+        obs, slot, st = view.obs, view.slot(name), self.state[name]
+        pos = obs.position[slot]
+        if not obs.alive[slot] or view.now < st["delay_until"]:
+            return STAND_STILL
+        threat = self._threat(view, slot)
+        if threat is not None and view.now >= st["reaction_until"]:
+            weights = np.asarray(self.config.reaction_weights, dtype=float)
+            st["reaction"] = REACTIONS[self._softmax_choice(np.log(weights + 1e-12))]
+            st["reaction_until"] = view.now + self.config.reaction_time
+        stature = self._stature(view, name, pos)
+        if st["reaction"] is not None and view.now < st["reaction_until"] and threat is not None:
+            away = pos - threat if st["reaction"] == "retreat" else threat - pos
+            if st["reaction"] == "hold":
+                return STAND_STILL
+            return encode(direction_bin(away[0], away[1]), stature)
+        if view.now < st["wait_until"]:
+            return STAND_STILL
+        point = self._next_point(view, name)
+        moving = decode(view.moves.get(name, STAND_STILL)).moving
+        return move_toward(pos, point, view.speed(name), moving, stature)
+
+    def _next_point(self, view: TeamView, name: str):
+        obs, slot, st, world = view.obs, view.slot(name), self.state[name], self.world
+        follower = self.followers[name]
+        if view.team == "T":
+            follower.set_goal(st["spot"])
+            return follower.next_point(obs.position[slot], obs.area[slot])
+        route = st["route"]
+        last = len(route) - 1
+        if st["waypoint"] < last and obs.area[slot] in waypoint_areas(world, route[st["waypoint"]]):
+            st["waypoint"] += 1
+            if self.rng.random() < self.config.wait_probability:
+                st["wait_until"] = view.now + self.rng.uniform(0, self.config.wait_time_max)
+        if st["waypoint"] == last:
+            follower.set_goal(obs.bomb_position)
+        else:
+            areas = waypoint_areas(world, route[st["waypoint"]])
+            follower.set_goal(
+                world.centres[areas[np.argmin(world.geodesic[obs.area[slot], areas])]]
+            )
+        return follower.next_point(obs.position[slot], obs.area[slot])
+
+    def _stature(self, view: TeamView, name: str, pos: np.ndarray) -> int:
+        """Near possible enemies: crouch over the last stretch to the goal, or walk."""
+        st, follower = self.state[name], self.followers[name]
+        if not self._enemy_near(view, pos):
+            return RUN
+        close = follower.goal is not None and np.linalg.norm(follower.goal - pos) < CROUCH_RANGE
+        if st["crouch"] and close:
+            return CROUCH
+        return WALK if st["walk"] else RUN
+
+    def _threat(self, view: TeamView, slot: int):
+        """Position of a visible enemy, else of an enemy shot heard within range, else None."""
+        obs = view.obs
+        visible = [e for e in view.coordinator.enemies if view.seen[slot, e] and obs.alive[e]]
+        if visible:
+            return obs.position[visible[0]]
+        for where, _time in view.heard:
+            if np.linalg.norm(where - obs.position[slot]) <= HEAR_RANGE:
+                return where
+        return None
+
+    def _enemy_near(self, view: TeamView, pos: np.ndarray) -> bool:
+        c = view.coordinator
+        union = c.possible[c.enemies].any(axis=0)
+        if not union.any():
+            return False
+        d = np.linalg.norm(self.world.centres[union, :2] - pos[:2], axis=1)
+        return bool(d.min() <= NEAR_ENEMY)
+
+    def _distribution(self, cls: int) -> np.ndarray:
+        dist = np.zeros(97)
+        move = decode(cls)
+        noise = self.config.direction_noise if move.moving else 0.0
+        dist[cls] = 1.0 - noise
+        if noise:
+            for step in (-1, 1):
+                dist[encode((move.direction + step) % 16, move.stature, move.jump)] += noise / 2
+        return dist

@@ -1,0 +1,180 @@
+"""The agent system: every player's behaviour tree, the team coordinators, and the movement
+sources, driving a Simulator one tick at a time."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from simulator.api import Command, Observation
+from simulator.constants import DECISION_TICKS, TICK_RATE
+from simulator.map import Map
+
+from .coordinator import TeamCoordinator, TeamState
+from .demonstrator import Demonstrator
+from .gamebot import GameBot
+from .human import Human
+from .movement import N_CLASSES, STAND_STILL
+from .perception import enemy_sight
+from .player import PlayerContext, build_tree, new_blackboard
+from .rulemove import RuleMove
+from .view import TeamView
+
+SOURCES = {"rulemove": RuleMove, "gamebot": GameBot, "demonstrator": Demonstrator, "human": Human}
+HEARD_FOR = 1.0  # s an enemy shot stays "heard"
+
+
+class AgentError(ValueError):
+    """Unknown movement source or player name; the message lists what is allowed."""
+
+
+def register_source(name: str, factory) -> None:
+    """Make a movement source available by name (the learned model registers itself)."""
+    SOURCES[name] = factory
+
+
+class AgentSystem:
+    """sources: player name -> movement source name (default "rulemove" for every player).
+    Each (team, source) pair gets one policy instance, so a team can mix sources."""
+
+    def __init__(
+        self,
+        world: Map,
+        sources: Mapping[str, str] | None = None,
+        seed: int = 0,
+        default_source: str = "rulemove",
+        policy_options: Mapping[str, dict] | None = None,
+    ):
+        self.world = world
+        self.sources = dict(sources or {})
+        self.default_source = default_source
+        self.policy_options = dict(policy_options or {})
+        for name in [*self.sources.values(), default_source]:
+            if name not in SOURCES:
+                raise AgentError(
+                    f"unknown movement source {name!r}; available: {', '.join(sorted(SOURCES))}"
+                )
+        self.seed = seed
+
+    # --- lifecycle --------------------------------------------------------------------------
+    def reset(self, obs: Observation) -> None:
+        unknown = set(self.sources) - set(obs.names)
+        if unknown:
+            raise AgentError(
+                f"unknown player(s) {sorted(unknown)}; players are "
+                f"{', '.join(n for n, ok in zip(obs.names, obs.present, strict=True) if ok)}"
+            )
+        rng = np.random.default_rng(self.seed)
+        self.rng = rng
+        self.coordinators = {t: TeamCoordinator(self.world, t, obs) for t in ("CT", "T")}
+        self.policies: dict[tuple[str, str], object] = {}
+        self.assignment: dict[str, tuple[str, str]] = {}
+        for s, name in enumerate(obs.names):
+            if obs.present[s]:
+                source = self.sources.get(name, self.default_source)
+                key = (obs.team[s], source)
+                if key not in self.policies:
+                    options = self.policy_options.get(source, {})
+                    self.policies[key] = SOURCES[source](self.world, rng.spawn(1)[0], **options)
+                self.assignment[name] = key
+        self.blackboards = {n: new_blackboard(obs, obs.slot(n)) for n in self.assignment}
+        self.trees = {n: build_tree() for n in self.assignment}
+        self.heard: dict[str, list[tuple[np.ndarray, float]]] = {"CT": [], "T": []}
+        self.frozen: set[str] = set()
+        self._last_decision = -DECISION_TICKS
+
+    def set_human_command(self, name: str, command: Command) -> None:
+        policy = self.policies.get(self.assignment.get(name, ("", "")))
+        if not isinstance(policy, Human):
+            raise AgentError(f"{name!r} is not a human player")
+        policy.set_command(name, command)
+
+    # --- per tick ---------------------------------------------------------------------------
+    def act(self, obs: Observation) -> dict[str, Command]:
+        """Commands for every living player this tick (humans: their latest command)."""
+        now = obs.tick / TICK_RATE
+        los, seen = enemy_sight(self.world, obs)
+        self._listen(obs, now)
+        for c in self.coordinators.values():
+            c.hear(obs, seen, now)
+        if obs.tick - self._last_decision >= DECISION_TICKS:
+            self._decide(obs, seen, now)
+        commands = {}
+        for name, (team, _source) in self.assignment.items():
+            slot = obs.slot(name)
+            if not obs.alive[slot] or name in self.frozen:
+                continue
+            policy = self.policies[self.assignment[name]]
+            if isinstance(policy, Human):
+                if name in policy.commands:
+                    commands[name] = policy.commands[name]
+                continue
+            ctx = PlayerContext(
+                slot, obs, seen, now, self.blackboards[name], self.coordinators[team], self.world
+            )
+            self.trees[name].tick(ctx)
+            commands[name] = self.blackboards[name]["command"]
+        return commands
+
+    def _listen(self, obs: Observation, now: float) -> None:
+        for team in self.heard:
+            self.heard[team] = [(p, t) for p, t in self.heard[team] if now - t <= HEARD_FOR]
+        for e in obs.events:
+            if e.kind == "shoot":
+                s = obs.slot(e.source)
+                listener = "T" if obs.team[s] == "CT" else "CT"
+                self.heard[listener].append((obs.position[s].copy(), now))
+
+    def _decide(self, obs: Observation, seen: np.ndarray, now: float) -> None:
+        self._last_decision = obs.tick
+        dt = DECISION_TICKS / TICK_RATE
+        for c in self.coordinators.values():
+            c.update(obs, seen, now, dt)
+        moves = {n: bb["move"] for n, bb in self.blackboards.items()}
+        for (team, _source), policy in self.policies.items():
+            players = [
+                n
+                for n, key in self.assignment.items()
+                if key == (team, _source) and obs.alive[obs.slot(n)] and n not in self.frozen
+            ]
+            if not players:
+                continue
+            view = TeamView(
+                self.world,
+                team,
+                obs,
+                self.coordinators[team],
+                players,
+                now,
+                seen,
+                list(self.heard[team]),
+                moves,
+            )
+            for name, dist in policy.query(view).items():
+                self.blackboards[name]["move"] = self._sample(dist)
+
+    def _sample(self, dist: np.ndarray) -> int:
+        p = np.asarray(dist, dtype=np.float64)
+        if p.shape != (N_CLASSES,) or not np.isfinite(p).all() or p.min() < 0 or p.sum() <= 0:
+            return STAND_STILL
+        return int(self.rng.choice(N_CLASSES, p=p / p.sum()))
+
+    # --- inspection -------------------------------------------------------------------------
+    def inspect(self, name: str) -> dict:
+        """A copy of one player's blackboard (memory, target, movement class, command)."""
+        if name not in self.blackboards:
+            raise AgentError(f"unknown player {name!r}; players are {', '.join(self.blackboards)}")
+        bb = self.blackboards[name].inspect()
+        bb["source"] = self.assignment[name][1]
+        return bb
+
+    def team_state(self, team: str) -> TeamState:
+        if team not in self.coordinators:
+            raise AgentError(f"unknown team {team!r}; teams are CT and T")
+        return self.coordinators[team].state()
+
+    def reset_player(self, name: str, obs: Observation) -> None:
+        """Forget a player's internal state (memory, targets, aim) and its tree's progress."""
+        self.blackboards[name] = new_blackboard(obs, obs.slot(name))
+        self.trees[name].reset()
