@@ -103,3 +103,38 @@ def bench_sim(seed: int = 0, batch: int = 64) -> dict[str, float]:
         "batch_wall_s": batch_s,
         "threads": 1,
     }
+
+
+def bench_agents(seed: int = 0, rounds: int = 3, source: str = "rulemove") -> dict[str, float]:
+    """The whole agent stack except the learned model (perception, team coordinators,
+    behaviour trees, aim and fire, movement policies every 16 ticks) for 10 players, timed
+    around AgentSystem.act over full 5 v 5 rounds, one thread."""
+    from sandbox.agents import AgentSystem
+    from simulator.sim import Simulator
+
+    numba.set_num_threads(1)
+    world = load_map()
+    sim = Simulator(world, record=False)
+    agent_s = sim_s = 0.0
+    ticks = 0
+    for r in range(rounds + 1):  # round 0 warms up (compiles, fills caches)
+        obs = sim.reset(_retake_5v5(world, seed + r), seed=seed + r)
+        agents = AgentSystem(world, default_source=source, seed=seed + r)
+        agents.reset(obs)
+        while sim.result is None:
+            t0 = time.perf_counter()
+            commands = agents.act(sim.observe())
+            t1 = time.perf_counter()
+            sim.step(commands)
+            t2 = time.perf_counter()
+            if r:
+                agent_s, sim_s, ticks = agent_s + t1 - t0, sim_s + t2 - t1, ticks + 1
+    return {
+        "ms_per_tick": agent_s / ticks * 1e3,
+        "sim_ms_per_tick": sim_s / ticks * 1e3,
+        "ticks": ticks,
+        "rounds": rounds,
+        "players": 10,
+        "source": source,
+        "threads": 1,
+    }

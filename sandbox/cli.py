@@ -172,5 +172,20 @@ def bench_sim_cmd(
     _print(bench_sim(), as_json)
 
 
+@bench_app.command("agents")
+def bench_agents_cmd(
+    source: str = typer.Option("rulemove", help="Movement source for every player."),
+    rounds: int = typer.Option(3, min=1, help="Timed rounds (after one warm-up round)."),
+    as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+) -> None:
+    """Agent stack cost (everything but the learned model) per tick for 10 players."""
+    from sandbox.agents import SOURCES
+    from sandbox.bench import bench_agents
+
+    if source not in SOURCES:
+        _fail(f"unknown movement source {source!r}; available: {', '.join(sorted(SOURCES))}")
+    _print(bench_agents(rounds=rounds, source=source), as_json)
+
+
 if __name__ == "__main__":
     app()

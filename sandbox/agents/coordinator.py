@@ -20,6 +20,7 @@ REASSIGN_AFTER = 1.0  # s: a player's danger area changes at most this often
 @dataclass
 class Sighting:
     position: np.ndarray
+    area: int
     time: float
     by: int  # slot of the teammate who saw it
 
@@ -63,7 +64,7 @@ class TeamCoordinator:
         for e in self.enemies:
             by = [s for s in self.slots if obs.alive[s] and seen[s, e]]
             if by and obs.alive[e]:
-                self.sightings[e] = Sighting(obs.position[e].copy(), now, by[0])
+                self.sightings[e] = Sighting(obs.position[e].copy(), int(obs.area[e]), now, by[0])
 
     # --- possible areas ---------------------------------------------------------------------
     def update(self, obs: Observation, seen: np.ndarray, now: float, dt: float) -> None:
@@ -117,7 +118,12 @@ class TeamCoordinator:
         covered = (world.pvs[obs.area[mates]] & (near <= COVERED_RANGE)).any(axis=0)
         covered[obs.area[mates]] = True
         touches_hidden = self._adj_f @ (~covered).astype(np.float32) > 0
-        union = self.possible[self.enemies].any(axis=0)
+        union = np.flatnonzero(self.possible[self.enemies].any(axis=0))
+        # how soon an enemy could reach each area: from the nearest of its possible areas
+        if len(union):
+            reach_all = world.geodesic[union].min(axis=0) / ENEMY_SPEED
+        else:
+            reach_all = np.zeros(world.n_areas, dtype=np.float32)
         taken: set[int] = set()
         for k, s in enumerate(mates):
             keep = self.danger.get(s, -1)
@@ -129,11 +135,7 @@ class TeamCoordinator:
             if len(cand) == 0:
                 self.danger[s] = -1
                 continue
-            if union.any():
-                reach = world.geodesic[np.ix_(np.flatnonzero(union), cand)].min(axis=0)
-                reach = reach / ENEMY_SPEED
-            else:
-                reach = np.zeros(len(cand))
+            reach = reach_all[cand]
             recent = now - self.checked[cand] < CHECK_MEMORY
             dist = np.linalg.norm(world.centres[cand, :2] - pos[k, :2], axis=1)
             best = cand[np.lexsort((dist, recent, reach))[0]]

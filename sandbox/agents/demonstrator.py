@@ -7,8 +7,7 @@ closer to the bomb. Defense players sample a hold spot near the site, preferring
 the offense's possible areas cannot see (cover). On seeing an enemy, or hearing one fire
 nearby, a player samples a reaction: retreat, hold or push. Near possible enemies players
 may walk, or crouch over the last stretch to their goal. All randomness comes from the
-seeded generator and the
-DemonstratorConfig, so data can be made more or less diverse.
+seeded generator and DemonstratorConfig, so data can be made more or less diverse.
 """
 
 from __future__ import annotations

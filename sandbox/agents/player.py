@@ -43,17 +43,24 @@ class PlayerContext:
     world: Map
 
 
-def head_point(obs: Observation, e: int) -> np.ndarray:
+def head_point(obs: Observation, e: int) -> tuple[float, float, float]:
     top = TORSO_TOP_CROUCHED if obs.crouching[e] else TORSO_TOP_STANDING
     yaw, pitch = math.radians(obs.yaw[e]), math.radians(obs.pitch[e])
-    d = np.array(
-        [math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), -math.sin(pitch)]
+    x, y, z = obs.position[e].tolist()
+    return (
+        x + NECK_LENGTH * math.cos(pitch) * math.cos(yaw),
+        y + NECK_LENGTH * math.cos(pitch) * math.sin(yaw),
+        z + top - NECK_LENGTH * math.sin(pitch),
     )
-    return obs.position[e] + [0.0, 0.0, top] + NECK_LENGTH * d
 
 
-def eye_point(obs: Observation, s: int) -> np.ndarray:
-    return obs.position[s] + [0.0, 0.0, EYE_CROUCHED if obs.crouching[s] else EYE_STANDING]
+def eye_point(obs: Observation, s: int) -> tuple[float, float, float]:
+    x, y, z = obs.position[s].tolist()
+    return x, y, z + (EYE_CROUCHED if obs.crouching[s] else EYE_STANDING)
+
+
+def _distance(obs: Observation, a: int, b: int) -> float:
+    return math.dist(obs.position[a].tolist(), obs.position[b].tolist())
 
 
 def _enemies(ctx: PlayerContext) -> list[int]:
@@ -81,8 +88,7 @@ def target_enemy(ctx: PlayerContext) -> Status:
     visible = [e for e in _enemies(ctx) if ctx.seen[ctx.slot, e]]
     tracked = ctx.bb.get("tracked")
     if tracked not in visible:
-        me = ctx.obs.position[ctx.slot]
-        tracked = min(visible, key=lambda e: float(np.linalg.norm(ctx.obs.position[e] - me)))
+        tracked = min(visible, key=lambda e: _distance(ctx.obs, ctx.slot, e))
     ctx.bb["tracked"] = tracked
     ctx.bb["target"] = ("enemy", tracked, head_point(ctx.obs, tracked))
     return Status.SUCCESS
@@ -93,16 +99,16 @@ def recalls_enemy(ctx: PlayerContext) -> bool:
     mine = ctx.bb.get("memory", {})
     if mine:
         e = max(mine, key=lambda k: mine[k][1])
-        pos = mine[e][0]
-        ctx.bb["target"] = ("memory", e, pos + [0.0, 0.0, TORSO_TOP_STANDING])
+        x, y, z = mine[e][0].tolist()
+        ctx.bb["target"] = ("memory", e, (x, y, z + TORSO_TOP_STANDING))
         return True
     area = ctx.obs.area[ctx.slot]
     for e, s in ctx.team.sightings.items():
-        if s.by != ctx.slot and ctx.now - s.time <= TEAM_MEMORY and ctx.obs.alive[e]:
-            seen_area = ctx.world.nearest_area(s.position + [0, 0, 1])[0]
-            if area >= 0 and ctx.world.pvs[area, seen_area]:  # relevant: I can see the spot
-                ctx.bb["target"] = ("teammate", e, s.position + [0.0, 0.0, TORSO_TOP_STANDING])
-                return True
+        fresh = s.by != ctx.slot and ctx.now - s.time <= TEAM_MEMORY and ctx.obs.alive[e]
+        if fresh and area >= 0 and ctx.world.pvs[area, s.area]:  # relevant: I see the spot
+            x, y, z = s.position.tolist()
+            ctx.bb["target"] = ("teammate", e, (x, y, z + TORSO_TOP_STANDING))
+            return True
     return False
 
 
@@ -110,21 +116,21 @@ def should_defuse(ctx: PlayerContext) -> bool:
     obs = ctx.obs
     if obs.team[ctx.slot] != "CT":
         return False
-    near = np.linalg.norm(obs.position[ctx.slot] - obs.bomb_position) <= DEFUSE_WITHIN
+    near = math.dist(obs.position[ctx.slot].tolist(), obs.bomb_position.tolist()) <= DEFUSE_WITHIN
     if near:
-        ctx.bb["target"] = ("bomb", -1, obs.bomb_position.copy())
-    return bool(near)
+        ctx.bb["target"] = ("bomb", -1, tuple(obs.bomb_position.tolist()))
+    return near
 
 
 def follow_orders(ctx: PlayerContext) -> Status:
     area = ctx.team.danger.get(ctx.slot, -1)
     if area >= 0:
-        ctx.bb["target"] = ("danger", area, ctx.world.eyes[area].copy())
+        ctx.bb["target"] = ("danger", area, tuple(ctx.world.eyes[area].tolist()))
         return Status.SUCCESS
     move = decode(ctx.bb.get("move", STAND_STILL))
-    eye = eye_point(ctx.obs, ctx.slot)
+    x, y, z = eye_point(ctx.obs, ctx.slot)
     if move.moving:
-        ahead = eye + 200.0 * np.array([math.cos(move.angle), math.sin(move.angle), 0.0])
+        ahead = (x + 200.0 * math.cos(move.angle), y + 200.0 * math.sin(move.angle), z)
         ctx.bb["target"] = ("movement", -1, ahead)
     else:
         ctx.bb["target"] = ("view", -1, None)
@@ -140,18 +146,18 @@ def act(ctx: PlayerContext) -> Status:
     if point is None:
         target_yaw, target_pitch = yaw, 0.0
     else:
-        d = point - eye
-        target_yaw = math.degrees(math.atan2(d[1], d[0]))
-        target_pitch = -math.degrees(math.atan2(d[2], math.hypot(d[0], d[1])))
+        dx, dy, dz = point[0] - eye[0], point[1] - eye[1], point[2] - eye[2]
+        target_yaw = math.degrees(math.atan2(dy, dx))
+        target_pitch = -math.degrees(math.atan2(dz, math.hypot(dx, dy)))
     dyaw, dpitch = bb["aim"].step(yaw, pitch, target_yaw, target_pitch)
     if kind == "danger" and abs(A.wrap(target_yaw - yaw)) < A.CROSSHAIR_CHECK_DEG:
         ctx.team.mark_checked(which, ctx.now)
     forward, side, walk, crouch, jump = keys_for(bb.get("move", STAND_STILL), yaw)
     fire = False
     if kind == "enemy":
-        dist = float(np.linalg.norm(obs.position[which] - obs.position[s]))
+        dist = _distance(obs, s, which)
         height = HEIGHT_CROUCHED if obs.crouching[which] else HEIGHT_STANDING
-        on_target = A.crosshair_on(eye, yaw, pitch, obs.position[which], height)
+        on_target = A.crosshair_on(eye, yaw, pitch, obs.position[which].tolist(), height)
         fired = bb.get("last_ammo", obs.ammo[s]) > obs.ammo[s]
         fire = on_target and bb["trigger"].pull(dist, ctx.now, fired)
         crouch = crouch or dist <= A.CROUCH_WITHIN

@@ -9,6 +9,7 @@ import numpy as np
 
 from simulator.api import Command, Observation
 from simulator.constants import DECISION_TICKS, TICK_RATE
+from simulator.layout import SLOT_NAMES
 from simulator.map import Map
 
 from .coordinator import TeamCoordinator, TeamState
@@ -94,7 +95,7 @@ class AgentSystem:
     def act(self, obs: Observation) -> dict[str, Command]:
         """Commands for every living player this tick (humans: their latest command)."""
         now = obs.tick / TICK_RATE
-        los, seen = enemy_sight(self.world, obs)
+        seen = enemy_sight(self.world, obs)
         self._listen(obs, now)
         for c in self.coordinators.values():
             c.hear(obs, seen, now)
@@ -163,9 +164,7 @@ class AgentSystem:
     # --- inspection -------------------------------------------------------------------------
     def inspect(self, name: str) -> dict:
         """A copy of one player's blackboard (memory, target, movement class, command)."""
-        if name not in self.blackboards:
-            raise AgentError(f"unknown player {name!r}; players are {', '.join(self.blackboards)}")
-        bb = self.blackboards[name].inspect()
+        bb = self._blackboard(name).inspect()
         bb["source"] = self.assignment[name][1]
         return bb
 
@@ -173,6 +172,18 @@ class AgentSystem:
         if team not in self.coordinators:
             raise AgentError(f"unknown team {team!r}; teams are CT and T")
         return self.coordinators[team].state()
+
+    def set_memory(self, name: str, enemy: str, position, seen_at: float) -> None:
+        """Make a player remember seeing an enemy at a position at time seen_at (seconds)."""
+        bb = self._blackboard(name)
+        if enemy not in self.assignment:
+            raise AgentError(f"unknown enemy {enemy!r}; players are {', '.join(self.assignment)}")
+        bb["memory"][SLOT_NAMES.index(enemy)] = (np.asarray(position, float), float(seen_at))
+
+    def _blackboard(self, name: str):
+        if name not in self.blackboards:
+            raise AgentError(f"unknown player {name!r}; players are {', '.join(self.blackboards)}")
+        return self.blackboards[name]
 
     def reset_player(self, name: str, obs: Observation) -> None:
         """Forget a player's internal state (memory, targets, aim) and its tree's progress."""
