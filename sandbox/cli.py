@@ -148,6 +148,53 @@ def scenario_check(path: Path = typer.Argument(..., help="Scenario JSON file."))
     )
 
 
+@app.command("scenario-test")
+def scenario_test(
+    names: list[str] = typer.Argument(None, help="Tests to run (default: all)."),
+    seeds: int = typer.Option(3, min=1, help="Runs of each case, seeds 0..N-1."),
+    as_json: bool = typer.Option(False, "--json", help="Print JSON."),
+) -> None:
+    """Run the agent behaviour tests in scenarios/tests/; exits 1 when a test's pass rate
+    falls below the rate its file requires."""
+    from sandbox.scenario_tests import ScenarioTestError, available_tests, run_tests
+    from simulator.map import load_map
+
+    tests = available_tests()
+    unknown = [n for n in names or [] if n not in tests]
+    if unknown:
+        _fail(f"unknown scenario test(s) {unknown}; available: {', '.join(tests)}")
+    chosen = {n: tests[n] for n in names} if names else tests
+    try:
+        results = run_tests(chosen, load_map(), seeds)
+    except ScenarioTestError as exc:
+        _fail(str(exc))
+    report = [
+        {
+            "test": o.name,
+            "passed": o.passed,
+            "runs": o.runs,
+            "rate": o.rate,
+            "required": req,
+            "ok": o.rate >= req,
+            "failures": o.failures[:5],
+        }
+        for o, req in results
+    ]
+    if as_json:
+        typer.echo(json.dumps(report, indent=2))
+    else:
+        for r in report:
+            mark = "PASS" if r["ok"] else "FAIL"
+            typer.echo(
+                f"{mark} {r['test']}: {r['passed']}/{r['runs']} "
+                f"({r['rate']:.0%}, needs {r['required']:.0%})"
+            )
+            for why in r["failures"] if not r["ok"] else []:
+                typer.echo(f"     {why}")
+    if not all(r["ok"] for r in report):
+        raise typer.Exit(1)
+
+
 @bench_app.command("map")
 def bench_map_cmd(
     as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),

@@ -109,6 +109,7 @@ class Observation:
     velocity: np.ndarray  # (10, 3)
     yaw: np.ndarray
     pitch: np.ndarray
+    aim_punch: np.ndarray  # (10, 2) pitch, yaw degrees that recoil adds to where shots go
     health: np.ndarray
     armor: np.ndarray
     helmet: np.ndarray
@@ -140,6 +141,7 @@ class Observation:
             velocity=pf[:, L.VX : L.VZ + 1].copy(),
             yaw=pf[:, L.YAW].copy(),
             pitch=pf[:, L.PITCH].copy(),
+            aim_punch=pf[:, [L.PUNCH_PITCH, L.PUNCH_YAW]],
             health=pf[:, L.HEALTH].copy(),
             armor=pf[:, L.ARMOR].copy(),
             helmet=pi[:, L.HELMET] == 1,

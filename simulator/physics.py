@@ -52,6 +52,10 @@ from .layout import (
 )
 from .weapons import W_SPEED
 
+# Sloped areas' floors are estimated from two corner heights and can be off by up to ~30
+# units at the other corners, so stepping onto one allows that much more than a step.
+SLOPE_STEP = 36.0
+
 
 @numba.njit(cache=True)
 def wish_velocity(yaw_deg, forward, side, max_speed):
@@ -113,9 +117,13 @@ def _blocked_by_player(pf, pi, b, p, x, y, z, height):
 @numba.njit(cache=True)
 def _walkable(pf, pi, b, p, x, y, z, height, loc):
     """(ok, area, floor) for standing at (x, y) with feet at z: on a nav area whose floor is
-    at most a step above the feet, and clear of other players."""
-    area, floor = locate_point(x, y, z, STEP_HEIGHT, *loc)
-    if area < 0 or floor > z + STEP_HEIGHT:
+    at most a step (SLOPE_STEP on sloped areas) above the feet, and clear of other players."""
+    area, floor = locate_point(x, y, z, STEP_HEIGHT, True, *loc)
+    if area < 0:
+        return False, area, floor
+    plane = loc[-2]
+    sloped = abs(plane[area, 1]) + abs(plane[area, 2]) >= 1.0
+    if floor > z + (SLOPE_STEP if sloped else STEP_HEIGHT):
         return False, area, floor
     if _blocked_by_player(pf, pi, b, p, x, y, z, height):
         return False, area, floor
@@ -171,7 +179,7 @@ def _slide(b, p, pf, pi, vx, vy, vz, on_ground, height, loc):
             nx, vx = x, 0.0
     if not ok:
         nx, ny, vx, vy = x, y, 0.0, 0.0
-        area, floor = locate_point(x, y, z, STEP_HEIGHT, *loc)
+        area, floor = locate_point(x, y, z, STEP_HEIGHT, True, *loc)
     if on_ground and floor >= z - STEP_HEIGHT:
         z, vz = floor, 0.0
     else:
@@ -184,4 +192,5 @@ def _slide(b, p, pf, pi, vx, vy, vz, on_ground, height, loc):
     pf[b, p, X], pf[b, p, Y], pf[b, p, Z] = nx, ny, z
     pf[b, p, VX], pf[b, p, VY], pf[b, p, VZ] = vx, vy, vz
     pi[b, p, ON_GROUND] = 1 if on_ground else 0
-    pi[b, p, AREA] = area
+    exact = locate_point(nx, ny, z, STEP_HEIGHT, False, *loc)[0]
+    pi[b, p, AREA] = exact if exact >= 0 else area  # in a gap between areas: the padded one

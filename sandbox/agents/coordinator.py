@@ -12,7 +12,7 @@ from simulator.map import Map
 from simulator.spawns import SPAWNS
 
 ENEMY_SPEED = 250.0  # u/s: how fast an unseen enemy's possible areas grow
-COVERED_RANGE = 750.0  # visible areas this close to a teammate need no watching
+COVERED_RANGE = 750.0  # visible areas this close to a teammate count as checked
 CHECK_MEMORY = 5.0  # s: a danger area looked at this recently ranks after unchecked ones
 REASSIGN_AFTER = 1.0  # s: a player's danger area changes at most this often
 
@@ -57,6 +57,7 @@ class TeamCoordinator:
         self._assigned_at: dict[int, float] = {}
         self.checked = np.full(n, -np.inf)
         self.visible = np.zeros(n, dtype=bool)
+        self.in_view: set[int] = set()  # enemies a teammate saw at the last update
 
     # --- communication ----------------------------------------------------------------------
     def hear(self, obs: Observation, seen: np.ndarray, now: float) -> None:
@@ -75,10 +76,11 @@ class TeamCoordinator:
         visible[areas] = True
         visible |= self._adj[areas].any(axis=0) if mates else False
         self.visible = visible
+        self.in_view = {e for e in self.enemies if obs.alive[e] and seen[mates, e].any()}
         for e in self.enemies:
             if not obs.alive[e]:
                 self.possible[e] = False
-            elif any(seen[s, e] for s in mates) and obs.area[e] >= 0:
+            elif e in self.in_view and obs.area[e] >= 0:
                 self.possible[e] = False
                 self.possible[e, obs.area[e]] = True
                 self.arrival[e, obs.area[e]] = now
@@ -102,10 +104,16 @@ class TeamCoordinator:
             possible |= joined
             arrival[joined] = first[joined]
         possible &= ~visible
-        if not possible.any():  # everything was seen: the enemy slipped just out of sight
-            ring = self._adj[before].any(axis=0) & ~visible
-            possible |= ring
-            arrival[ring] = now
+        reached = before
+        while not possible.any() and reached.any():
+            # everything was seen: the enemy slipped out of sight; it is in the nearest
+            # unseen areas around where it could have been
+            grown = reached | self._adj[reached].any(axis=0)
+            if (grown == reached).all():
+                break
+            reached = grown
+            possible |= reached & ~visible
+            arrival[possible] = now
 
     # --- danger areas -----------------------------------------------------------------------
     def _assign_danger(self, obs: Observation, mates: list[int], now: float) -> None:
@@ -115,9 +123,9 @@ class TeamCoordinator:
             return
         pos = obs.position[mates]
         near = np.linalg.norm(world.centres[None, :, :2] - pos[:, None, :2], axis=2)
-        covered = (world.pvs[obs.area[mates]] & (near <= COVERED_RANGE)).any(axis=0)
-        covered[obs.area[mates]] = True
-        touches_hidden = self._adj_f @ (~covered).astype(np.float32) > 0
+        # visible areas near a teammate count as checked: someone has them in view
+        self.checked[(world.pvs[obs.area[mates]] & (near <= COVERED_RANGE)).any(axis=0)] = now
+        touches_hidden = self._adj_f @ (~self.visible).astype(np.float32) > 0
         union = np.flatnonzero(self.possible[self.enemies].any(axis=0))
         # how soon an enemy could reach each area: from the nearest of its possible areas
         if len(union):
@@ -130,7 +138,7 @@ class TeamCoordinator:
             if keep >= 0 and now - self._assigned_at.get(s, -np.inf) < REASSIGN_AFTER:
                 taken.add(keep)
                 continue
-            cand = np.flatnonzero(world.pvs[obs.area[s]] & touches_hidden & ~covered)
+            cand = np.flatnonzero(world.pvs[obs.area[s]] & touches_hidden)
             cand = np.array([a for a in cand if a not in taken], dtype=np.int64)
             if len(cand) == 0:
                 self.danger[s] = -1

@@ -141,18 +141,25 @@ def follow_orders(ctx: PlayerContext) -> Status:
 def act(ctx: PlayerContext) -> Status:
     obs, s, bb = ctx.obs, ctx.slot, ctx.bb
     kind, which, point = bb["target"]
-    yaw, pitch = float(obs.yaw[s]), float(obs.pitch[s])
+    view_yaw, view_pitch = float(obs.yaw[s]), float(obs.pitch[s])
+    # shots go along view + aim punch: aim that at the target (recoil control), so the view
+    # itself is pulled down and across against the spray
+    punch_pitch, punch_yaw = obs.aim_punch[s].tolist()
+    yaw, pitch = view_yaw + punch_yaw, view_pitch + punch_pitch
     eye = eye_point(obs, s)
     if point is None:
-        target_yaw, target_pitch = yaw, 0.0
+        target_yaw, target_pitch = yaw, punch_pitch
     else:
         dx, dy, dz = point[0] - eye[0], point[1] - eye[1], point[2] - eye[2]
         target_yaw = math.degrees(math.atan2(dy, dx))
         target_pitch = -math.degrees(math.atan2(dz, math.hypot(dx, dy)))
-    dyaw, dpitch = bb["aim"].step(yaw, pitch, target_yaw, target_pitch)
+    dyaw, dpitch = bb["aim"].step(
+        view_yaw, view_pitch, target_yaw - punch_yaw, target_pitch - punch_pitch
+    )
     if kind == "danger" and abs(A.wrap(target_yaw - yaw)) < A.CROSSHAIR_CHECK_DEG:
         ctx.team.mark_checked(which, ctx.now)
-    forward, side, walk, crouch, jump = keys_for(bb.get("move", STAND_STILL), yaw)
+    forward, side, walk, crouch, jump = keys_for(bb.get("move", STAND_STILL), view_yaw)
+    jump = jump and bb.pop("fresh_move", False)  # press on the decision tick, then release
     fire = False
     if kind == "enemy":
         dist = _distance(obs, s, which)

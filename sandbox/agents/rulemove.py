@@ -96,11 +96,24 @@ class RuleMove:
             return STAND_STILL
         if plan["role"] != "push" and self._waits(view, name):
             return STAND_STILL
-        target = self._target(view, name)
-        self.followers[name].set_goal(target)
-        point = self.followers[name].next_point(obs.position[slot], obs.area[slot])
+        point = self._next_point(view, name)
+        if point is None and view.team == "CT" and self._advance(view, name):
+            point = self._next_point(view, name)
         moving = decode(view.moves.get(name, STAND_STILL)).moving
         return move_toward(obs.position[slot], point, view.speed(name), moving)
+
+    def _next_point(self, view: TeamView, name: str):
+        slot = view.slot(name)
+        self.followers[name].set_goal(self._target(view, name))
+        return self.followers[name].next_point(view.obs.position[slot], view.obs.area[slot])
+
+    def _advance(self, view: TeamView, name: str) -> bool:
+        """Arrived at a waypoint's spot without entering its place: go on to the next."""
+        plan = self.plan[name]
+        if plan["waypoint"] >= len(OFFENSE_ROUTES[view.obs.bombsite][plan["route"]]) - 1:
+            return False
+        plan["waypoint"] += 1
+        return True
 
     def _target(self, view: TeamView, name: str) -> np.ndarray:
         obs, slot, plan = view.obs, view.slot(name), self.plan[name]
@@ -127,7 +140,7 @@ class RuleMove:
             return False
         obs, world, me = view.obs, self.world, self.plan[name]
         bomb_area = int(world.nearest_area(obs.bomb_position + [0, 0, 1])[0])
-        mine = world.geodesic[obs.area[view.slot(name)], bomb_area]
+        mine = world.walking_distance(obs.position[view.slot(name)], bomb_area)
         pushers = [
             (n, p) for n, p in self.plan.items() if p["role"] == "push" and obs.alive[view.slot(n)]
         ]
@@ -135,7 +148,7 @@ class RuleMove:
             me["role"] = "push"  # the pusher died: the passive players take over
             return False
         for n, p in pushers:
-            theirs = world.geodesic[obs.area[view.slot(n)], bomb_area]
+            theirs = world.walking_distance(obs.position[view.slot(n)], bomb_area)
             same_route = p["route"] == me["route"]
             if me["role"] == "bait" and same_route and mine - theirs < BAIT_SPACING:
                 return True

@@ -16,13 +16,20 @@ from .coordinator import TeamCoordinator, TeamState
 from .demonstrator import Demonstrator
 from .gamebot import GameBot
 from .human import Human
+from .idle import Idle
 from .movement import N_CLASSES, STAND_STILL
 from .perception import enemy_sight
 from .player import PlayerContext, build_tree, new_blackboard
 from .rulemove import RuleMove
 from .view import TeamView
 
-SOURCES = {"rulemove": RuleMove, "gamebot": GameBot, "demonstrator": Demonstrator, "human": Human}
+SOURCES = {
+    "rulemove": RuleMove,
+    "gamebot": GameBot,
+    "demonstrator": Demonstrator,
+    "human": Human,
+    "idle": Idle,
+}
 HEARD_FOR = 1.0  # s an enemy shot stays "heard"
 
 
@@ -153,7 +160,8 @@ class AgentSystem:
                 moves,
             )
             for name, dist in policy.query(view).items():
-                self.blackboards[name]["move"] = self._sample(dist)
+                bb = self.blackboards[name]
+                bb["move"], bb["fresh_move"] = self._sample(dist), True
 
     def _sample(self, dist: np.ndarray) -> int:
         p = np.asarray(dist, dtype=np.float64)
@@ -179,6 +187,17 @@ class AgentSystem:
         if enemy not in self.assignment:
             raise AgentError(f"unknown enemy {enemy!r}; players are {', '.join(self.assignment)}")
         bb["memory"][SLOT_NAMES.index(enemy)] = (np.asarray(position, float), float(seen_at))
+
+    def set_possible(self, team: str, enemy: str, places: list[str]) -> None:
+        """Make a team believe an enemy is somewhere in the given places (now)."""
+        coordinator = self.coordinators.get(team)
+        if coordinator is None or enemy not in self.assignment:
+            raise AgentError(f"unknown team {team!r} or enemy {enemy!r}")
+        e = SLOT_NAMES.index(enemy)
+        coordinator.possible[e] = False
+        for place in places:
+            coordinator.possible[e, self.world.areas_of_place(place)] = True
+        coordinator.arrival[e] = 0.0
 
     def _blackboard(self, name: str):
         if name not in self.blackboards:

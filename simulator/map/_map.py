@@ -103,6 +103,21 @@ class Map:
         """(n, n) walking distance between area centres (inf where unreachable)."""
         return self._derived["geodesic"]
 
+    def walking_distance(self, point, goal: int) -> float:
+        """Walking distance from a point to the centre of area `goal`: through the point's
+        area or one of its neighbours, whichever is shorter (finer than area-to-area)."""
+        self._check_areas([goal])
+        p = _points(point)[0]
+        area = int(self.nearest_area(p)[0])
+        near = np.r_[area, self._neighbours(area)]
+        return float(
+            np.min(np.linalg.norm(self.centres[near] - p, axis=1) + self.geodesic[near, goal])
+        )
+
+    def _neighbours(self, area: int) -> np.ndarray:
+        g = self.graph
+        return g.indices[g.indptr[area] : g.indptr[area + 1]]
+
     # --- sight ------------------------------------------------------------------------------
     def line_of_sight(self, a, b) -> np.ndarray:
         """Whether each eye point in a sees the matching point in b (both (n, 3))."""

@@ -66,6 +66,7 @@ def test_jump_height_and_landing(runner):
 def test_random_walk_never_leaves_the_mesh_or_passes_walls(dust2):
     rng = np.random.default_rng(5)
     sim = solo(dust2, dust2.centres[dust2.areas_of_place("LongA")[3]])
+    pads = dust2.area_index.pads
     for _ in range(60):
         cmd = {
             "forward": float(rng.uniform(-1, 1)),
@@ -74,23 +75,27 @@ def test_random_walk_never_leaves_the_mesh_or_passes_walls(dust2):
             "yaw_delta": float(rng.normal(0, 2)),
         }
         for p in hold(sim, 32, **cmd):
-            assert dust2.area_at(p + [0, 0, 1])[0] >= 0
-            assert dust2.floor_z(p + [0, 0, 1])[0] <= p[2] + 1e-6
+            # on a nav area, or in a gap it bridges to a connected neighbour
+            lo, hi = dust2.nav.box_min - pads[:, :2], dust2.nav.box_max + pads[:, 2:]
+            assert np.all((lo <= p[:2]) & (p[:2] <= hi), axis=1).any()
+            area = dust2.nearest_area(p + [0, 0, 1])[0]
+            edge = np.clip(p[:2], lo[area], hi[area])
+            assert dust2.floor_z(np.r_[edge, p[2] + 1])[0] <= p[2] + 1e-6
 
 
 def test_running_into_a_wall_slides_along_it(dust2):
-    start = open_ground(dust2)
-    sim = solo(dust2, start, yaw=0.0)
-    hold(sim, 256, forward=1.0)  # run +x until the edge of the mesh stops us
-    x_wall = sim.games.pf[0, 0, 0]
-    hold(sim, 64, forward=1.0)
-    assert sim.games.pf[0, 0, 0] == pytest.approx(x_wall, abs=1.0)
-    # now push diagonally into the wall: the player slides along y
-    y0 = sim.games.pf[0, 0, 1]
-    sim.set_state(players={"CT0": {"yaw": 45.0}})
-    hold(sim, 128, forward=1.0)
-    assert sim.games.pf[0, 0, 0] == pytest.approx(x_wall, abs=1.0)
-    assert sim.games.pf[0, 0, 1] - y0 > 100  # about 225·sin 45° once up to speed
+    wall_area = dust2.index_of(1074)[0]  # TopofMid: flat, a straight wall along its west side
+    lo, hi = dust2.nav.box_min[wall_area], dust2.nav.box_max[wall_area]
+    start = np.r_[(lo + hi) / 2 - [0, 80], dust2.centres[wall_area, 2]]
+    sim = solo(dust2, start, yaw=180.0)
+    path = hold(sim, 256, forward=1.0)  # run west into the wall
+    assert path[-1][0] == pytest.approx(lo[0], abs=0.5)  # stopped at the mesh's edge
+    assert path[-64][0] == pytest.approx(lo[0], abs=0.5)
+    y0 = path[-1][1]
+    sim.set_state(players={"CT0": {"yaw": 135.0}})  # push diagonally into the wall
+    path = hold(sim, 96, forward=1.0)
+    assert all(p[0] == pytest.approx(lo[0], abs=0.5) for p in path)  # never through it
+    assert path[-1][1] - y0 > 80  # slides along it at about 225·sin 45°
 
 
 def test_stacked_floors_keep_the_lower_player_below(dust2):
@@ -121,8 +126,10 @@ def test_steps_up_small_heights_but_must_jump_onto_boxes(dust2):
     assert walker.games.pf[0, 0, 2] < box_floor - 20
     jumper = solo(dust2, start, yaw=yaw)
     hold(jumper, 20, forward=1.0)
-    hold(jumper, 108, forward=1.0, jump=True)
-    assert jumper.games.pf[0, 0, 2] == pytest.approx(box_floor, abs=2)
+    path = hold(jumper, 60, forward=1.0, jump=True)
+    on_box = [p for p in path if abs(p[2] - box_floor) < 2]
+    assert on_box  # landed on top
+    assert max(p[2] for p in path) < box_floor + 30  # after a jump of ~57 from below
 
 
 def test_players_cannot_pass_through_each_other(dust2):
