@@ -1,16 +1,18 @@
 """Behaviour tests for agents (dissertation §8.3), written as JSON under scenarios/tests/.
 
 Each test has four phases: initialise (start state, movement sources, frozen players, game
-state edits, agent memories and team beliefs), run (constraints checked every tick), validate (conditions that
-must hold before the time limit, and at its end), and human handling (players listed under
-"humans" are driven from outside, so nothing about them is checked).
+state edits, agent memories and team beliefs), run (constraints checked every tick),
+validate (goals that must be met before the time limit, and conditions at its end), and
+human handling (players listed under "humans" are driven from outside, so nothing about
+them is checked).
 
-A file may hold a "matrix" (e.g. every movement source × every spawn area), expanded into one
-case per combination. Conditions:
+A file may hold a "matrix" (every movement source × bombsite × offense spawn area),
+expanded into one case per combination. Conditions:
   dead {player} · in_place {player, place} · result {winner, reason?}
   aiming_at {player, point, within_deg} · target {player, kind_is}
-  danger_covers {team, places, at_least, within} · possible_not_visible {team}
-  spacing {ahead, behind, min}   — behind stays at least min farther from the bomb
+  danger_covers {team, places, at_least, within}
+  possible_not_visible {team}  — enemies out of view have possible areas, none of them seen
+  spacing {ahead, behind, min}  — behind stays at least min farther from the bomb
 Any condition takes "negate": true; constraints take "after": seconds.
 """
 
