@@ -152,14 +152,17 @@ def scenario_check(path: Path = typer.Argument(..., help="Scenario JSON file."))
 def scenario_test(
     names: list[str] = typer.Argument(None, help="Tests to run (default: all)."),
     seeds: int = typer.Option(3, min=1, help="Runs of each case, seeds 0..N-1."),
+    folder: Path = typer.Option(None, help="Folder of test files (default scenarios/tests)."),
     as_json: bool = typer.Option(False, "--json", help="Print JSON."),
 ) -> None:
     """Run the agent behaviour tests in scenarios/tests/; exits 1 when a test's pass rate
     falls below the rate its file requires."""
-    from sandbox.scenario_tests import ScenarioTestError, available_tests, run_tests
+    from sandbox.scenario_tests import TEST_DIR, ScenarioTestError, available_tests, run_tests
     from simulator.map import load_map
 
-    tests = available_tests()
+    tests = available_tests(folder or TEST_DIR)
+    if not tests:
+        _fail(f"no scenario tests (*.json) in {folder or TEST_DIR}")
     unknown = [n for n in names or [] if n not in tests]
     if unknown:
         _fail(f"unknown scenario test(s) {unknown}; available: {', '.join(tests)}")

@@ -150,6 +150,8 @@ class RuleMove:
         for n, p in pushers:
             theirs = world.walking_distance(obs.position[view.slot(n)], bomb_area)
             same_route = p["route"] == me["route"]
+            if not np.isfinite(mine - theirs):
+                continue  # one of us is off the walkable graph: no spacing to keep
             if me["role"] == "bait" and same_route and mine - theirs < BAIT_SPACING:
                 return True
             if me["role"] == "lurk" and not same_route and theirs <= LURK_GO:

@@ -1,0 +1,158 @@
+"""The team coordinator (possible areas, danger areas), perception, and full rounds."""
+
+import numpy as np
+import pytest
+
+from sandbox.agents import AgentError, AgentSystem
+from sandbox.agents.coordinator import ENEMY_SPEED, TeamCoordinator
+from sandbox.agents.perception import enemy_sight
+from simulator.scenario import RetakesConfig
+from simulator.sim import Simulator
+from tests.simulator.helpers import make_scenario
+
+
+def start(world, players, site="A"):
+    sim = Simulator(world)
+    obs = sim.reset(make_scenario(players, site=site))
+    return sim, obs
+
+
+@pytest.fixture()
+def far_apart(dust2):
+    ct = dust2.centres[dust2.areas_of_place("CTSpawn")[0]]
+    t = dust2.centres[dust2.areas_of_place("TSpawn")[0]]
+    return start(
+        dust2, [{"team": "CT", "position": tuple(ct)}, {"team": "T", "position": tuple(t)}]
+    )
+
+
+def test_possible_areas_grow_at_enemy_speed_through_unseen_areas(dust2, far_apart):
+    _, obs = far_apart
+    coord = TeamCoordinator(dust2, "CT", obs)
+    seed = int(obs.area[5])  # pretend the T was just seen where it stands
+    coord.possible[5] = False
+    coord.possible[5, seed] = True
+    coord.arrival[5] = 0.0
+    no_sight = np.zeros((10, 10), dtype=bool)
+    for step in range(1, 9):  # one second in 125 ms updates
+        coord.update(obs, no_sight, step * 0.125, 0.125)
+    reach = dust2.geodesic[seed, np.flatnonzero(coord.possible[5])]
+    assert reach.max() <= ENEMY_SPEED * 1.0 + 1e-3  # nothing farther than 250 u in 1 s
+    inner = np.flatnonzero((dust2.geodesic[seed] <= 150) & ~coord.visible)
+    assert coord.possible[5, inner].all()  # everything unseen within 150 u was reached
+    assert not (coord.possible[5] & coord.visible).any()  # pruned by what the team sees
+
+
+def test_a_seen_enemy_collapses_to_its_area(dust2, far_apart):
+    _, obs = far_apart
+    coord = TeamCoordinator(dust2, "CT", obs)
+    seen = np.zeros((10, 10), dtype=bool)
+    seen[0, 5] = True
+    coord.hear(obs, seen, 0.0)
+    coord.update(obs, seen, 0.125, 0.125)
+    assert np.flatnonzero(coord.possible[5]).tolist() == [obs.area[5]]
+    assert coord.sightings[5].by == 0 and coord.in_view == {5}
+    lines = coord.possible_area_lines(5)
+    assert lines.shape == (1, 2, 3)
+
+
+def test_danger_areas_are_unique_visible_and_ranked(dust2):
+    b = dust2.plant_position("B")
+    spots = [b, dust2.centres[dust2.index_of(3734)[0]], dust2.centres[dust2.index_of(1640)[0]]]
+    t = dust2.centres[dust2.areas_of_place("TSpawn")[0]]
+    players = [{"team": "CT", "position": tuple(p)} for p in spots]
+    _, obs = start(dust2, players + [{"team": "T", "position": tuple(t)}], site="B")
+    coord = TeamCoordinator(dust2, "CT", obs)
+    no_sight = np.zeros((10, 10), dtype=bool)
+    coord.update(obs, no_sight, 0.0, 0.125)
+    danger = coord.danger
+    assigned = [a for a in danger.values() if a >= 0]
+    assert len(assigned) == 3 and len(set(assigned)) == 3  # unique within the team
+    hidden = ~coord.visible
+    touch = (dust2.graph.toarray() > 0) | (dust2.graph.toarray().T > 0)
+    for s, a in danger.items():
+        assert dust2.pvs[obs.area[s], a]  # visible to its player
+        assert (touch[a] & hidden).any()  # next to an area the team cannot see
+    # the first player's pick is the candidate an enemy could reach soonest
+    cand = np.flatnonzero(dust2.pvs[obs.area[0]] & (touch & hidden[None, :]).any(axis=1))
+    union = np.flatnonzero(coord.possible[coord.enemies].any(axis=0))
+    reach = dust2.geodesic[np.ix_(union, cand)].min(axis=0)
+    assert dust2.geodesic[union, danger[0]].min() == pytest.approx(reach.min())
+    # assignments hold for a second, then may change
+    before = dict(danger)
+    coord.update(obs, no_sight, 0.5, 0.125)
+    assert coord.danger == before
+    assert len(coord.danger_boxes()) == 3
+
+
+def test_perception_needs_line_of_sight_and_field_of_view(dust2):
+    ground = dust2.centres[dust2.index_of(8782)[0]]
+    players = [
+        {"team": "CT", "position": tuple(ground - [0, 200, 0]), "yaw": 90.0},
+        {"team": "T", "position": tuple(ground + [0, 200, 0]), "yaw": 0.0},
+    ]
+    _, obs = start(dust2, players)
+    seen = enemy_sight(dust2, obs)
+    assert seen[0, 5] and not seen[5, 0]  # the T looks sideways: 90° off its view
+    t_spawn = dust2.centres[dust2.areas_of_place("TSpawn")[0]]
+    _, obs = start(dust2, [players[0], {"team": "T", "position": tuple(t_spawn)}])
+    assert not enemy_sight(dust2, obs).any()  # walls
+
+
+@pytest.mark.parametrize("source", ["rulemove", "gamebot", "demonstrator", "idle"])
+def test_a_full_round_per_movement_source(dust2, source):
+    sim = Simulator(dust2)
+    obs = sim.reset(RetakesConfig(), seed=4)
+    agents = AgentSystem(dust2, default_source=source, seed=4)
+    agents.reset(obs)
+    while sim.result is None:
+        sim.step(agents.act(sim.observe()))
+    assert sim.result.reason in {"bomb_exploded", "bomb_defused", "offense_eliminated"}
+    assert agents.inspect("CT0")["source"] == source
+
+
+def test_teams_mix_sources_and_humans_pass_through(dust2):
+    sim = Simulator(dust2)
+    obs = sim.reset(RetakesConfig(), seed=2)
+    agents = AgentSystem(dust2, {"CT0": "human", "CT1": "gamebot", "T0": "demonstrator"})
+    agents.reset(obs)
+    assert agents.act(obs).get("CT0") is None  # no key presses yet
+    from simulator.api import Command
+
+    agents.set_human_command("CT0", Command(forward=1.0))
+    commands = agents.act(sim.observe())
+    assert commands["CT0"] == Command(forward=1.0)
+    assert {agents.inspect(n)["source"] for n in ("CT1", "CT2", "T0")} == {
+        "gamebot",
+        "rulemove",
+        "demonstrator",
+    }
+    with pytest.raises(AgentError, match="not a human player"):
+        agents.set_human_command("CT1", Command())
+
+
+def test_bad_sources_and_names_are_clear_errors(dust2):
+    with pytest.raises(AgentError, match="unknown movement source 'smart'; available: "):
+        AgentSystem(dust2, {"CT0": "smart"})
+    sim = Simulator(dust2)
+    obs = sim.reset(RetakesConfig(), seed=1)
+    agents = AgentSystem(dust2, {"CT9": "gamebot"})
+    with pytest.raises(AgentError, match=r"unknown player\(s\) \['CT9'\]"):
+        agents.reset(obs)
+    agents = AgentSystem(dust2)
+    agents.reset(obs)
+    with pytest.raises(AgentError, match="unknown player 'X'"):
+        agents.inspect("X")
+    with pytest.raises(AgentError, match="unknown team"):
+        agents.team_state("spectators")
+
+
+def test_reset_player_clears_memory(dust2):
+    sim = Simulator(dust2)
+    obs = sim.reset(RetakesConfig(), seed=1)
+    agents = AgentSystem(dust2)
+    agents.reset(obs)
+    agents.set_memory("CT0", "T0", obs.position[5], 0.0)
+    assert agents.inspect("CT0")["memory"]
+    agents.reset_player("CT0", obs)
+    assert agents.inspect("CT0")["memory"] == {}

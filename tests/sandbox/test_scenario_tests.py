@@ -1,0 +1,59 @@
+"""The behaviour tests of scenarios/tests/ (dissertation §8.3) and their runner."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from sandbox.cli import app
+from sandbox.scenario_tests import ScenarioTestError, available_tests, load_cases, run_tests
+
+runner = CliRunner()
+QUICK = [n for n in available_tests() if n != "reach_bombsites"]
+
+
+@pytest.mark.parametrize("name", QUICK)
+def test_behaviour(dust2, name):
+    ((outcome, required),) = run_tests({name: available_tests()[name]}, dust2, seeds=3)
+    assert outcome.rate >= required, outcome.failures
+
+
+@pytest.mark.slow
+def test_every_source_reaches_every_bombsite_from_every_spawn(dust2):
+    path = available_tests()["reach_bombsites"]
+    cases, required = load_cases(path, dust2)
+    assert len(cases) == 3 * (10 + 11)  # sources × (A spawns + B spawns)
+    ((outcome, required),) = run_tests({"reach_bombsites": path}, dust2, seeds=1)
+    assert outcome.rate >= required, outcome.failures
+
+
+def _write(folder, name, spec):
+    folder.mkdir(exist_ok=True)
+    (folder / f"{name}.json").write_text(json.dumps(spec))
+
+
+def test_cli_exits_nonzero_when_a_test_falls_below_its_pass_rate(tmp_path):
+    scenario = json.loads((available_tests()["kill_still_enemy"]).read_text())
+    scenario["time_limit"] = 0.05  # nobody kills anyone in 6 ticks
+    _write(tmp_path, "too_fast", scenario)
+    result = runner.invoke(app, ["scenario-test", "--folder", str(tmp_path), "--seeds", "1"])
+    assert result.exit_code == 1
+    assert "FAIL too_fast: 0/1" in result.output and "not met within 0.05 s" in result.output
+    scenario["time_limit"] = 4.0
+    _write(tmp_path, "too_fast", scenario)
+    result = runner.invoke(
+        app, ["scenario-test", "--folder", str(tmp_path), "--seeds", "1", "--json"]
+    )
+    assert result.exit_code == 0 and json.loads(result.output)[0]["ok"]
+
+
+def test_malformed_tests_and_unknown_names_are_clear_errors(dust2, tmp_path):
+    _write(
+        tmp_path, "bad", {"scenario": {}, "time_limit": 1, "succeed_when": [{"kind": "teleported"}]}
+    )
+    with pytest.raises(ScenarioTestError, match="unknown condition kind 'teleported'"):
+        load_cases(tmp_path / "bad.json", dust2)
+    result = runner.invoke(app, ["scenario-test", "--folder", str(tmp_path)])
+    assert result.exit_code == 2 and "unknown condition kind" in result.output
+    result = runner.invoke(app, ["scenario-test", "nope"])
+    assert result.exit_code == 2 and "unknown scenario test(s) ['nope']" in result.output
