@@ -82,30 +82,32 @@ class _Composite(Node):
             yield from child.walk()
 
 
-class Sequence(_Composite):
+class _Chain(_Composite):
+    """Ticks children in order while they return `go_on`; the first other status (or `go_on`
+    after the last child) is the result. A RUNNING child is resumed next tick."""
+
+    go_on: Status
+
+    def tick(self, ctx) -> Status:
+        for i in range(self._running, len(self.children)):
+            status = self.children[i].tick(ctx)
+            if status is not self.go_on:
+                self._running = i if status is Status.RUNNING else 0
+                return status
+        self._running = 0
+        return self.go_on
+
+
+class Sequence(_Chain):
     """Ticks children in order until one fails or runs; SUCCESS when all succeed."""
 
-    def tick(self, ctx) -> Status:
-        for i in range(self._running, len(self.children)):
-            status = self.children[i].tick(ctx)
-            if status is not Status.SUCCESS:
-                self._running = i if status is Status.RUNNING else 0
-                return status
-        self._running = 0
-        return Status.SUCCESS
+    go_on = Status.SUCCESS
 
 
-class Selector(_Composite):
+class Selector(_Chain):
     """Ticks children in order until one succeeds or runs; FAILURE when all fail."""
 
-    def tick(self, ctx) -> Status:
-        for i in range(self._running, len(self.children)):
-            status = self.children[i].tick(ctx)
-            if status is not Status.FAILURE:
-                self._running = i if status is Status.RUNNING else 0
-                return status
-        self._running = 0
-        return Status.FAILURE
+    go_on = Status.FAILURE
 
 
 class Parallel(_Composite):
