@@ -68,7 +68,7 @@ class TeamCoordinator:
                 self.sightings[e] = Sighting(obs.position[e].copy(), int(obs.area[e]), now, by[0])
 
     # --- possible areas ---------------------------------------------------------------------
-    def update(self, obs: Observation, seen: np.ndarray, now: float, dt: float) -> None:
+    def update(self, obs: Observation, seen: np.ndarray, now: float) -> None:
         """Grow, prune and collapse every enemy's possible areas; then assign danger areas."""
         mates = [s for s in self.slots if obs.alive[s] and obs.area[s] >= 0]
         areas = obs.area[mates]

@@ -109,11 +109,11 @@ class AgentSystem:
         if obs.tick - self._last_decision >= DECISION_TICKS:
             self._decide(obs, seen, now)
         commands = {}
-        for name, (team, _source) in self.assignment.items():
+        for name, key in self.assignment.items():
             slot = obs.slot(name)
             if not obs.alive[slot] or name in self.frozen:
                 continue
-            policy = self.policies[self.assignment[name]]
+            team, policy = key[0], self.policies[key]
             if isinstance(policy, Human):
                 if name in policy.commands:
                     commands[name] = policy.commands[name]
@@ -136,15 +136,14 @@ class AgentSystem:
 
     def _decide(self, obs: Observation, seen: np.ndarray, now: float) -> None:
         self._last_decision = obs.tick
-        dt = DECISION_TICKS / TICK_RATE
         for c in self.coordinators.values():
-            c.update(obs, seen, now, dt)
+            c.update(obs, seen, now)
         moves = {n: bb["move"] for n, bb in self.blackboards.items()}
-        for (team, _source), policy in self.policies.items():
+        for (team, source), policy in self.policies.items():
             players = [
                 n
                 for n, key in self.assignment.items()
-                if key == (team, _source) and obs.alive[obs.slot(n)] and n not in self.frozen
+                if key == (team, source) and obs.alive[obs.slot(n)] and n not in self.frozen
             ]
             if not players:
                 continue

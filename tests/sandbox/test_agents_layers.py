@@ -35,7 +35,7 @@ def test_possible_areas_grow_at_enemy_speed_through_unseen_areas(dust2, far_apar
     coord.arrival[5] = 0.0
     no_sight = np.zeros((10, 10), dtype=bool)
     for step in range(1, 9):  # one second in 125 ms updates
-        coord.update(obs, no_sight, step * 0.125, 0.125)
+        coord.update(obs, no_sight, step * 0.125)
     reach = dust2.geodesic[seed, np.flatnonzero(coord.possible[5])]
     assert reach.max() <= ENEMY_SPEED * 1.0 + 1e-3  # nothing farther than 250 u in 1 s
     inner = np.flatnonzero((dust2.geodesic[seed] <= 150) & ~coord.visible)
@@ -49,7 +49,7 @@ def test_a_seen_enemy_collapses_to_its_area(dust2, far_apart):
     seen = np.zeros((10, 10), dtype=bool)
     seen[0, 5] = True
     coord.hear(obs, seen, 0.0)
-    coord.update(obs, seen, 0.125, 0.125)
+    coord.update(obs, seen, 0.125)
     assert np.flatnonzero(coord.possible[5]).tolist() == [obs.area[5]]
     assert coord.sightings[5].by == 0 and coord.in_view == {5}
     lines = coord.possible_area_lines(5)
@@ -64,7 +64,7 @@ def test_danger_areas_are_unique_visible_and_ranked(dust2):
     _, obs = start(dust2, players + [{"team": "T", "position": tuple(t)}], site="B")
     coord = TeamCoordinator(dust2, "CT", obs)
     no_sight = np.zeros((10, 10), dtype=bool)
-    coord.update(obs, no_sight, 0.0, 0.125)
+    coord.update(obs, no_sight, 0.0)
     danger = coord.danger
     assigned = [a for a in danger.values() if a >= 0]
     assert len(assigned) == 3 and len(set(assigned)) == 3  # unique within the team
@@ -80,7 +80,7 @@ def test_danger_areas_are_unique_visible_and_ranked(dust2):
     assert dust2.geodesic[union, danger[0]].min() == pytest.approx(reach.min())
     # assignments hold for a second, then may change
     before = dict(danger)
-    coord.update(obs, no_sight, 0.5, 0.125)
+    coord.update(obs, no_sight, 0.5)
     assert coord.danger == before
     assert len(coord.danger_boxes()) == 3
 
