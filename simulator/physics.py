@@ -192,5 +192,9 @@ def _slide(b, p, pf, pi, vx, vy, vz, on_ground, height, loc):
     pf[b, p, X], pf[b, p, Y], pf[b, p, Z] = nx, ny, z
     pf[b, p, VX], pf[b, p, VY], pf[b, p, VZ] = vx, vy, vz
     pi[b, p, ON_GROUND] = 1 if on_ground else 0
-    exact = locate_point(nx, ny, z, STEP_HEIGHT, False, *loc)[0]
-    pi[b, p, AREA] = exact if exact >= 0 else area  # in a gap between areas: the padded one
+    box = loc[5]
+    inside = area >= 0 and box[area, 0] <= nx <= box[area, 2] and box[area, 1] <= ny <= box[area, 3]
+    if not inside:  # standing in a padded gap: report the area truly underfoot, if any
+        exact = locate_point(nx, ny, z, STEP_HEIGHT, False, *loc)[0]
+        area = exact if exact >= 0 else area
+    pi[b, p, AREA] = area
