@@ -1,0 +1,63 @@
+"""Movement labels inferred from recorded positions and velocities (SPEC.md §4).
+
+Logs record no keys, so our traces and real games are labelled the same way: the 97-class
+command at each 16 Hz sample from the velocity at that sample, and the labels 125 ms and
+250 ms later are those of the later samples.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from simulator.constants import CROUCH_FACTOR, WALK_FACTOR
+
+SAMPLE_TICKS = 8  # 128 Hz -> 16 Hz
+HORIZONS = (0, 2, 4)  # samples ahead: t, t + 125 ms, t + 250 ms
+MOVING_FRACTION = 0.1  # of the stature's max speed
+AIRBORNE_MOVING = 3.0  # u/s
+JUMP_VZ = 10.0  # u/s: a jump when vertical velocity exceeds this ...
+JUMP_WINDOW = 0.25  # s: ... within this long after the sample
+MISSING = -1
+
+
+def movement_classes(
+    velocity: np.ndarray,
+    max_speed: np.ndarray,
+    walking: np.ndarray,
+    crouching: np.ndarray,
+    airborne: np.ndarray,
+    jumping: np.ndarray,
+) -> np.ndarray:
+    """Classes for arrays of samples (any leading shape; velocity has a last axis of 3)."""
+    vx, vy = velocity[..., 0], velocity[..., 1]
+    speed = np.hypot(vx, vy)
+    stature = np.where(crouching, 2, np.where(walking, 1, 0))
+    factor = np.choose(stature, [1.0, WALK_FACTOR, CROUCH_FACTOR])
+    threshold = np.where(airborne, AIRBORNE_MOVING, MOVING_FRACTION * max_speed * factor)
+    moving = speed >= threshold
+    angle = np.degrees(np.arctan2(vy, vx)) % 360.0
+    direction = ((angle + 11.25) / 22.5).astype(np.int64) % 16
+    cls = 1 + jumping.astype(np.int64) * 48 + direction * 3 + stature
+    return np.where(moving, cls, 0)
+
+
+def jumps_ahead(vz: np.ndarray, tick_rate: int) -> np.ndarray:
+    """(T, P) at tick resolution: any vertical velocity > 10 u/s in the next 0.25 s."""
+    window = int(round(JUMP_WINDOW * tick_rate))
+    up = (vz > JUMP_VZ).astype(np.int64)
+    csum = np.vstack([np.zeros((1, up.shape[1]), np.int64), np.cumsum(up, axis=0)])
+    t = np.arange(up.shape[0])
+    end = np.minimum(t + window + 1, up.shape[0])
+    return (csum[end] - csum[t]) > 0
+
+
+def horizon_labels(classes: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(S, P) per-sample classes -> (S, P, 3) labels at t, +2 and +4 samples; MISSING where
+    that sample is past the end or the player is not alive there."""
+    n = classes.shape[0]
+    out = np.full(classes.shape + (len(HORIZONS),), MISSING, dtype=np.int64)
+    for h, ahead in enumerate(HORIZONS):
+        if ahead < n:
+            ok = valid[ahead:]
+            out[: n - ahead, :, h] = np.where(ok, classes[ahead:], MISSING)
+    return out

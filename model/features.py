@@ -1,0 +1,89 @@
+"""Player-token features (SPEC.md §5), shared by dataset curation and live inference.
+
+Each of the 10 tokens (CT0-4, T0-4) holds: the NeRF-style position encoding (63), alive,
+team, bombsite one-hot (A, B, none), bomb time left, crosshair angle to the nearest enemy,
+seconds since last shot / hurt / enemy visible (ignoring and considering field of view) /
+might have been seen by an enemy, and strategy. All are pre-scaled; no z-scoring.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+FEATURE_SCHEMA = 1
+BOUNDS_LO = np.array([-2257.0, -1207.0, -204.0])
+BOUNDS_HI = np.array([1832.0, 3157.0, 236.0])
+FREQUENCIES = 10
+ANGLE_SCALE = 30.0  # degrees
+SINCE_SCALE = 5.0  # seconds
+ROUND_TIME = 40.0
+SINCE_NAMES = ("shot", "hurt", "enemy_visible_no_fov", "enemy_visible_fov", "maybe_seen")
+FEATURE_NAMES = (
+    tuple(f"pos_{c}" for c in "xyz")
+    + tuple(f"pos_{f}{k}_{c}" for k in range(FREQUENCIES) for f in ("sin", "cos") for c in "xyz")
+    + ("alive", "team", "site_a", "site_b", "site_none", "bomb_time_left", "crosshair_angle")
+    + tuple(f"since_{n}" for n in SINCE_NAMES)
+    + ("strategy",)
+)
+N_FEATURES = len(FEATURE_NAMES)
+
+
+def encode_positions(pos: np.ndarray) -> np.ndarray:
+    """(..., 3) -> (..., 63): min-max scaled to [-1, 1], then [p, sin(2^k π p), cos(2^k π p)]."""
+    p = 2.0 * (pos - BOUNDS_LO) / (BOUNDS_HI - BOUNDS_LO) - 1.0
+    angles = p[..., None, :] * (np.pi * 2.0 ** np.arange(FREQUENCIES))[:, None]  # (..., K, 3)
+    waves = np.stack([np.sin(angles), np.cos(angles)], axis=-2)  # (..., K, 2, 3)
+    return np.concatenate([p, waves.reshape(*p.shape[:-1], -1)], axis=-1)
+
+
+def crosshair_angles(pos, eye_height, yaw, pitch, alive, is_t) -> np.ndarray:
+    """(S, 10) angle in degrees between each player's view and the direction to its nearest
+    living enemy (by distance); inf when there is none."""
+    eye = pos + np.stack([np.zeros_like(eye_height), np.zeros_like(eye_height), eye_height], -1)
+    d = eye[:, None, :, :] - eye[:, :, None, :]  # (S, viewer, target, 3)
+    dist = np.linalg.norm(d, axis=-1)
+    enemy = (is_t[:, :, None] != is_t[:, None, :]) & alive[:, None, :] & alive[:, :, None]
+    dist = np.where(enemy, dist, np.inf)
+    nearest = np.argmin(dist, axis=2)
+    to = np.take_along_axis(d, nearest[:, :, None, None], axis=2)[:, :, 0]
+    y, p = np.radians(yaw), np.radians(pitch)
+    view = np.stack([np.cos(p) * np.cos(y), np.cos(p) * np.sin(y), -np.sin(p)], axis=-1)
+    cos = np.sum(view * to, axis=-1) / np.maximum(np.linalg.norm(to, axis=-1), 1e-9)
+    angle = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return np.where(np.isfinite(np.min(dist, axis=2)), angle, np.inf)
+
+
+def seconds_since(flags: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """(S, P) bool events at sample times (S,) -> seconds since the latest event at or before
+    each sample (inf before the first)."""
+    idx = np.where(flags, np.arange(len(times))[:, None], -1)
+    last = np.maximum.accumulate(idx, axis=0)
+    ago = times[:, None] - times[np.maximum(last, 0)]
+    return np.where(last >= 0, ago, np.inf)
+
+
+def tokens(
+    pos: np.ndarray,  # (S, 10, 3)
+    alive: np.ndarray,  # (S, 10) bool
+    is_t: np.ndarray,  # (S, 10) bool
+    site: np.ndarray,  # (S,) 0 = A, 1 = B, 2 = none
+    elapsed: np.ndarray,  # (S,) seconds since the plant
+    crosshair: np.ndarray,  # (S, 10) degrees
+    since: np.ndarray,  # (S, 10, 5) seconds, in SINCE_NAMES order
+    strategy: np.ndarray,  # (S,) 1 push, 0 save
+) -> np.ndarray:
+    """(S, 10, N_FEATURES) float32 tokens."""
+    s, n = alive.shape
+    site_hot = np.eye(3)[site][:, None, :].repeat(n, axis=1)
+    scalar = lambda v: np.broadcast_to(v[:, None, None], (s, n, 1))  # noqa: E731
+    parts = [
+        encode_positions(pos),
+        alive[..., None].astype(float),
+        is_t[..., None].astype(float),
+        site_hot,
+        scalar(1.0 - np.clip(elapsed, 0.0, ROUND_TIME) / ROUND_TIME),
+        np.minimum(crosshair / ANGLE_SCALE, 1.0)[..., None],
+        np.minimum(since / SINCE_SCALE, 1.0),
+        scalar(strategy.astype(float)),
+    ]
+    return np.concatenate(parts, axis=-1).astype(np.float32)
