@@ -62,7 +62,26 @@ def seconds_since(flags: np.ndarray, times: np.ndarray) -> np.ndarray:
     return np.where(last >= 0, ago, np.inf)
 
 
-def tokens(
+RAW_NAMES = (
+    (
+        "x",
+        "y",
+        "z",
+        "alive",
+        "team",
+        "site_a",
+        "site_b",
+        "site_none",
+        "bomb_time_left",
+        "crosshair_angle",
+    )
+    + tuple(f"since_{n}" for n in SINCE_NAMES)
+    + ("strategy",)
+)
+N_RAW = len(RAW_NAMES)
+
+
+def raw_tokens(
     pos: np.ndarray,  # (S, 10, 3)
     alive: np.ndarray,  # (S, 10) bool
     is_t: np.ndarray,  # (S, 10) bool
@@ -72,18 +91,27 @@ def tokens(
     since: np.ndarray,  # (S, 10, 5) seconds, in SINCE_NAMES order
     strategy: np.ndarray,  # (S,) 1 push, 0 save
 ) -> np.ndarray:
-    """(S, 10, N_FEATURES) float32 tokens."""
+    """(S, 10, N_RAW) float32: the compact form datasets store; expand() makes the tokens."""
     s, n = alive.shape
-    site_hot = np.eye(3)[site][:, None, :].repeat(n, axis=1)
-    scalar = lambda v: np.broadcast_to(v[:, None, None], (s, n, 1))  # noqa: E731
+
+    def per_sample(v):
+        return np.broadcast_to(np.asarray(v, dtype=float)[:, None, None], (s, n, 1))
+
     parts = [
-        encode_positions(pos),
-        alive[..., None].astype(float),
-        is_t[..., None].astype(float),
-        site_hot,
-        scalar(1.0 - np.clip(elapsed, 0.0, ROUND_TIME) / ROUND_TIME),
+        pos,
+        alive[..., None],
+        is_t[..., None],
+        np.eye(3)[site][:, None, :].repeat(n, axis=1),
+        per_sample(1.0 - np.clip(elapsed, 0.0, ROUND_TIME) / ROUND_TIME),
         np.minimum(crosshair / ANGLE_SCALE, 1.0)[..., None],
         np.minimum(since / SINCE_SCALE, 1.0),
-        scalar(strategy.astype(float)),
+        per_sample(strategy),
     ]
-    return np.concatenate(parts, axis=-1).astype(np.float32)
+    return np.concatenate([np.asarray(p, dtype=np.float32) for p in parts], axis=-1)
+
+
+def expand(raw: np.ndarray) -> np.ndarray:
+    """(..., N_RAW) -> (..., N_FEATURES) float32 model tokens (positions NeRF-encoded)."""
+    return np.concatenate(
+        [encode_positions(raw[..., :3].astype(np.float64)), raw[..., 3:]], axis=-1
+    ).astype(np.float32)

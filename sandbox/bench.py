@@ -138,3 +138,28 @@ def bench_agents(seed: int = 0, rounds: int = 3, source: str = "rulemove") -> di
         "source": source,
         "threads": 1,
     }
+
+
+def bench_data(rounds: int = 6, seed: int = 0) -> dict[str, float]:
+    """Demonstrator self-play on both teams plus curation, one process on one core."""
+    from model.data.curate import curate
+    from sandbox.datagen import play_round
+
+    numba.set_num_threads(1)
+    world = load_map()
+    play_round("warm-up", _retake_5v5(world, seed), ("default", "default"))
+    game_s = wall_s = 0.0
+    samples = 0
+    for r in range(rounds):
+        t0 = time.perf_counter()
+        sim, _ = play_round(f"bench-{r}", _retake_5v5(world, seed + r), ("default", "default"))
+        samples += len(curate(sim.trace(), world))
+        wall_s += time.perf_counter() - t0
+        game_s += sim.tick / 128
+    return {
+        "game_seconds_per_wall_second_per_core": game_s / wall_s,
+        "samples_per_wall_second": samples / wall_s,
+        "rounds": rounds,
+        "game_seconds": game_s,
+        "players": 10,
+    }

@@ -18,6 +18,8 @@ map_app = typer.Typer(
 bench_app = typer.Typer(help="Benchmarks that print JSON.", no_args_is_help=True)
 app.add_typer(map_app, name="map")
 app.add_typer(bench_app, name="bench")
+data_app = typer.Typer(help="Demonstrations and datasets: generate, inspect.", no_args_is_help=True)
+app.add_typer(data_app, name="data")
 scenario_app = typer.Typer(
     help="Round start states (JSON): list and validate.", no_args_is_help=True
 )
@@ -235,6 +237,38 @@ def bench_agents_cmd(
     if source not in SOURCES:
         _fail(f"unknown movement source {source!r}; available: {', '.join(sorted(SOURCES))}")
     _print(bench_agents(rounds=rounds, source=source), as_json)
+
+
+@bench_app.command("data")
+def bench_data_cmd(
+    rounds: int = typer.Option(6, min=1, help="Timed 5 v 5 rounds."),
+    as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+) -> None:
+    """Demonstrator self-play + curation throughput: game-seconds per wall-second per core."""
+    from sandbox.bench import bench_data
+
+    _print(bench_data(rounds=rounds), as_json)
+
+
+@data_app.command("generate")
+def data_generate(
+    rounds: int = typer.Option(..., min=1, help="Rounds to play (ids seed-0 .. seed-N-1)."),
+    out: Path = typer.Option(..., help="Dataset folder (resumed if it exists)."),
+    starts: str = typer.Option("retakes", help="'retakes' or a folder of scenario files."),
+    workers: int = typer.Option(1, min=1, help="Processes."),
+    seed: int = typer.Option(0, help="Run seed: round ids, starts, styles, split."),
+) -> None:
+    """Self-play of the scripted demonstrator, curated into a dataset; resumable."""
+    from model.data.store import DatasetError
+    from sandbox.datagen import generate
+
+    if starts != "retakes" and not Path(starts).is_dir():
+        _fail(f"--starts must be 'retakes' or a folder of scenario files, got {starts!r}")
+    try:
+        counts = generate(out, rounds, starts=starts, workers=workers, seed=seed)
+    except DatasetError as exc:
+        _fail(str(exc))
+    typer.echo(json.dumps(counts))
 
 
 if __name__ == "__main__":

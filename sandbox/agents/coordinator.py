@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import sparse
 
 from simulator.api import Observation
 from simulator.map import Map
@@ -43,7 +44,7 @@ class TeamCoordinator:
         g = world.graph.tocoo()
         self._src, self._dst, self._w = g.row, g.col, g.data
         self._adj = (world.graph.toarray() > 0) | (world.graph.toarray().T > 0)
-        self._adj_f = self._adj.astype(np.float32)
+        self._adj_sparse = sparse.csr_array(self._adj.astype(np.float32))
         n = world.n_areas
         start = np.zeros(n, dtype=bool)
         enemy_team = "T" if team == "CT" else "CT"
@@ -125,7 +126,7 @@ class TeamCoordinator:
         near = np.linalg.norm(world.centres[None, :, :2] - pos[:, None, :2], axis=2)
         # visible areas near a teammate count as checked: someone has them in view
         self.checked[(world.pvs[obs.area[mates]] & (near <= COVERED_RANGE)).any(axis=0)] = now
-        touches_hidden = self._adj_f @ (~self.visible).astype(np.float32) > 0
+        touches_hidden = self._adj_sparse @ (~self.visible).astype(np.float32) > 0
         union = np.flatnonzero(self.possible[self.enemies].any(axis=0))
         # how soon an enemy could reach each area: from the nearest of its possible areas
         if len(union):
@@ -138,8 +139,9 @@ class TeamCoordinator:
             if keep >= 0 and now - self._assigned_at.get(s, -np.inf) < REASSIGN_AFTER:
                 taken.add(keep)
                 continue
-            cand = np.flatnonzero(world.pvs[obs.area[s]] & touches_hidden)
-            cand = np.array([a for a in cand if a not in taken], dtype=np.int64)
+            free = world.pvs[obs.area[s]] & touches_hidden
+            free[list(taken)] = False
+            cand = np.flatnonzero(free)
             if len(cand) == 0:
                 self.danger[s] = -1
                 continue

@@ -44,7 +44,9 @@ def register_source(name: str, factory) -> None:
 
 class AgentSystem:
     """sources: player name -> movement source name (default "rulemove" for every player).
-    Each (team, source) pair gets one policy instance, so a team can mix sources."""
+    Each (team, source) pair gets one policy instance, so a team can mix sources.
+    policy_options: keyword arguments for a source's constructor, keyed by source name or by
+    "TEAM:source" (e.g. {"T:demonstrator": {"config": DemonstratorConfig(...)}})."""
 
     def __init__(
         self,
@@ -83,7 +85,9 @@ class AgentSystem:
                 source = self.sources.get(name, self.default_source)
                 key = (obs.team[s], source)
                 if key not in self.policies:
-                    options = self.policy_options.get(source, {})
+                    options = self.policy_options.get(
+                        f"{key[0]}:{source}", self.policy_options.get(source, {})
+                    )
                     self.policies[key] = SOURCES[source](self.world, rng.spawn(1)[0], **options)
                 self.assignment[name] = key
         self.blackboards = {n: new_blackboard(obs, obs.slot(n)) for n in self.assignment}

@@ -1,0 +1,181 @@
+"""Datasets on disk: NumPy shards plus a manifest, a round-grouped seeded split, and a loader
+that streams shards into torch batches without loading everything into memory.
+
+Layout of a dataset folder:
+  manifest.json       schema versions, feature names, source, per-round entries and counts
+  shard-00000.npz     raw (S, 10, N_RAW) float32, labels (S, 10, 3) int16, alive (S, 10),
+                      round (S,) int32 index into the manifest's rounds, tick (S,) int32
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from model import features as F
+
+from .curate import Samples
+from .labels import MISSING
+
+DATASET_SCHEMA = 1
+LABEL_SCHEMA = 1
+SHARD_SAMPLES = 20_000
+
+
+class DatasetError(ValueError):
+    """A dataset folder that is missing, foreign or of another schema; names the problem."""
+
+
+def split_of(round_id: str, seed: int, test_fraction: float) -> str:
+    """'train' or 'test' for a round: a hash of (seed, id), so the split is stable whatever the
+    order in which rounds arrive or how often generation resumes."""
+    h = int.from_bytes(hashlib.sha256(f"{seed}:{round_id}".encode()).digest()[:8], "big")
+    return "test" if h / 2**64 < test_fraction else "train"
+
+
+class DatasetWriter:
+    """Appends rounds to a dataset folder; a shard and the manifest are written atomically
+    whenever SHARD_SAMPLES accumulate (and on close), so an interrupted run loses at most the
+    rounds of the unwritten shard, and `done` tells a resumed run what to skip."""
+
+    def __init__(self, folder: Path, source: str, split_seed: int = 0, test_fraction: float = 0.2):
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        path = self.folder / "manifest.json"
+        if path.exists():
+            self.manifest = read_manifest(self.folder)
+        else:
+            self.manifest = {
+                "schema": DATASET_SCHEMA,
+                "feature_schema": F.FEATURE_SCHEMA,
+                "label_schema": LABEL_SCHEMA,
+                "raw_names": list(F.RAW_NAMES),
+                "feature_names": list(F.FEATURE_NAMES),
+                "source": source,
+                "split": {"seed": split_seed, "test_fraction": test_fraction},
+                "rounds": [],
+                "shards": [],
+            }
+        self._buffer: list[tuple[int, Samples, dict]] = []
+
+    @property
+    def done(self) -> set[str]:
+        return {r["id"] for r in self.manifest["rounds"]}
+
+    def add(self, round_id: str, samples: Samples, info: dict | None = None) -> None:
+        split = self.manifest["split"]
+        index = len(self.manifest["rounds"]) + len(self._buffer)
+        entry = {
+            "id": round_id,
+            "samples": len(samples),
+            "split": split_of(round_id, split["seed"], split["test_fraction"]),
+            **(info or {}),
+        }
+        self._buffer.append((index, samples, entry))
+        if sum(len(s) for _, s, _ in self._buffer) >= SHARD_SAMPLES:
+            self.flush()
+
+    def flush(self) -> None:
+        if not self._buffer:
+            return
+        name = f"shard-{len(self.manifest['shards']):05d}.npz"
+        parts = [s for _, s, _ in self._buffer]
+        arrays = {
+            "raw": np.concatenate([s.raw for s in parts]),
+            "labels": np.concatenate([s.labels for s in parts]),
+            "alive": np.concatenate([s.alive for s in parts]),
+            "round": np.concatenate([np.full(len(s), i, np.int32) for i, s, _ in self._buffer]),
+            "tick": np.concatenate([s.tick for s in parts]),
+        }
+        _atomic(self.folder / name, lambda f: np.savez(f, **arrays))
+        for *_, entry in self._buffer:
+            self.manifest["rounds"].append({**entry, "shard": name})
+        self.manifest["shards"].append({"file": name, "samples": int(len(arrays["tick"]))})
+        self.manifest["counts"] = counts(self.manifest)
+        _atomic(
+            self.folder / "manifest.json",
+            lambda f: f.write(json.dumps(self.manifest, indent=1).encode()),
+        )
+        self._buffer = []
+
+    close = flush
+
+
+def counts(manifest: dict) -> dict:
+    out = {"rounds": len(manifest["rounds"]), "samples": 0, "train": 0, "test": 0}
+    for r in manifest["rounds"]:
+        out["samples"] += r["samples"]
+        out[r["split"]] += r["samples"]
+    return out
+
+
+def read_manifest(folder: Path) -> dict:
+    path = Path(folder) / "manifest.json"
+    try:
+        manifest = json.loads(path.read_text())
+    except FileNotFoundError as exc:
+        raise DatasetError(f"{folder} is not a dataset: no manifest.json") from exc
+    except json.JSONDecodeError as exc:
+        raise DatasetError(f"{path} is not valid JSON: {exc}") from exc
+    for key, want in (
+        ("schema", DATASET_SCHEMA),
+        ("feature_schema", F.FEATURE_SCHEMA),
+        ("label_schema", LABEL_SCHEMA),
+    ):
+        if manifest.get(key) != want:
+            raise DatasetError(f"{path}: {key} is {manifest.get(key)!r}, this code reads {want}")
+    return manifest
+
+
+def iterate_batches(
+    folder: Path, split: str, batch_size: int, seed: int = 0, shuffle: bool = True
+) -> Iterator[dict[str, np.ndarray]]:
+    """Batches of one split, one shard in memory at a time: tokens (B, 10, N_FEATURES),
+    labels (B, 10, 3) int64 (MISSING masked), alive (B, 10). Shards and the samples within
+    each are shuffled with the seed, so samples mix across the rounds of a shard."""
+    if split not in ("train", "test"):
+        raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
+    folder = Path(folder)
+    manifest = read_manifest(folder)
+    in_split = np.array([r["split"] == split for r in manifest["rounds"]], dtype=bool)
+    rng = np.random.default_rng(seed)
+    order = [s["file"] for s in manifest["shards"]]
+    if shuffle:
+        rng.shuffle(order)
+    for name in order:
+        try:
+            with np.load(folder / name) as shard:
+                data = {k: shard[k] for k in ("raw", "labels", "alive", "round")}
+        except (OSError, ValueError, KeyError) as exc:
+            raise DatasetError(f"{folder / name} is unreadable: {exc}") from exc
+        keep = np.flatnonzero(in_split[data["round"]])
+        if shuffle:
+            rng.shuffle(keep)
+        for start in range(0, len(keep), batch_size):
+            idx = keep[start : start + batch_size]
+            yield {
+                "tokens": F.expand(data["raw"][idx]),
+                "labels": data["labels"][idx].astype(np.int64),
+                "alive": data["alive"][idx],
+            }
+
+
+def labelled_players(labels: np.ndarray) -> int:
+    return int((labels[..., 0] != MISSING).sum())
+
+
+def _atomic(path: Path, write) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        Path(tmp).replace(path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
