@@ -1,0 +1,118 @@
+"""Curation of traces into samples, the sharded dataset, its split and its loader."""
+
+import json
+
+import numpy as np
+import pytest
+
+from model import features as F
+from model.data.curate import CurationError, curate
+from model.data.labels import MISSING
+from model.data.store import DatasetError, DatasetWriter, iterate_batches, read_manifest, split_of
+from sandbox.agents.movement import encode
+from simulator.sim import Simulator
+from tests.simulator.helpers import make_scenario, open_ground
+
+
+@pytest.fixture(scope="module")
+def scripted(dust2):
+    """CT0 runs north for 2 s, then the T is killed: samples stop there."""
+    ground = open_ground(dust2) - [0, 250, 0]
+    t_spawn = dust2.centres[dust2.areas_of_place("TSpawn")[0]]
+    sim = Simulator(dust2)
+    sim.reset(
+        make_scenario(
+            [
+                {"team": "CT", "position": tuple(ground), "yaw": 90.0},
+                {"team": "T", "position": tuple(t_spawn)},
+            ],
+            time_left=30.0,
+        )
+    )
+    sim.step({"CT0": {"forward": 1.0, "fire": True}})
+    sim.run(2 * 128 - 1)
+    sim.set_state(players={"T0": {"alive": False}})
+    sim.run(128)
+    return sim.trace()
+
+
+def test_samples_at_16_hz_until_a_team_is_dead(dust2, scripted):
+    s = curate(scripted, dust2)
+    # 16 Hz up to tick 256, the last state with the T alive (it dies before the next step)
+    assert s.tick.tolist() == list(range(0, 257, 8))
+    assert s.raw.shape == (33, 10, F.N_RAW) and s.alive[:, [0, 5]].all()
+
+
+def test_labels_come_from_velocity(dust2, scripted):
+    s = curate(scripted, dust2)
+    running_north = encode(4, 0)
+    assert (s.labels[16:28, 0, 0] == running_north).all()  # at full speed after 0.5 s
+    assert (s.labels[0, 5] == 0).all()  # the T stands still
+    assert (s.labels[-2:, 0] == MISSING).all()  # t + 250 ms is past the end: dropped
+    assert (s.labels[:, 1:5] == MISSING).all()  # empty slots
+
+
+def test_feature_values(dust2, scripted):
+    s = curate(scripted, dust2)
+    raw = dict(zip(F.RAW_NAMES, np.moveaxis(s.raw, -1, 0), strict=True))
+    assert raw["since_shot"][0, 0] == 0.0 and raw["since_shot"][0, 5] == 1.0  # CT fired at t=0
+    assert raw["bomb_time_left"][0, 0] == pytest.approx(30 / 40)
+    assert raw["bomb_time_left"][16, 0] == pytest.approx((30 - 1) / 40)
+    assert (raw["site_a"][:, 0] == 1).all() and (raw["strategy"] == 1).all()
+    assert (raw["since_enemy_visible_no_fov"] == 1.0).all()  # T spawn is out of sight
+    assert np.allclose(s.raw[:, 0, :3], scripted.positions[s.tick, 0])
+
+
+def test_curation_errors_name_the_problem(dust2, scripted):
+    scripted.meta["map"] = "de_inferno"
+    with pytest.raises(CurationError, match="de_inferno"):
+        curate(scripted, dust2)
+    scripted.meta["map"] = "de_dust2"
+    saved = scripted.meta.pop("scenario")
+    with pytest.raises(CurationError, match="bombsite"):
+        curate(scripted, dust2)
+    scripted.meta["scenario"] = saved
+
+
+def test_split_is_by_round_seeded_and_stable():
+    ids = [f"0-{i}" for i in range(2000)]
+    splits = [split_of(r, 7, 0.2) for r in ids]
+    assert 0.17 < splits.count("test") / len(ids) < 0.23
+    assert splits == [split_of(r, 7, 0.2) for r in reversed(ids)][::-1]
+    assert splits != [split_of(r, 8, 0.2) for r in ids]
+
+
+def test_writer_loader_round_trip_and_resume(dust2, scripted, tmp_path, monkeypatch):
+    import model.data.store as store
+
+    monkeypatch.setattr(store, "SHARD_SAMPLES", 50)
+    s = curate(scripted, dust2)
+    writer = DatasetWriter(tmp_path / "ds", source="test", split_seed=1)
+    for i in range(6):
+        writer.add(f"r{i}", s, {"note": i})
+    writer.close()
+    manifest = read_manifest(tmp_path / "ds")
+    assert manifest["counts"]["samples"] == 6 * len(s) and len(manifest["shards"]) == 3
+    assert DatasetWriter(tmp_path / "ds", source="test").done == {f"r{i}" for i in range(6)}
+    seen = 0
+    for split in ("train", "test"):
+        for batch in iterate_batches(tmp_path / "ds", split, batch_size=16, seed=3):
+            assert batch["tokens"].shape[1:] == (10, F.N_FEATURES)
+            assert batch["labels"].dtype == np.int64
+            seen += len(batch["tokens"])
+    assert seen == 6 * len(s)
+    test_rounds = {r["id"] for r in manifest["rounds"] if r["split"] == "test"}
+    train_rounds = {r["id"] for r in manifest["rounds"] if r["split"] == "train"}
+    assert not test_rounds & train_rounds
+
+
+def test_foreign_or_broken_datasets_are_rejected(tmp_path):
+    with pytest.raises(DatasetError, match="no manifest.json"):
+        read_manifest(tmp_path)
+    (tmp_path / "manifest.json").write_text(
+        json.dumps({"schema": 1, "feature_schema": 99, "label_schema": 1})
+    )
+    with pytest.raises(DatasetError, match="feature_schema is 99"):
+        read_manifest(tmp_path)
+    with pytest.raises(DatasetError, match="split must be"):
+        next(iterate_batches(tmp_path, "validation", 8))
