@@ -23,7 +23,7 @@ app.add_typer(data_app, name="data")
 scenario_app = typer.Typer(
     help="Round start states (JSON): list and validate.", no_args_is_help=True
 )
-app.add_typer(scenario_app, name="scenario")
+app.add_typer(scenario_app, name="scenarios")
 
 
 def _fail(message: str) -> None:
@@ -198,6 +198,29 @@ def scenario_test(
                 typer.echo(f"     {why}")
     if not all(r["ok"] for r in report):
         raise typer.Exit(1)
+
+
+@scenario_app.command("import-csknow")
+def scenario_import_csknow(
+    path: Path = typer.Argument(..., help="CSKNOW plant-state HDF5 file."),
+    out: Path = typer.Option(..., help="Folder for the scenario files (one per row)."),
+) -> None:
+    """Turn CSKNOW plant states (e.g. the 1430 real pro post-plant starts) into scenario
+    files; positions off the nav mesh are snapped to the nearest valid point and counted."""
+    from model.data.importers import (
+        InputFormatError,
+        plant_states_to_scenarios,
+        read_plant_states,
+        write_scenarios,
+    )
+    from simulator.map import load_map
+
+    try:
+        scenarios, counts = plant_states_to_scenarios(read_plant_states(path), load_map())
+    except InputFormatError as exc:
+        _fail(str(exc))
+    write_scenarios(scenarios, out, path.stem)
+    typer.echo(json.dumps({**counts, "out": str(out)}))
 
 
 @bench_app.command("map")

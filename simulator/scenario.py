@@ -124,9 +124,8 @@ def snap_to_mesh(world: Map, field: str, point) -> np.ndarray:
 
 def nearest_valid_point(world: Map, point: np.ndarray) -> np.ndarray:
     area = world.nearest_area(point)[0]
-    lo, hi = world.nav.box_min[area], world.nav.box_max[area]
-    xy = np.clip(point[:2], lo, hi)
-    return np.r_[xy, world.floor_z(np.r_[xy, 1e4])[0]]
+    xy = np.clip(point[:2], world.nav.box_min[area], world.nav.box_max[area])
+    return np.r_[xy, world.floor_in_area(area, xy)]
 
 
 def _bomb(world: Map, scenario: Scenario) -> np.ndarray:

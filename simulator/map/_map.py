@@ -14,7 +14,7 @@ from ._asset import NavData, load_nav
 from ._build import ASSET_DIR
 from ._cache import cached_arrays
 from ._errors import MapError
-from ._floors import floor_planes
+from ._floors import floor_planes, plane_z
 
 EYE_HEIGHT = 64.0
 SITES = ("A", "B")
@@ -68,6 +68,11 @@ class Map:
         """Floor height under each point (NaN off the mesh)."""
         pts = _points(points)
         return _locate.floor_heights(self.area_index, pts, _locate.locate(self.area_index, pts))
+
+    def floor_in_area(self, area: int, xy) -> float:
+        """Floor height of one given area at (x, y), clamped to the area's box."""
+        self._check_areas([area])
+        return float(plane_z(self.nav, self.floor_plane[area], int(area), np.asarray(xy)[:2]))
 
     def place_at(self, points) -> list[str]:
         """Place name under each point ('' off the mesh or in an unnamed area)."""

@@ -71,14 +71,14 @@ def test_summary_and_serve():
 
 
 def test_scenario_check_and_list(tmp_path):
-    listed = runner.invoke(app, ["scenario", "list"])
+    listed = runner.invoke(app, ["scenarios", "list"])
     assert listed.exit_code == 0 and "a_three_way_retake" in listed.output
     path = listed.output.split("\n")[0].split("\t")[1]
-    result = runner.invoke(app, ["scenario", "check", path])
+    result = runner.invoke(app, ["scenarios", "check", path])
     assert result.exit_code == 0 and "3 CT vs 2 T" in result.output
     bad = tmp_path / "bad.json"
     bad.write_text(
         json.dumps({"bombsite": "A", "players": [{"team": "CT", "position": [0, 0, 900]}]})
     )
-    result = runner.invoke(app, ["scenario", "check", str(bad)])
+    result = runner.invoke(app, ["scenarios", "check", str(bad)])
     assert result.exit_code == 2 and "nearest valid point is (150.0, -100.0, 44.0)" in result.output
