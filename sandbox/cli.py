@@ -294,5 +294,23 @@ def data_generate(
     typer.echo(json.dumps(counts))
 
 
+@data_app.command("stats")
+def data_stats(
+    dataset: Path = typer.Argument(..., help="Dataset folder."),
+    out: Path = typer.Option(..., help="Folder for the PNGs and summary.json."),
+) -> None:
+    """Densities of start and all positions, alive counts at start, round lengths and the
+    movement-class histogram as PNGs, plus a JSON summary."""
+    from model.data.store import DatasetError
+    from sandbox.datastats import write_stats
+
+    try:
+        summary = write_stats(dataset, out)
+    except DatasetError as exc:
+        _fail(str(exc))
+    summary.pop("classes")
+    typer.echo(json.dumps(summary))
+
+
 if __name__ == "__main__":
     app()

@@ -1,0 +1,145 @@
+"""Dataset statistics and the pictures of the dissertation's Figure 4.1 (and a class histogram).
+
+Positions are drawn on the radar image: density of round starts and of every sample, per team.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from PIL import Image  # noqa: E402
+
+from model.data.labels import MISSING  # noqa: E402
+from model.data.store import read_manifest  # noqa: E402
+from simulator.map import load_map  # noqa: E402
+from simulator.map._render import world_to_radar  # noqa: E402
+
+GRID = 128  # density bins across the 1024-px radar
+
+
+def collect(folder: Path) -> dict:
+    """Stream the shards once: starts, all positions (subsampled), alive counts, classes."""
+    folder = Path(folder)
+    manifest = read_manifest(folder)
+    starts = {"CT": [], "T": []}
+    everywhere = {"CT": [], "T": []}
+    alive_at_start = {"CT": [], "T": []}
+    classes = np.zeros(97, dtype=np.int64)
+    for shard in manifest["shards"]:
+        with np.load(folder / shard["file"]) as data:
+            raw, alive, labels, tick = data["raw"], data["alive"], data["labels"], data["tick"]
+        is_t = raw[..., 4] > 0.5
+        first = tick == 0
+        for team, mask in (("CT", ~is_t), ("T", is_t)):
+            here = alive & mask
+            starts[team].append(raw[first][here[first]][:, :2])
+            everywhere[team].append(raw[::4][here[::4]][:, :2])
+            alive_at_start[team].append(here[first].sum(axis=1))
+        lab = labels[labels != MISSING]
+        classes += np.bincount(lab, minlength=97)
+    cat = {
+        k: {t: np.concatenate(v[t]) if v[t] else np.zeros((0, 2)) for t in v}
+        for k, v in (("starts", starts), ("everywhere", everywhere))
+    }
+    lengths = np.array([r["samples"] for r in manifest["rounds"]]) / 16.0
+    return {
+        "manifest": manifest,
+        **cat,
+        "classes": classes,
+        "round_seconds": lengths,
+        "alive_at_start": {
+            t: np.concatenate(v) if v else np.zeros(0, int) for t, v in alive_at_start.items()
+        },
+    }
+
+
+def write_stats(folder: Path, out: Path) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    stats = collect(folder)
+    world = load_map()
+    for kind in ("starts", "everywhere"):
+        _density(
+            world,
+            stats[kind],
+            out / f"density_{kind}.png",
+            "round starts" if kind == "starts" else "all positions",
+        )
+    _bars(out / "alive_at_start.png", stats["alive_at_start"])
+    _hist(
+        out / "round_lengths.png", stats["round_seconds"], "round length with both teams alive (s)"
+    )
+    _classes(out / "movement_classes.png", stats["classes"])
+    summary = {
+        **stats["manifest"]["counts"],
+        "source": stats["manifest"]["source"],
+        "round_seconds": {
+            "mean": float(stats["round_seconds"].mean()),
+            "median": float(np.median(stats["round_seconds"])),
+        },
+        "alive_at_start": {
+            t: np.bincount(v, minlength=6).tolist() for t, v in stats["alive_at_start"].items()
+        },
+        "stand_still_fraction": float(stats["classes"][0] / max(stats["classes"].sum(), 1)),
+        "jump_fraction": float(stats["classes"][49:].sum() / max(stats["classes"].sum(), 1)),
+        "classes": stats["classes"].tolist(),
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    return summary
+
+
+def _density(world, points: dict, path: Path, title: str) -> None:
+    radar = np.asarray(Image.open(world.nav.radar_file).convert("L"), dtype=float) / 255
+    fig, axes = plt.subplots(1, 2, figsize=(12, 6))
+    for ax, (team, cmap) in zip(axes, (("CT", "Blues"), ("T", "Oranges")), strict=True):
+        px = world_to_radar(world, points[team]) if len(points[team]) else np.zeros((0, 2))
+        h, _, _ = np.histogram2d(px[:, 1], px[:, 0], bins=GRID, range=[[0, 1024], [0, 1024]])
+        ax.imshow(radar, cmap="gray", extent=(0, 1024, 1024, 0))
+        masked = np.ma.masked_where(h == 0, np.log1p(h))
+        ax.imshow(masked, cmap=cmap, extent=(0, 1024, 1024, 0), alpha=0.85)
+        ax.set_title(f"{team}: {title} ({len(px)} points)")
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _bars(path: Path, alive: dict) -> None:
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for k, (team, colour) in enumerate((("CT", "tab:blue"), ("T", "tab:orange"))):
+        counts = np.bincount(alive[team], minlength=6)[1:6]
+        ax.bar(np.arange(1, 6) + (k - 0.5) * 0.4, counts, width=0.4, color=colour, label=team)
+    ax.set(xlabel="players alive at the start", ylabel="rounds", title="alive at start")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _hist(path: Path, values: np.ndarray, xlabel: str) -> None:
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.hist(values, bins=40, range=(0, 40), color="tab:gray")
+    ax.set(xlabel=xlabel, ylabel="rounds", title=f"{len(values)} rounds")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _classes(path: Path, classes: np.ndarray) -> None:
+    fig, ax = plt.subplots(figsize=(12, 4))
+    colours = ["k"] + [("tab:blue", "tab:green", "tab:red")[(c - 1) % 3] for c in range(1, 97)]
+    ax.bar(np.arange(97), classes / max(classes.sum(), 1), color=colours)
+    ax.set_yscale("log")
+    ax.set(
+        xlabel="movement class (0 still; then 16 directions × run/walk/crouch; 49+ jumping)",
+        ylabel="fraction of labels",
+        title="movement classes (blue run, green walk, red crouch)",
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

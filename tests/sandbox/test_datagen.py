@@ -1,0 +1,67 @@
+"""Demonstrator self-play into a dataset (resumable) and the dataset statistics."""
+
+import json
+
+import numpy as np
+from PIL import Image
+from typer.testing import CliRunner
+
+from model.data.store import iterate_batches, read_manifest
+from sandbox.cli import app
+
+runner = CliRunner()
+
+
+def test_generate_resumes_and_stats_draw_pictures(tmp_path):
+    out = tmp_path / "ds"
+    result = runner.invoke(app, ["data", "generate", "--rounds", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    first = read_manifest(out)
+    assert [r["id"] for r in first["rounds"]] == ["0-0", "0-1"]
+    result = runner.invoke(app, ["data", "generate", "--rounds", "3", "--out", str(out)])
+    manifest = read_manifest(out)
+    assert [r["id"] for r in manifest["rounds"]] == ["0-0", "0-1", "0-2"]  # resumed, not redone
+    assert manifest["rounds"][:2] == first["rounds"]
+    assert all(
+        r["result"] in {"bomb_exploded", "bomb_defused", "offense_eliminated"}
+        for r in manifest["rounds"]
+    )
+    n = sum(
+        len(b["tokens"]) for split in ("train", "test") for b in iterate_batches(out, split, 64)
+    )
+    assert n == manifest["counts"]["samples"] > 0
+
+    result = runner.invoke(app, ["data", "stats", str(out), "--out", str(tmp_path / "stats")])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output)
+    assert summary["rounds"] == 3 and 0 <= summary["stand_still_fraction"] <= 1
+    for name in (
+        "density_starts",
+        "density_everywhere",
+        "alive_at_start",
+        "round_lengths",
+        "movement_classes",
+    ):
+        image = np.asarray(Image.open(tmp_path / "stats" / f"{name}.png").convert("L"))
+        assert image.std() > 5  # something was drawn
+
+
+def test_generate_rejects_a_bad_start_folder(tmp_path):
+    result = runner.invoke(
+        app,
+        [
+            "data",
+            "generate",
+            "--rounds",
+            "1",
+            "--out",
+            str(tmp_path),
+            "--starts",
+            str(tmp_path / "missing"),
+        ],
+    )
+    assert result.exit_code == 2 and "--starts must be 'retakes' or a folder" in result.output
+    result = runner.invoke(
+        app, ["data", "stats", str(tmp_path / "none"), "--out", str(tmp_path / "s")]
+    )
+    assert result.exit_code == 2 and "no manifest.json" in result.output
