@@ -312,5 +312,23 @@ def data_stats(
     typer.echo(json.dumps(summary))
 
 
+@data_app.command("import-awpy")
+def data_import_awpy(
+    path: Path = typer.Argument(..., help="awpy 1.x / ESTA match JSON (rounds → frames)."),
+    out: Path = typer.Option(..., help="Folder for the traces (one Parquet file per round)."),
+) -> None:
+    """Import the post-plant de_dust2 rounds of a JSON frame dump as traces (16 Hz)."""
+    from model.data.importers import InputFormatError, awpy_to_traces
+
+    try:
+        doc = json.loads(path.read_text())
+        traces = awpy_to_traces(doc, source=f"awpy json {path.name}")
+    except (OSError, json.JSONDecodeError, InputFormatError) as exc:
+        _fail(f"{path}: {exc}")
+    for trace in traces:
+        trace.save(out / f"{path.stem}-r{trace.meta['round']}.parquet")
+    typer.echo(json.dumps({"rounds": len(traces), "out": str(out)}))
+
+
 if __name__ == "__main__":
     app()

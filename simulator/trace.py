@@ -95,6 +95,33 @@ class Trace:
             return self.cb
         raise KeyError(f"unknown trace column {name!r}")
 
+    @classmethod
+    def from_columns(
+        cls, meta: dict, columns: dict[str, np.ndarray], events: list[dict], result: dict | None
+    ) -> Trace:
+        """A trace from named (T, 10) player columns (PLAYER_FLOATS / PLAYER_INTS names; any
+        left out are zero); commands are zero. How imported games become traces."""
+        unknown = set(columns) - set(PLAYER_FLOATS) - set(PLAYER_INTS)
+        if unknown:
+            raise TraceError(f"unknown trace column(s) {sorted(unknown)}")
+        t, p = next(iter(columns.values())).shape
+        pf = np.zeros((t, p, L.NPF))
+        pi = np.zeros((t, p, L.NPI), dtype=np.int64)
+        for name, values in columns.items():
+            if name in PLAYER_FLOATS:
+                pf[:, :, PLAYER_FLOATS.index(name)] = values
+            else:
+                pi[:, :, PLAYER_INTS.index(name)] = values
+        return cls(
+            meta=meta,
+            pf=pf,
+            pi=pi,
+            cf=np.zeros((t, p, L.NCF)),
+            cb=np.zeros((t, p), dtype=np.int64),
+            events=events,
+            result=result,
+        )
+
     def save(self, path: Path) -> None:
         """Write atomically: a temporary file in the same folder, then rename."""
         path = Path(path)

@@ -18,7 +18,7 @@ from simulator.sight import enemy_visibility
 from simulator.trace import Trace
 from simulator.weapons import W_SPEED, WEAPON_TABLE
 
-from .labels import MISSING, SAMPLE_TICKS, horizon_labels, jumps_ahead, movement_classes
+from .labels import MISSING, SAMPLE_RATE, horizon_labels, jumps_ahead, movement_classes
 
 
 class CurationError(ValueError):
@@ -48,13 +48,16 @@ def curate(trace: Trace, world: Map, strategy: int = 1) -> Samples:
     except (KeyError, TypeError) as exc:
         raise CurationError(f"trace metadata lacks the scenario's bombsite/time: {exc!r}") from exc
     rate = int(meta.get("tick_rate", 128))
+    if rate % SAMPLE_RATE:
+        raise CurationError(f"trace tick rate {rate} is not a multiple of {SAMPLE_RATE} Hz")
+    step = rate // SAMPLE_RATE
     pf, pi = trace.pf, trace.pi
     alive_t = (pi[:, :, L.ALIVE] == 1) & (pi[:, :, L.PRESENT] == 1)
     is_t = pi[:, :, L.TEAM] == 1
     both = (alive_t & ~is_t).any(axis=1) & (alive_t & is_t).any(axis=1)
     # post-plant with both teams alive: keep the leading stretch where that holds
     end = int(np.argmin(both)) if not both.all() else len(both)
-    ticks = np.arange(0, end, SAMPLE_TICKS)
+    ticks = np.arange(0, end, step)
     if len(ticks) == 0:
         return _empty()
     times = ticks / rate

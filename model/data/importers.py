@@ -1,6 +1,8 @@
-"""Importers for real games: CSKNOW plant-state HDF5 files become scenario files.
+"""Importers for real games.
 
-(The demo and JSON-frame importers, which write traces, are still to come.)
+- CSKNOW plant-state HDF5 files become scenario files (start states).
+- awpy 1.x / ESTA JSON frame dumps become traces: the post-plant frames of each de_dust2
+  round, resampled to 16 Hz, in the same format our simulator writes.
 """
 
 from __future__ import annotations
@@ -10,8 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
+from simulator import layout as L
 from simulator.map import Map
 from simulator.scenario import POSITION_TOLERANCE, Scenario, nearest_valid_point
+from simulator.trace import Trace
+from simulator.weapons import DEFAULT_WEAPON, WEAPON_NAMES
 
 TEAMS = ("CT", "T")
 
@@ -108,3 +113,198 @@ def _on_mesh(world: Map, pos: np.ndarray) -> np.ndarray:
     if area >= 0 and abs(pos[2] - floor) <= POSITION_TOLERANCE:
         return pos
     return nearest_valid_point(world, pos)
+
+
+# --- awpy 1.x / ESTA JSON frames -> traces -----------------------------------------------------
+TRACE_RATE = 16  # Hz: imported frames are resampled to the dataset's sample rate
+SIDES = {"ct": "CT", "t": "T"}
+AWPY_WEAPONS = {"AK-47": "ak47", "M4A4": "m4a4", "M4A1": "m4a1s", "M4A1-S": "m4a1s"}
+REASONS = {
+    "BombDefused": "bomb_defused",
+    "TargetBombed": "bomb_exploded",
+    "CTWin": "offense_eliminated",
+    "TerroristsWin": "offense_eliminated",
+}
+
+
+def awpy_to_traces(doc: dict, source: str = "awpy json") -> list[Trace]:
+    """One trace per round with a bomb plant: post-plant frames at 16 Hz, players in slots
+    CT0-4 / T0-4 by name, kills, shots and damage as events."""
+    if not isinstance(doc, dict) or "gameRounds" not in doc:
+        raise InputFormatError("not an awpy/ESTA match: no 'gameRounds'")
+    if doc.get("mapName") != "de_dust2":
+        raise InputFormatError(f"map is {doc.get('mapName')!r}; only de_dust2 is supported")
+    rate = int(doc.get("tickRate", 128))
+    traces = []
+    for rnd in doc["gameRounds"] or []:
+        plants = [e for e in rnd.get("bombEvents") or [] if e.get("bombAction") == "plant"]
+        frames = [f for f in rnd.get("frames") or [] if plants and f["tick"] >= plants[0]["tick"]]
+        if len(frames) < 2:
+            continue
+        traces.append(_round_trace(rnd, plants[0], frames, rate, source))
+    return traces
+
+
+def _round_trace(rnd: dict, plant: dict, frames: list[dict], rate: int, source: str) -> Trace:
+    names = {side: _side_names(frames, side) for side in SIDES}
+    slots = {
+        (side, n): (0 if side == "ct" else 5) + i
+        for side in SIDES
+        for i, n in enumerate(names[side])
+    }
+    ticks = np.array([f["tick"] for f in frames], dtype=float)
+    t_out = np.arange(ticks[0], ticks[-1] + 1e-9, rate / TRACE_RATE)
+    raw = {k: np.zeros((len(frames), L.PLAYER_SLOTS)) for k in _FIELDS}
+    for k, frame in enumerate(frames):
+        for side in SIDES:
+            for player in (frame.get(side) or {}).get("players") or []:
+                slot = slots.get((side, player["name"]))
+                if slot is not None:
+                    _read_player(raw, k, slot, player, SIDES[side])
+    columns = _resample(raw, ticks, t_out)
+    present = np.zeros(L.PLAYER_SLOTS, bool)
+    present[list(slots.values())] = True
+    shape = columns["alive"].shape
+    columns["present"] = np.broadcast_to(present, shape).astype(np.int64)
+    columns["team"] = np.broadcast_to(np.arange(L.PLAYER_SLOTS) >= 5, shape).astype(np.int64)
+
+    def to_tick(tick: float) -> int:
+        return int(round((tick - ticks[0]) * TRACE_RATE / rate))
+
+    by_name = {n: slots[(side, n)] for side, n in slots}
+    events = _events(rnd, by_name, to_tick, len(t_out))
+    site = plant.get("bombSite") or frames[0].get("bombsite") or "A"
+    meta = {
+        "map": "de_dust2",
+        "tick_rate": TRACE_RATE,
+        "source": source,
+        "round": rnd.get("roundNum"),
+        "scenario": {
+            "bombsite": site,
+            "time_left": 40.0 - (ticks[0] - plant["tick"]) / rate,
+            "bomb_position": [plant.get("playerX"), plant.get("playerY"), plant.get("playerZ")],
+        },
+    }
+    winner = {"CT": "CT", "T": "T"}.get(rnd.get("winningSide"))
+    result = (
+        {
+            "winner": winner,
+            "reason": REASONS.get(rnd.get("roundEndReason"), ""),
+            "end_tick": len(t_out) - 1,
+        }
+        if winner
+        else None
+    )
+    return Trace.from_columns(meta, columns, events, result)
+
+
+def _side_names(frames: list[dict], side: str) -> list[str]:
+    """The first five player names of a side, sorted, over all frames."""
+    seen = {p["name"] for f in frames for p in (f.get(side) or {}).get("players") or []}
+    return sorted(seen)[:5]
+
+
+_FIELDS = (
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "yaw",
+    "pitch",
+    "health",
+    "armor",
+    "duck",
+    "alive",
+    "helmet",
+    "walking",
+    "on_ground",
+    "weapon",
+)
+_CONTINUOUS = {"x", "y", "z", "vx", "vy", "vz", "health", "armor"}
+
+
+def _read_player(raw: dict, k: int, slot: int, p: dict, team: str) -> None:
+    try:
+        values = {
+            "x": p["x"],
+            "y": p["y"],
+            "z": p["z"],
+            "vx": p["velocityX"],
+            "vy": p["velocityY"],
+            "vz": p["velocityZ"],
+            "yaw": p["viewX"],
+            "pitch": p["viewY"] - 360.0 if p["viewY"] > 180.0 else p["viewY"],
+            "health": p["hp"],
+            "armor": p["armor"],
+            "alive": p["isAlive"],
+        }
+    except KeyError as exc:
+        raise InputFormatError(f"frame player {p.get('name')!r} lacks field {exc}") from exc
+    values.update(
+        duck=float(p.get("isDucking", False)),
+        helmet=p.get("hasHelmet", False),
+        walking=p.get("isWalking", False),
+        on_ground=not p.get("isAirborne", False),
+        weapon=WEAPON_NAMES.index(AWPY_WEAPONS.get(p.get("activeWeapon"), DEFAULT_WEAPON[team])),
+    )
+    for name, value in values.items():
+        raw[name][k, slot] = float(value)
+
+
+def _resample(raw: dict, ticks: np.ndarray, t_out: np.ndarray) -> dict:
+    """Continuous fields interpolate linearly; angles and flags take the latest frame."""
+    latest = np.clip(np.searchsorted(ticks, t_out, side="right") - 1, 0, len(ticks) - 1)
+    out = {}
+    for name, values in raw.items():
+        if name in _CONTINUOUS:
+            out[name] = np.stack(
+                [np.interp(t_out, ticks, values[:, s]) for s in range(values.shape[1])], axis=1
+            )
+        else:
+            out[name] = values[latest]
+    for flag in ("alive", "helmet", "walking", "on_ground", "weapon"):
+        out[flag] = out[flag].astype(np.int64)
+    return out
+
+
+def _events(rnd: dict, slots: dict, to_tick, n: int) -> list[dict]:
+    events = []
+
+    def add(kind, tick, source, target=None, damage=0.0, headshot=False):
+        t = to_tick(tick)
+        if 0 <= t < n and source in slots:
+            events.append(
+                {
+                    "kind": kind,
+                    "tick": t,
+                    "source": L.SLOT_NAMES[slots[source]],
+                    "target": L.SLOT_NAMES[slots[target]] if target in slots else None,
+                    "damage": float(damage),
+                    "headshot": bool(headshot),
+                    "health_after": 0.0,
+                }
+            )
+
+    for e in rnd.get("weaponFires") or []:
+        add("shoot", e["tick"], e.get("playerName"))
+    for e in rnd.get("damages") or []:
+        add(
+            "hurt",
+            e["tick"],
+            e.get("attackerName"),
+            e.get("victimName"),
+            e.get("hpDamageTaken", 0.0),
+            e.get("hitGroup") == "Head",
+        )
+    for e in rnd.get("kills") or []:
+        add(
+            "elimination",
+            e["tick"],
+            e.get("attackerName"),
+            e.get("victimName"),
+            0.0,
+            e.get("isHeadshot", False),
+        )
+    return sorted(events, key=lambda e: e["tick"])

@@ -11,7 +11,7 @@ import numpy as np
 
 from simulator.constants import CROUCH_FACTOR, WALK_FACTOR
 
-SAMPLE_TICKS = 8  # 128 Hz -> 16 Hz
+SAMPLE_RATE = 16  # Hz: samples are taken every tick_rate / 16 ticks
 HORIZONS = (0, 2, 4)  # samples ahead: t, t + 125 ms, t + 250 ms
 MOVING_FRACTION = 0.1  # of the stature's max speed
 AIRBORNE_MOVING = 3.0  # u/s
