@@ -330,5 +330,22 @@ def data_import_awpy(
     typer.echo(json.dumps({"rounds": len(traces), "out": str(out)}))
 
 
+@data_app.command("import-demo")
+def data_import_demo(
+    path: Path = typer.Argument(..., help="CS2 demo (.dem)."),
+    out: Path = typer.Option(..., help="Folder for the traces (one Parquet file per round)."),
+) -> None:
+    """Import the post-plant de_dust2 rounds of a CS2 demo (via demoparser2) as traces."""
+    from model.data.importers import InputFormatError, demo_to_traces, read_demo
+
+    try:
+        traces = demo_to_traces(*read_demo(path), source=f"cs2 demo {path.name}")
+    except InputFormatError as exc:
+        _fail(str(exc))
+    for trace in traces:
+        trace.save(out / f"{path.stem}-r{trace.meta['round']}.parquet")
+    typer.echo(json.dumps({"rounds": len(traces), "out": str(out)}))
+
+
 if __name__ == "__main__":
     app()

@@ -3,6 +3,8 @@
 - CSKNOW plant-state HDF5 files become scenario files (start states).
 - awpy 1.x / ESTA JSON frame dumps become traces: the post-plant frames of each de_dust2
   round, resampled to 16 Hz, in the same format our simulator writes.
+- CS2 demos (.dem) are read with demoparser2 and turned into the same rounds → frames shape,
+  then into traces the same way.
 """
 
 from __future__ import annotations
@@ -308,3 +310,160 @@ def _events(rnd: dict, slots: dict, to_tick, n: int) -> list[dict]:
             e.get("isHeadshot", False),
         )
     return sorted(events, key=lambda e: e["tick"])
+
+
+# --- CS2 demos through demoparser2 -> the same rounds/frames -> traces -------------------------
+DEMO_PROPS = (
+    "X",
+    "Y",
+    "Z",
+    "velocity_X",
+    "velocity_Y",
+    "velocity_Z",
+    "yaw",
+    "pitch",
+    "is_alive",
+    "team_num",
+    "health",
+    "armor_value",
+    "has_helmet",
+    "ducking",
+    "is_walking",
+    "is_airborne",
+    "active_weapon_name",
+)
+DEMO_EVENTS = ("bomb_planted", "round_end", "player_death", "weapon_fire", "player_hurt")
+DEMO_TICK_RATE = 64
+TEAM_NUM = {2: "t", 3: "ct"}
+WINNERS = {2: "T", 3: "CT", "T": "T", "CT": "CT"}
+DEMO_REASONS = {
+    "bomb_defused": "BombDefused",
+    "target_bombed": "TargetBombed",
+    "ct_win": "CTWin",
+    "t_win": "TerroristsWin",
+    7: "BombDefused",
+    1: "TargetBombed",
+}
+
+
+def read_demo(path: Path) -> tuple[dict, object, dict]:
+    """(header, tick table, event tables) of a .dem file, via demoparser2."""
+    from demoparser2 import DemoParser
+
+    try:
+        parser = DemoParser(str(path))
+        header = parser.parse_header()
+        ticks = parser.parse_ticks(list(DEMO_PROPS))
+        events = {name: parser.parse_event(name) for name in DEMO_EVENTS}
+    except Exception as exc:  # the Rust parser raises its own exception types
+        raise InputFormatError(f"{path}: demoparser2 could not read it: {exc}") from exc
+    return header, ticks, events
+
+
+def demo_to_traces(
+    header: dict, ticks, events: dict, tick_rate: int = DEMO_TICK_RATE, source: str = "cs2 demo"
+) -> list[Trace]:
+    """Post-plant traces of a demo's de_dust2 rounds from demoparser2's tables (pandas)."""
+    if header.get("map_name") != "de_dust2":
+        raise InputFormatError(f"map is {header.get('map_name')!r}; only de_dust2 is supported")
+    missing = [c for c in ("tick", "name", *DEMO_PROPS) if c not in ticks.columns]
+    if missing:
+        raise InputFormatError(f"tick table lacks column(s) {missing} (demoparser2 props)")
+    doc = {"mapName": "de_dust2", "tickRate": tick_rate, "gameRounds": _demo_rounds(ticks, events)}
+    return awpy_to_traces(doc, source=source)
+
+
+def _rows(table, *columns) -> list[dict]:
+    if table is None or len(table) == 0:
+        return []
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise InputFormatError(f"event table lacks column(s) {missing}")
+    return table.to_dict("records")
+
+
+def _demo_rounds(ticks, events: dict) -> list[dict]:
+    plants = _rows(events.get("bomb_planted"), "tick", "site")
+    ends = sorted(r["tick"] for r in _rows(events.get("round_end"), "tick"))
+    end_rows = {r["tick"]: r for r in _rows(events.get("round_end"), "tick")}
+    by_tick = {t: g for t, g in ticks.groupby("tick")}
+    rounds = []
+    for number, plant in enumerate(plants):
+        start = plant["tick"]
+        end = next((t for t in ends if t > start), max(by_tick))
+        frames = [_demo_frame(t, by_tick[t]) for t in sorted(by_tick) if start <= t <= end]
+        outcome = end_rows.get(end, {})
+        site = plant["site"] if plant["site"] in ("A", "B") else None
+        planter = by_tick[start][by_tick[start]["name"] == plant.get("user_name")]
+        at = planter[["X", "Y", "Z"]].to_numpy()[0].tolist() if len(planter) else [None] * 3
+        rounds.append(
+            {
+                "roundNum": number,
+                "winningSide": WINNERS.get(outcome.get("winner")),
+                "roundEndReason": DEMO_REASONS.get(outcome.get("reason")),
+                "bombEvents": [
+                    {
+                        "tick": start,
+                        "bombAction": "plant",
+                        "bombSite": site,
+                        "playerX": at[0],
+                        "playerY": at[1],
+                        "playerZ": at[2],
+                    }
+                ],
+                "weaponFires": [
+                    {"tick": r["tick"], "playerName": r.get("user_name")}
+                    for r in _rows(events.get("weapon_fire"), "tick")
+                ],
+                "damages": [
+                    {
+                        "tick": r["tick"],
+                        "attackerName": r.get("attacker_name"),
+                        "victimName": r.get("user_name"),
+                        "hpDamageTaken": r.get("dmg_health", 0),
+                        "hitGroup": "Head" if r.get("hitgroup") in ("head", 1) else "Body",
+                    }
+                    for r in _rows(events.get("player_hurt"), "tick")
+                ],
+                "kills": [
+                    {
+                        "tick": r["tick"],
+                        "attackerName": r.get("attacker_name"),
+                        "victimName": r.get("user_name"),
+                        "isHeadshot": bool(r.get("headshot")),
+                    }
+                    for r in _rows(events.get("player_death"), "tick")
+                ],
+                "frames": frames,
+            }
+        )
+    return rounds
+
+
+def _demo_frame(tick: int, rows) -> dict:
+    frame = {"tick": int(tick), "ct": {"players": []}, "t": {"players": []}}
+    for r in rows.to_dict("records"):
+        side = TEAM_NUM.get(int(r["team_num"]))
+        if side:
+            frame[side]["players"].append(
+                {
+                    "name": r["name"],
+                    "x": r["X"],
+                    "y": r["Y"],
+                    "z": r["Z"],
+                    "velocityX": r["velocity_X"],
+                    "velocityY": r["velocity_Y"],
+                    "velocityZ": r["velocity_Z"],
+                    "viewX": r["yaw"],
+                    "viewY": r["pitch"],
+                    "hp": r["health"],
+                    "armor": r["armor_value"],
+                    "hasHelmet": r["has_helmet"],
+                    "isAlive": r["is_alive"],
+                    "isDucking": r["ducking"],
+                    "isWalking": r["is_walking"],
+                    "isAirborne": r["is_airborne"],
+                    "activeWeapon": r["active_weapon_name"],
+                }
+            )
+    return frame
