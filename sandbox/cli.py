@@ -347,5 +347,30 @@ def data_import_demo(
     typer.echo(json.dumps({"rounds": len(traces), "out": str(out)}))
 
 
+@data_app.command("curate")
+def data_curate(
+    traces: Path = typer.Argument(..., help="Folder of traces (*.parquet)."),
+    out: Path = typer.Option(..., help="Dataset folder (resumed if it exists)."),
+    labels: Path = typer.Option(
+        None,
+        help="JSON {trace name: 1 push / 0 save} for some "
+        "imported rounds; the rest get their DTWADE nearest's.",
+    ),
+    seed: int = typer.Option(0, help="Split seed."),
+) -> None:
+    """Curate traces (ours or imported) into a dataset with push/save strategy labels."""
+    from model.data.build import build_dataset
+    from model.data.curate import CurationError
+    from simulator.map import load_map
+    from simulator.trace import TraceError
+
+    try:
+        given = json.loads(labels.read_text()) if labels else {}
+        counts = build_dataset(traces, out, load_map(), given, split_seed=seed)
+    except (OSError, ValueError, TraceError, CurationError) as exc:
+        _fail(str(exc))
+    typer.echo(json.dumps(counts))
+
+
 if __name__ == "__main__":
     app()
