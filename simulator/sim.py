@@ -26,6 +26,8 @@ from .scenario import (
 )
 from .trace import Trace
 
+_SLOT = {name: i for i, name in enumerate(L.SLOT_NAMES)}
+
 
 @dataclass
 class Snapshot:
@@ -139,17 +141,18 @@ class Simulator:
                     raise CommandError(problem)
                 warnings.warn(f"{problem}; command ignored", stacklevel=3)
                 continue
-            parsed[L.SLOT_NAMES.index(name)] = Command.parse(name, value)
+            parsed[_SLOT[name]] = Command.parse(name, value)
         for slot, cmd in parsed.items():  # all parsed before any is applied
             g.cf[0, slot] = (cmd.forward, cmd.side, cmd.yaw_delta, cmd.pitch_delta)
             g.cb[0, slot] = cmd.buttons
 
     def _command_problem(self, name: str) -> str | None:
         pi = self.games.pi[0]
-        if name not in L.SLOT_NAMES or not pi[L.SLOT_NAMES.index(name), L.PRESENT]:
+        slot = _SLOT.get(name)
+        if slot is None or not pi[slot, L.PRESENT]:
             present = [n for n, ok in zip(L.SLOT_NAMES, pi[:, L.PRESENT], strict=True) if ok]
             return f"command for unknown player {name!r}; players are {', '.join(present)}"
-        if not pi[L.SLOT_NAMES.index(name), L.ALIVE]:
+        if not pi[slot, L.ALIVE]:
             return f"command for dead player {name!r}"
         return None
 

@@ -63,10 +63,10 @@ class TeamCoordinator:
     # --- communication ----------------------------------------------------------------------
     def hear(self, obs: Observation, seen: np.ndarray, now: float) -> None:
         """Record every enemy a teammate sees this tick (shared with the whole team)."""
-        for e in self.enemies:
-            by = [s for s in self.slots if obs.alive[s] and seen[s, e]]
-            if by and obs.alive[e]:
-                self.sightings[e] = Sighting(obs.position[e].copy(), int(obs.area[e]), now, by[0])
+        watchers = seen[self.slots] & obs.alive[self.slots, None]  # (mates, 10)
+        for e in np.flatnonzero(watchers.any(axis=0) & obs.alive):
+            by = self.slots[int(np.argmax(watchers[:, e]))]
+            self.sightings[e] = Sighting(obs.position[e].copy(), int(obs.area[e]), now, by)
 
     # --- possible areas ---------------------------------------------------------------------
     def update(self, obs: Observation, seen: np.ndarray, now: float) -> None:
@@ -128,11 +128,12 @@ class TeamCoordinator:
         self.checked[(world.pvs[obs.area[mates]] & (near <= COVERED_RANGE)).any(axis=0)] = now
         touches_hidden = self._adj_sparse @ (~self.visible).astype(np.float32) > 0
         union = np.flatnonzero(self.possible[self.enemies].any(axis=0))
-        # how soon an enemy could reach each area: from the nearest of its possible areas
+        offered = touches_hidden & world.pvs[obs.area[mates]].any(axis=0)
+        # how soon an enemy could reach each offered area: from its nearest possible area
+        reach_all = np.zeros(world.n_areas, dtype=np.float32)
         if len(union):
-            reach_all = world.geodesic[union].min(axis=0) / ENEMY_SPEED
-        else:
-            reach_all = np.zeros(world.n_areas, dtype=np.float32)
+            cols = np.flatnonzero(offered)
+            reach_all[cols] = world.geodesic[np.ix_(union, cols)].min(axis=0) / ENEMY_SPEED
         taken: set[int] = set()
         for k, s in enumerate(mates):
             keep = self.danger.get(s, -1)

@@ -170,7 +170,13 @@ class AgentSystem:
         p = np.asarray(dist, dtype=np.float64)
         if p.shape != (N_CLASSES,) or not np.isfinite(p).all() or p.min() < 0 or p.sum() <= 0:
             return STAND_STILL
-        return int(self.rng.choice(N_CLASSES, p=p / p.sum()))
+        cumulative = np.cumsum(p)
+        return int(
+            min(
+                np.searchsorted(cumulative, self.rng.random() * cumulative[-1], side="right"),
+                N_CLASSES - 1,
+            )
+        )
 
     # --- inspection -------------------------------------------------------------------------
     def inspect(self, name: str) -> dict:
