@@ -1,5 +1,7 @@
 """Synthetic demonstrations: self-play of the scripted demonstrator, curated into a dataset.
 
+Agents think every THINK_EVERY ticks here (64 Hz; the simulator repeats their commands in
+between), which halves their cost; the recorded traces and the 16 Hz samples are unaffected.
 Round i of a run with seed s has id "s-i"; its start is a random retake (seeded by the id) or
 scenario file i mod n of a folder; each team draws its demonstrator style from STYLES. Rounds
 already in the dataset are skipped, so an interrupted run resumes where it stopped.
@@ -23,6 +25,7 @@ from simulator.map import load_map
 from simulator.scenario import RetakesConfig, parse_scenario
 from simulator.sim import Simulator
 
+THINK_EVERY = 2  # agents think at 64 Hz during data generation (the sim still runs at 128)
 STYLES = {
     "steady": DemonstratorConfig(
         route_temperature=0.5, flank_probability=0.1, wait_probability=0.2, direction_noise=0.05
@@ -58,11 +61,12 @@ def play_round(round_id: str, start, styles: tuple[str, str]) -> tuple[Simulator
         f"{team}:demonstrator": {"config": STYLES[style]}
         for team, style in zip(("CT", "T"), styles, strict=True)
     }
-    agents = AgentSystem(world, default_source="demonstrator", seed=seed, policy_options=options)
+    agents = AgentSystem(world, default_source="demonstrator", seed=seed, policy_options=options,
+                         think_every=THINK_EVERY)
     agents.reset(obs)
     t0 = time.perf_counter()
     while sim.result is None:
-        sim.step(agents.act(sim.observe()))
+        sim.step(agents.act(sim.observe()) if agents.thinks_at(sim.tick) else None)
     return sim, time.perf_counter() - t0
 
 

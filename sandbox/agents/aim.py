@@ -31,8 +31,21 @@ class AimController:
     with semi-implicit Euler at the tick rate; the per-tick change is capped at 15° and the
     change of that change at 5°. The target x is unwrapped next to y so yaw turns the short way."""
 
-    def __init__(self, dt: float, f: float = FREQUENCY, z: float = DAMPING, r: float = RESPONSE):
+    def __init__(
+        self,
+        dt: float,
+        f: float = FREQUENCY,
+        z: float = DAMPING,
+        r: float = RESPONSE,
+        ticks: int = 1,
+    ):
+        """dt: one tick; ticks: ticks between calls (the per-call step covers all of them and
+        its caps scale with them: speed × ticks, acceleration × ticks²)."""
+        self.ticks = ticks
+        dt = dt * ticks
         self.dt = dt
+        self.max_step = MAX_SPEED * ticks
+        self.max_step_change = MAX_ACCEL * ticks * ticks
         self.k1 = z / (math.pi * f)
         self.k2 = 1.0 / (2.0 * math.pi * f) ** 2
         self.k3 = r * z / (2.0 * math.pi * f)
@@ -44,7 +57,7 @@ class AimController:
         self.yaw, self.pitch = AxisState(yaw), AxisState(pitch)
 
     def step(self, yaw: float, pitch: float, target_yaw: float, target_pitch: float):
-        """(yaw delta, pitch delta) for this tick, from the current view to the targets."""
+        """(yaw delta, pitch delta) per tick until the next call, toward the targets."""
         dyaw = self._axis(self.yaw, yaw, yaw + wrap(target_yaw - yaw))
         dpitch = self._axis(self.pitch, pitch, max(min(target_pitch, 89.0), -89.0))
         return dyaw, dpitch
@@ -60,11 +73,11 @@ class AimController:
         v_new = s.v + dt * accel
         step_prev = s.v * dt
         step = v_new * dt
-        step = min(max(step, step_prev - MAX_ACCEL), step_prev + MAX_ACCEL)
-        step = min(max(step, -MAX_SPEED), MAX_SPEED)
+        step = min(max(step, step_prev - self.max_step_change), step_prev + self.max_step_change)
+        step = min(max(step, -self.max_step), self.max_step)
         s.v = step / dt
         s.y = current + step
-        return step
+        return step / self.ticks
 
 
 @dataclass

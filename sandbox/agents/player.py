@@ -210,8 +210,8 @@ def build_tree() -> Sequence:
     )
 
 
-def new_blackboard(obs: Observation, slot: int) -> Blackboard:
+def new_blackboard(obs: Observation, slot: int, ticks_per_think: int = 1) -> Blackboard:
     bb = Blackboard(memory={}, tracked=None, move=STAND_STILL, trigger=A.Trigger())
-    bb["aim"] = A.AimController(DT)
+    bb["aim"] = A.AimController(DT, ticks=ticks_per_think)
     bb["aim"].reset(float(obs.yaw[slot]), float(obs.pitch[slot]))
     return bb

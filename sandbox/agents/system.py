@@ -46,7 +46,9 @@ class AgentSystem:
     """sources: player name -> movement source name (default "rulemove" for every player).
     Each (team, source) pair gets one policy instance, so a team can mix sources.
     policy_options: keyword arguments for a source's constructor, keyed by source name or by
-    "TEAM:source" (e.g. {"T:demonstrator": {"config": DemonstratorConfig(...)}})."""
+    "TEAM:source" (e.g. {"T:demonstrator": {"config": DemonstratorConfig(...)}}).
+    think_every: run perception and the trees every k ticks (1 = every tick, the default);
+    data generation uses 2 (agents at 64 Hz) for speed."""
 
     def __init__(
         self,
@@ -55,7 +57,13 @@ class AgentSystem:
         seed: int = 0,
         default_source: str = "rulemove",
         policy_options: Mapping[str, dict] | None = None,
+        think_every: int = 1,
     ):
+        if think_every not in (1, 2, 4, 8, 16):
+            raise AgentError(
+                f"think_every must divide the 16-tick decision: 1, 2, 4, 8 or 16; got {think_every}"
+            )
+        self.think_every = think_every
         self.world = world
         self.sources = dict(sources or {})
         self.default_source = default_source
@@ -90,11 +98,17 @@ class AgentSystem:
                     )
                     self.policies[key] = SOURCES[source](self.world, rng.spawn(1)[0], **options)
                 self.assignment[name] = key
-        self.blackboards = {n: new_blackboard(obs, obs.slot(n)) for n in self.assignment}
+        self.blackboards = {
+            n: new_blackboard(obs, obs.slot(n), self.think_every) for n in self.assignment
+        }
         self.trees = {n: build_tree() for n in self.assignment}
         self.heard: dict[str, list[tuple[np.ndarray, float]]] = {"CT": [], "T": []}
         self.frozen: set[str] = set()
         self._last_decision = -DECISION_TICKS
+
+    def thinks_at(self, tick: int) -> bool:
+        """Whether act() does anything at this tick (callers may skip observing otherwise)."""
+        return tick % self.think_every == 0
 
     def set_human_command(self, name: str, command: Command) -> None:
         policy = self.policies.get(self.assignment.get(name, ("", "")))
@@ -104,7 +118,11 @@ class AgentSystem:
 
     # --- per tick ---------------------------------------------------------------------------
     def act(self, obs: Observation) -> dict[str, Command]:
-        """Commands for every living player this tick (humans: their latest command)."""
+        """Commands for every living player this tick (humans: their latest command). With
+        think_every = k > 1 the agents think on every k-th tick only and return no commands in
+        between, so the simulator repeats their last ones (its rule for missing commands)."""
+        if not self.thinks_at(obs.tick):
+            return {}
         now = obs.tick / TICK_RATE
         seen = enemy_sight(self.world, obs)
         self._listen(obs, now)
@@ -215,5 +233,5 @@ class AgentSystem:
 
     def reset_player(self, name: str, obs: Observation) -> None:
         """Forget a player's internal state (memory, targets, aim) and its tree's progress."""
-        self.blackboards[name] = new_blackboard(obs, obs.slot(name))
+        self.blackboards[name] = new_blackboard(obs, obs.slot(name), self.think_every)
         self.trees[name].reset()

@@ -163,3 +163,17 @@ def test_crosshair_ray_hits_the_box():
     assert A.crosshair_on(eye, 0.0, 0.0, (300.0, 0.0, 0.0), 72.0)
     assert not A.crosshair_on(eye, 10.0, 0.0, (300.0, 0.0, 0.0), 72.0)  # 53 units to the side
     assert not A.crosshair_on(eye, 0.0, -20.0, (300.0, 0.0, 0.0), 72.0)  # over the head
+
+
+def test_thinking_every_other_tick_turns_at_the_same_rate():
+    every, other = A.AimController(DT), A.AimController(DT, ticks=2)
+    every.reset(0.0, 0.0)
+    other.reset(0.0, 0.0)
+    yaw_every = yaw_other = 0.0
+    for tick in range(128):
+        yaw_every += every.step(yaw_every, 0.0, 90.0, 0.0)[0]
+        if tick % 2 == 0:
+            per_tick = other.step(yaw_other, 0.0, 90.0, 0.0)[0]
+        yaw_other += per_tick  # the simulator repeats the command on the odd tick
+        assert abs(per_tick) <= A.MAX_SPEED + 1e-9
+    assert yaw_every == pytest.approx(90.0, abs=0.5) and yaw_other == pytest.approx(90.0, abs=0.5)
