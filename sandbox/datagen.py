@@ -61,8 +61,13 @@ def play_round(round_id: str, start, styles: tuple[str, str]) -> tuple[Simulator
         f"{team}:demonstrator": {"config": STYLES[style]}
         for team, style in zip(("CT", "T"), styles, strict=True)
     }
-    agents = AgentSystem(world, default_source="demonstrator", seed=seed, policy_options=options,
-                         think_every=THINK_EVERY)
+    agents = AgentSystem(
+        world,
+        default_source="demonstrator",
+        seed=seed,
+        policy_options=options,
+        think_every=THINK_EVERY,
+    )
     agents.reset(obs)
     t0 = time.perf_counter()
     while sim.result is None:

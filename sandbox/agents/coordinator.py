@@ -63,6 +63,8 @@ class TeamCoordinator:
     # --- communication ----------------------------------------------------------------------
     def hear(self, obs: Observation, seen: np.ndarray, now: float) -> None:
         """Record every enemy a teammate sees this tick (shared with the whole team)."""
+        if not seen.any():
+            return
         watchers = seen[self.slots] & obs.alive[self.slots, None]  # (mates, 10)
         for e in np.flatnonzero(watchers.any(axis=0) & obs.alive):
             by = self.slots[int(np.argmax(watchers[:, e]))]

@@ -30,14 +30,21 @@ def encode(direction: int, stature: int = RUN, jump: bool = False) -> int:
     return 1 + int(jump) * 48 + direction * 3 + stature
 
 
-def decode(cls: int) -> MoveClass:
-    if not 0 <= cls < N_CLASSES:
-        raise ValueError(f"movement class {cls} out of range 0..{N_CLASSES - 1}")
+def _decode(cls: int) -> MoveClass:
     if cls == STAND_STILL:
         return MoveClass(False)
     jump, rest = divmod(cls - 1, 48)
     direction, stature = divmod(rest, 3)
     return MoveClass(True, direction, stature, bool(jump))
+
+
+_DECODED = tuple(_decode(c) for c in range(N_CLASSES))
+
+
+def decode(cls: int) -> MoveClass:
+    if not 0 <= cls < N_CLASSES:
+        raise ValueError(f"movement class {cls} out of range 0..{N_CLASSES - 1}")
+    return _DECODED[cls]
 
 
 def direction_bin(dx: float, dy: float) -> int:
