@@ -1,0 +1,104 @@
+"""The MLMove movement model (SPEC.md §5): player tokens → per-player movement distributions
+for t, t + 125 ms and t + 250 ms.
+
+tokens (B, 10, F) → 3-layer LeakyReLU embedding to `width` → each player's embedding
+replicated over the 3 horizons plus a sinusoidal encoding of their timestamps (30 tokens) →
+transformer encoder with dead players masked as keys (every token still attends to itself) →
+97 logits per token. No per-player position embedding, so the model is equivariant to
+reordering players.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+
+from model.features import N_FEATURES
+
+N_CLASSES = 97
+HORIZONS_MS = (0.0, 125.0, 250.0)
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    layers: int = 4
+    heads: int = 1
+    width: int = 256
+    feed_forward: int = 2048
+    no_attention: bool = False  # NOATTN ablation: every token sees only itself
+    history: bool = False  # HISTORY ablation: the previous sample's tokens as extra input
+    features: int = N_FEATURES
+    dropout: float = 0.0
+
+    def __post_init__(self):
+        if self.width % self.heads:
+            raise ValueError(f"width {self.width} must be divisible by heads {self.heads}")
+        if min(self.layers, self.heads, self.width, self.feed_forward) < 1:
+            raise ValueError("layers, heads, width and feed_forward must be positive")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def time_encoding(width: int) -> torch.Tensor:
+    """(3, width) sinusoidal encoding of the horizons' timestamps in seconds."""
+    t = torch.tensor(HORIZONS_MS) / 1000.0
+    i = torch.arange(width // 2, dtype=torch.float32)
+    freq = torch.exp(-math.log(1000.0) * 2 * i / width) * 2 * math.pi
+    angles = t[:, None] * freq[None, :] * 10.0
+    return torch.cat([torch.sin(angles), torch.cos(angles)], dim=-1)
+
+
+class MovementModel(nn.Module):
+    def __init__(self, config: ModelConfig | None = None):
+        super().__init__()
+        self.config = config or ModelConfig()
+        c = self.config
+        inputs = c.features * (2 if c.history else 1)
+        self.embed = nn.Sequential(
+            nn.Linear(inputs, c.width),
+            nn.LeakyReLU(),
+            nn.Linear(c.width, c.width),
+            nn.LeakyReLU(),
+            nn.Linear(c.width, c.width),
+        )
+        self.register_buffer("times", time_encoding(c.width), persistent=False)
+        layer = nn.TransformerEncoderLayer(
+            c.width, c.heads, c.feed_forward, dropout=c.dropout, batch_first=True
+        )
+        self.encoder = nn.TransformerEncoder(layer, c.layers, enable_nested_tensor=False)
+        self.head = nn.Linear(c.width, N_CLASSES)
+
+    def forward(
+        self, tokens: torch.Tensor, alive: torch.Tensor, temperature: float = 1.0
+    ) -> torch.Tensor:
+        """tokens (B, P, F or 2F with history), alive (B, P) bool → logits (B, P, 3, 97)."""
+        b, p, _ = tokens.shape
+        h = len(HORIZONS_MS)
+        x = self.embed(tokens)[:, :, None, :] + self.times[None, None]  # (B, P, 3, W)
+        x = x.reshape(b, p * h, -1)
+        x = self.encoder(x, mask=self._attention_mask(alive, h))
+        return self.head(x).reshape(b, p, h, N_CLASSES) / temperature
+
+    def _attention_mask(self, alive: torch.Tensor, h: int) -> torch.Tensor:
+        """(B × heads, L, L) True where attention is blocked: keys of dead players (or every
+        other token under no_attention), never a token's own key."""
+        b, p = alive.shape
+        n = p * h
+        key_dead = ~alive.repeat_interleave(h, dim=1)  # (B, L)
+        blocked = key_dead[:, None, :].expand(b, n, n).clone()
+        if self.config.no_attention:
+            blocked[:] = True
+        eye = torch.eye(n, dtype=torch.bool, device=alive.device)
+        blocked &= ~eye
+        return blocked.repeat_interleave(self.config.heads, dim=0)
+
+
+def masked_cross_entropy(logits: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
+    """Mean cross-entropy over labelled (player, horizon) entries; labels -1 are ignored."""
+    return nn.functional.cross_entropy(
+        logits.reshape(-1, N_CLASSES), labels.reshape(-1), ignore_index=-1
+    )

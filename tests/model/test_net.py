@@ -1,0 +1,82 @@
+"""Properties of the movement model (SPEC §5)."""
+
+import pytest
+import torch
+
+from model.features import N_FEATURES
+from model.net import ModelConfig, MovementModel, masked_cross_entropy
+
+torch.manual_seed(0)
+
+
+def small(**kw):
+    return MovementModel(ModelConfig(layers=2, width=64, feed_forward=128, **kw)).eval()
+
+
+def batch(b=3):
+    tokens = torch.randn(b, 10, N_FEATURES)
+    alive = torch.ones(b, 10, dtype=torch.bool)
+    alive[:, 4] = False
+    alive[:, 8:] = False
+    return tokens, alive
+
+
+def test_outputs_are_distributions_per_player_and_horizon():
+    model = small()
+    tokens, alive = batch()
+    probs = torch.softmax(model(tokens, alive), dim=-1)
+    assert probs.shape == (3, 10, 3, 97)
+    assert torch.allclose(probs.sum(-1), torch.ones(3, 10, 3), atol=1e-5)
+    cooler = torch.softmax(model(tokens, alive, temperature=0.5), dim=-1)
+    assert (cooler.max(-1).values >= probs.max(-1).values - 1e-6).all()  # sharper
+
+
+def test_permuting_players_within_a_team_permutes_the_outputs():
+    model = small()
+    tokens, alive = batch()
+    perm = torch.tensor([2, 0, 1, 3, 4, 6, 5, 7, 8, 9])  # swap CT0-2 and T0/T1
+    with torch.no_grad():
+        out = model(tokens, alive)
+        swapped = model(tokens[:, perm], alive[:, perm])
+    assert torch.allclose(swapped, out[:, perm], atol=1e-5)
+
+
+def test_dead_players_do_not_change_living_players_outputs():
+    model = small()
+    tokens, alive = batch()
+    changed = tokens.clone()
+    changed[:, [4, 8, 9]] = torch.randn(3, 3, N_FEATURES) * 10
+    with torch.no_grad():
+        a, b = model(tokens, alive), model(changed, alive)
+    assert torch.allclose(a[alive], b[alive], atol=1e-5)
+
+
+def test_no_attention_ablation_isolates_players():
+    model = small(no_attention=True)
+    tokens, alive = batch()
+    changed = tokens.clone()
+    changed[:, 1] += 5.0
+    with torch.no_grad():
+        a, b = model(tokens, alive), model(changed, alive)
+    keep = [0, 2, 3, 5, 6, 7]
+    assert torch.allclose(a[:, keep], b[:, keep], atol=1e-5)
+    assert not torch.allclose(a[:, 1], b[:, 1])
+
+
+def test_history_doubles_the_input_and_sizes_follow_the_config():
+    model = small(history=True)
+    tokens, alive = batch()
+    assert model(torch.cat([tokens, tokens], -1), alive).shape == (3, 10, 3, 97)
+    default = MovementModel()
+    params = sum(p.numel() for p in default.parameters())
+    assert 5.0e6 < params < 5.8e6  # the dissertation's 5.4 M
+    with pytest.raises(ValueError, match="divisible by heads"):
+        ModelConfig(width=100, heads=3)
+
+
+def test_masked_loss_ignores_missing_labels():
+    logits = torch.zeros(2, 10, 3, 97)
+    labels = torch.full((2, 10, 3), -1)
+    labels[0, 0] = torch.tensor([1, 2, 3])
+    loss = masked_cross_entropy(logits, labels)
+    assert loss.item() == pytest.approx(torch.log(torch.tensor(97.0)).item(), rel=1e-5)
