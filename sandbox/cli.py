@@ -150,6 +150,52 @@ def scenario_check(path: Path = typer.Argument(..., help="Scenario JSON file."))
     )
 
 
+@app.command("train")
+def train_cmd(
+    dataset: Path = typer.Argument(..., help="Dataset folder."),
+    out: Path = typer.Option(..., help="Run folder (resumed from last.pt if present)."),
+    layers: int = typer.Option(4, min=1),
+    heads: int = typer.Option(1, min=1),
+    width: int = typer.Option(256, min=8),
+    feed_forward: int = typer.Option(2048, min=8),
+    no_attention: bool = typer.Option(False, "--no-attention", help="NOATTN ablation."),
+    epochs: int = typer.Option(20, min=1),
+    batch_size: int = typer.Option(1024, min=1),
+    learning_rate: float = typer.Option(4e-5),
+    seed: int = typer.Option(0),
+    max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
+) -> None:
+    """Behaviour cloning of the movement model (SPEC §5 defaults): metrics.csv, loss.png,
+    best.pt (lowest test loss) and last.pt in the run folder."""
+    from model.data.store import DatasetError
+    from model.net import ModelConfig
+    from model.train import CheckpointError, TrainConfig, train
+
+    try:
+        model = ModelConfig(
+            layers=layers,
+            heads=heads,
+            width=width,
+            feed_forward=feed_forward,
+            no_attention=no_attention,
+        )
+        rows = train(
+            dataset,
+            out,
+            model,
+            TrainConfig(
+                learning_rate=learning_rate,
+                batch_size=batch_size,
+                epochs=epochs,
+                seed=seed,
+                max_batches=max_batches,
+            ),
+        )
+    except (ValueError, DatasetError, CheckpointError) as exc:
+        _fail(str(exc))
+    typer.echo(json.dumps(rows[-1]))
+
+
 @app.command("scenario-test")
 def scenario_test(
     names: list[str] = typer.Argument(None, help="Tests to run (default: all)."),

@@ -134,11 +134,17 @@ def read_manifest(folder: Path) -> dict:
 
 
 def iterate_batches(
-    folder: Path, split: str, batch_size: int, seed: int = 0, shuffle: bool = True
+    folder: Path,
+    split: str,
+    batch_size: int,
+    seed: int = 0,
+    shuffle: bool = True,
+    position_noise: float = 0.0,
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split, one shard in memory at a time: tokens (B, 10, N_FEATURES),
     labels (B, 10, 3) int64 (MISSING masked), alive (B, 10). Shards and the samples within
-    each are shuffled with the seed, so samples mix across the rounds of a shard."""
+    each are shuffled with the seed, so samples mix across the rounds of a shard.
+    position_noise: std (world units) of Gaussian noise added to positions before encoding."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
     folder = Path(folder)
@@ -159,8 +165,12 @@ def iterate_batches(
             rng.shuffle(keep)
         for start in range(0, len(keep), batch_size):
             idx = keep[start : start + batch_size]
+            raw = data["raw"][idx]
+            if position_noise:
+                raw = raw.copy()
+                raw[..., :3] += rng.normal(0.0, position_noise, raw[..., :3].shape)
             yield {
-                "tokens": F.expand(data["raw"][idx]),
+                "tokens": F.expand(raw),
                 "labels": data["labels"][idx].astype(np.int64),
                 "alive": data["alive"][idx],
             }

@@ -1,0 +1,230 @@
+"""Behaviour cloning of the movement model (SPEC.md §5 settings by default).
+
+A run folder holds: last.pt (resume point), best.pt (lowest test loss), metrics.csv (per epoch:
+train/test loss, top-1 and top-5 accuracy per horizon), loss.png and run.json (configs).
+Checkpoints load with torch.load(weights_only=True) and carry their model configuration and
+feature schema; loading into a mismatched model is refused with a message saying why.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from model import features as F
+from model.data.store import iterate_batches, read_manifest
+from model.net import ModelConfig, MovementModel, masked_cross_entropy
+
+CHECKPOINT_SCHEMA = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that is corrupt or does not fit the model or features in use."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    learning_rate: float = 4e-5
+    batch_size: int = 1024
+    epochs: int = 20
+    position_noise: float = 20.0
+    seed: int = 0
+    device: str = "auto"  # cuda with mixed precision when present, else cpu
+    max_batches: int | None = None  # per epoch, for quick runs
+
+
+def train(
+    dataset: Path,
+    run: Path,
+    model_config: ModelConfig | None = None,
+    config: TrainConfig | None = None,
+    progress: bool = True,
+) -> list[dict]:
+    """Train (or resume) a run; returns the metrics rows of every epoch so far."""
+    config = config or TrainConfig()
+    run = Path(run)
+    run.mkdir(parents=True, exist_ok=True)
+    read_manifest(dataset)  # fail early on a foreign dataset
+    device = torch.device(
+        "cuda"
+        if config.device == "auto" and torch.cuda.is_available()
+        else ("cpu" if config.device == "auto" else config.device)
+    )
+    torch.manual_seed(config.seed)
+    if (run / "last.pt").exists():
+        state = _load(run / "last.pt")
+        model = model_from_checkpoint(state).to(device)
+        rows = state["metrics"]
+    else:
+        model = MovementModel(model_config or ModelConfig()).to(device)
+        state, rows = None, []
+    optim = torch.optim.Adam(
+        model.parameters(), lr=config.learning_rate, betas=(0.9, 0.999), eps=1e-8
+    )
+    if state is not None:
+        optim.load_state_dict(state["optimizer"])
+    _write_json(
+        run / "run.json",
+        {"model": model.config.to_dict(), "train": asdict(config), "dataset": str(dataset)},
+    )
+    amp = device.type == "cuda"
+    scaler = torch.amp.GradScaler("cuda", enabled=amp)
+    best = min((r["test_loss"] for r in rows), default=float("inf"))
+    for epoch in range(len(rows), config.epochs):
+        t0 = time.perf_counter()
+        train_loss = _train_epoch(
+            model, optim, scaler, dataset, config, epoch, device, amp, progress
+        )
+        test = evaluate(model, dataset, config.batch_size, device, config.max_batches)
+        row = {
+            "epoch": epoch + 1,
+            "train_loss": train_loss,
+            **test,
+            "seconds": time.perf_counter() - t0,
+        }
+        rows.append(row)
+        if test["test_loss"] < best:
+            best = test["test_loss"]
+            save_checkpoint(run / "best.pt", model, optim, rows)
+        save_checkpoint(run / "last.pt", model, optim, rows)
+        _write_metrics(run, rows)
+    return rows
+
+
+def _batches(dataset, split, config, seed, noise, device):
+    for b in iterate_batches(dataset, split, config.batch_size, seed=seed, position_noise=noise):
+        yield (
+            torch.from_numpy(b["tokens"]).to(device),
+            torch.from_numpy(b["alive"]).to(device),
+            torch.from_numpy(b["labels"]).to(device),
+        )
+
+
+def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, progress) -> float:
+    model.train()
+    total, count = 0.0, 0
+    batches = _batches(
+        dataset, "train", config, config.seed * 1000 + epoch, config.position_noise, device
+    )
+    bar = tqdm(batches, desc=f"epoch {epoch + 1}", disable=not progress, unit="batch")
+    for k, (tokens, alive, labels) in enumerate(bar):
+        if config.max_batches is not None and k >= config.max_batches:
+            break
+        with torch.autocast(device.type, enabled=amp):
+            loss = masked_cross_entropy(model(tokens, alive), labels)
+        optim.zero_grad()
+        scaler.scale(loss).backward()
+        scaler.step(optim)
+        scaler.update()
+        total, count = total + loss.item(), count + 1
+        bar.set_postfix(loss=f"{total / count:.4f}")
+    return total / max(count, 1)
+
+
+@torch.no_grad()
+def evaluate(model, dataset, batch_size, device, max_batches=None) -> dict:
+    """Test loss and top-1 / top-5 accuracy per horizon over labelled players."""
+    model.eval()
+    loss_sum = n_batches = 0
+    hits = {k: np.zeros(3) for k in (1, 5)}
+    labelled = np.zeros(3)
+    config = TrainConfig(batch_size=batch_size)
+    for k, (tokens, alive, labels) in enumerate(_batches(dataset, "test", config, 0, 0.0, device)):
+        if max_batches is not None and k >= max_batches:
+            break
+        logits = model(tokens, alive)
+        loss_sum += masked_cross_entropy(logits, labels).item()
+        n_batches += 1
+        top5 = logits.topk(5, dim=-1).indices
+        mask = labels >= 0
+        for h in range(3):
+            m = mask[..., h]
+            labelled[h] += m.sum().item()
+            hits[1][h] += (top5[..., h, 0] == labels[..., h])[m].sum().item()
+            hits[5][h] += (top5[..., h, :] == labels[..., h, None]).any(-1)[m].sum().item()
+    out = {"test_loss": loss_sum / max(n_batches, 1)}
+    for k in (1, 5):
+        for h, name in enumerate(("t", "t125", "t250")):
+            out[f"top{k}_{name}"] = float(hits[k][h] / max(labelled[h], 1))
+    return out
+
+
+def save_checkpoint(path: Path, model: MovementModel, optim, rows: list[dict]) -> None:
+    state = {
+        "schema": CHECKPOINT_SCHEMA,
+        "feature_schema": F.FEATURE_SCHEMA,
+        "config": model.config.to_dict(),
+        "model": model.state_dict(),
+        "optimizer": optim.state_dict(),
+        "metrics": rows,
+    }
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    os.close(fd)
+    torch.save(state, tmp)
+    Path(tmp).replace(path)
+
+
+def _load(path: Path) -> dict:
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises several types for corrupt or unsafe files
+        raise CheckpointError(f"{path} is not a loadable checkpoint: {exc}") from exc
+    if not isinstance(state, dict) or state.get("schema") != CHECKPOINT_SCHEMA:
+        raise CheckpointError(f"{path} is not an MLMove checkpoint of schema {CHECKPOINT_SCHEMA}")
+    if state.get("feature_schema") != F.FEATURE_SCHEMA:
+        raise CheckpointError(
+            f"{path} was trained on feature schema {state.get('feature_schema')}; "
+            f"this code makes schema {F.FEATURE_SCHEMA}"
+        )
+    return state
+
+
+def model_from_checkpoint(state: dict, expect: ModelConfig | None = None) -> MovementModel:
+    config = ModelConfig(**state["config"])
+    if expect is not None and expect != config:
+        raise CheckpointError(f"checkpoint holds {config}, not the expected {expect}")
+    model = MovementModel(config)
+    try:
+        model.load_state_dict(state["model"])
+    except RuntimeError as exc:
+        raise CheckpointError(f"checkpoint weights do not fit {config}: {exc}") from exc
+    return model.eval()
+
+
+def load_model(path: Path, expect: ModelConfig | None = None) -> MovementModel:
+    """The model of a checkpoint (weights only), checked against features and config."""
+    return model_from_checkpoint(_load(Path(path)), expect)
+
+
+def _write_metrics(run: Path, rows: list[dict]) -> None:
+    with open(run / "metrics.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    epochs = [r["epoch"] for r in rows]
+    ax.plot(epochs, [r["train_loss"] for r in rows], "o-", label="train")
+    ax.plot(epochs, [r["test_loss"] for r in rows], "o-", label="test")
+    ax.set(xlabel="epoch", ylabel="masked cross-entropy", title="loss")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(run / "loss.png", dpi=100)
+    plt.close(fig)
+
+
+def _write_json(path: Path, value: dict) -> None:
+    path.write_text(json.dumps(value, indent=1))

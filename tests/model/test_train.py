@@ -1,0 +1,84 @@
+"""Training: metrics, loss curve, best/last checkpoints, resume, safe and checked loading."""
+
+import csv
+
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from model.data.curate import curate
+from model.data.store import DatasetWriter
+from model.net import ModelConfig
+from model.train import CheckpointError, TrainConfig, load_model, train
+from sandbox.cli import app
+from tests.model.test_curation_store import scripted  # noqa: F401  (fixture)
+
+TINY = ModelConfig(layers=1, width=32, feed_forward=64)
+
+
+@pytest.fixture()
+def dataset(dust2, scripted, tmp_path):  # noqa: F811
+    samples = curate(scripted, dust2)
+    writer = DatasetWriter(tmp_path / "ds", source="test", split_seed=0, test_fraction=0.5)
+    for i in range(8):
+        writer.add(f"r{i}", samples)
+    writer.close()
+    return tmp_path / "ds"
+
+
+def test_training_writes_metrics_and_resumes(dataset, tmp_path):
+    run = tmp_path / "run"
+    rows = train(
+        dataset, run, TINY, TrainConfig(epochs=2, batch_size=32, learning_rate=3e-3), progress=False
+    )
+    assert [r["epoch"] for r in rows] == [1, 2]
+    assert rows[1]["train_loss"] < rows[0]["train_loss"]  # it learns
+    with open(run / "metrics.csv") as f:
+        header = next(csv.reader(f))
+    assert {"train_loss", "test_loss", "top1_t", "top5_t250"} <= set(header)
+    assert (run / "loss.png").stat().st_size > 1000
+    rows = train(dataset, run, TINY, TrainConfig(epochs=3, batch_size=32), progress=False)
+    assert [r["epoch"] for r in rows] == [1, 2, 3]  # resumed from last.pt
+    model = load_model(run / "best.pt", expect=TINY)
+    assert model.config == TINY
+
+
+def test_checkpoints_refuse_mismatches_and_corruption(dataset, tmp_path):
+    run = tmp_path / "run"
+    train(dataset, run, TINY, TrainConfig(epochs=1, batch_size=64), progress=False)
+    with pytest.raises(CheckpointError, match="not the expected"):
+        load_model(run / "best.pt", expect=ModelConfig())
+    state = torch.load(run / "best.pt", weights_only=True)
+    state["feature_schema"] = 99
+    torch.save(state, tmp_path / "old.pt")
+    with pytest.raises(CheckpointError, match="feature schema 99"):
+        load_model(tmp_path / "old.pt")
+    (tmp_path / "bad.pt").write_bytes(b"garbage")
+    with pytest.raises(CheckpointError, match="not a loadable checkpoint"):
+        load_model(tmp_path / "bad.pt")
+
+
+def test_train_command(dataset, tmp_path):
+    result = CliRunner().invoke(
+        app,
+        [
+            "train",
+            str(dataset),
+            "--out",
+            str(tmp_path / "r"),
+            "--layers",
+            "1",
+            "--width",
+            "32",
+            "--feed-forward",
+            "64",
+            "--epochs",
+            "1",
+            "--batch-size",
+            "64",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    assert '"epoch": 1' in result.output
+    result = CliRunner().invoke(app, ["train", str(tmp_path / "none"), "--out", str(tmp_path)])
+    assert result.exit_code == 2 and "no manifest.json" in result.output
