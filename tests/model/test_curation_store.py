@@ -10,30 +10,6 @@ from model.data.curate import CurationError, curate
 from model.data.labels import MISSING
 from model.data.store import DatasetError, DatasetWriter, iterate_batches, read_manifest, split_of
 from sandbox.agents.movement import encode
-from simulator.sim import Simulator
-from tests.simulator.helpers import make_scenario, open_ground
-
-
-@pytest.fixture(scope="module")
-def scripted(dust2):
-    """CT0 runs north for 2 s, then the T is killed: samples stop there."""
-    ground = open_ground(dust2) - [0, 250, 0]
-    t_spawn = dust2.centres[dust2.areas_of_place("TSpawn")[0]]
-    sim = Simulator(dust2)
-    sim.reset(
-        make_scenario(
-            [
-                {"team": "CT", "position": tuple(ground), "yaw": 90.0},
-                {"team": "T", "position": tuple(t_spawn)},
-            ],
-            time_left=30.0,
-        )
-    )
-    sim.step({"CT0": {"forward": 1.0, "fire": True}})
-    sim.run(2 * 128 - 1)
-    sim.set_state(players={"T0": {"alive": False}})
-    sim.run(128)
-    return sim.trace()
 
 
 def test_samples_at_16_hz_until_a_team_is_dead(dust2, scripted):

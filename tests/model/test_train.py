@@ -11,13 +11,12 @@ from model.data.store import DatasetWriter
 from model.net import ModelConfig
 from model.train import CheckpointError, TrainConfig, load_model, train
 from sandbox.cli import app
-from tests.model.test_curation_store import scripted  # noqa: F401  (fixture)
 
 TINY = ModelConfig(layers=1, width=32, feed_forward=64)
 
 
 @pytest.fixture()
-def dataset(dust2, scripted, tmp_path):  # noqa: F811
+def dataset(dust2, scripted, tmp_path):
     samples = curate(scripted, dust2)
     writer = DatasetWriter(tmp_path / "ds", source="test", split_seed=0, test_fraction=0.5)
     for i in range(8):
