@@ -89,11 +89,12 @@ class MovementModel(nn.Module):
         b, p = alive.shape
         n = p * h
         key_dead = ~alive.repeat_interleave(h, dim=1)  # (B, L)
-        blocked = key_dead[:, None, :].expand(b, n, n).clone()
+        blocked = key_dead[:, None, :].expand(b, n, n)
         if self.config.no_attention:
-            blocked[:] = True
-        eye = torch.eye(n, dtype=torch.bool, device=alive.device)
-        blocked &= ~eye
+            blocked = torch.ones_like(blocked)
+        idx = torch.arange(n, device=alive.device)
+        eye = idx[:, None] == idx[None, :]
+        blocked = blocked & ~eye  # out of place, so the graph exports to ONNX
         return blocked.repeat_interleave(self.config.heads, dim=0)
 
 

@@ -1,0 +1,86 @@
+"""Single-thread deployment: the model exported to ONNX Runtime, run on alive players only.
+
+Dead players' tokens are masked as keys, so they cannot change anyone else's output; dropping
+them before the query is therefore exact and makes a 4 v 3 query cheaper than 5 v 5.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from .net import MovementModel
+
+
+class _AliveOnly(nn.Module):
+    """The exported graph: tokens of living players only, all attending to each other."""
+
+    def __init__(self, model: MovementModel):
+        super().__init__()
+        self.model = model
+
+    def forward(self, tokens: torch.Tensor) -> torch.Tensor:
+        alive = torch.ones(tokens.shape[:2], dtype=torch.bool, device=tokens.device)
+        return self.model(tokens, alive)
+
+
+def export_onnx(model: MovementModel, players: int, path: Path | None = None) -> bytes:
+    """ONNX bytes (also written to path if given) for a query of `players` living players.
+    (The encoder's attention reshapes are traced with fixed sizes, so each player count gets
+    its own small graph.)"""
+    width = model.config.features * (2 if model.config.history else 1)
+    buffer = io.BytesIO()
+    torch.onnx.export(
+        _AliveOnly(model.eval()),
+        (torch.zeros(1, players, width),),
+        buffer,
+        input_names=["tokens"],
+        output_names=["logits"],
+        dynamo=False,
+        opset_version=17,
+    )
+    data = buffer.getvalue()
+    if path is not None:
+        Path(path).write_bytes(data)
+    return data
+
+
+class FastPolicyModel:
+    """ONNX Runtime on one thread; query(tokens (10, F), alive (10,)) → probabilities
+    (10, 3, 97), zeros for dead players. One session per living-player count, made on first
+    use."""
+
+    def __init__(self, model: MovementModel, temperature: float = 1.0):
+        self.model = model.eval()
+        self.temperature = temperature
+        self._sessions: dict[int, object] = {}
+
+    def _session(self, players: int):
+        if players not in self._sessions:
+            import onnxruntime as ort
+
+            options = ort.SessionOptions()
+            options.intra_op_num_threads = options.inter_op_num_threads = 1
+            options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+            self._sessions[players] = ort.InferenceSession(
+                export_onnx(self.model, players), options, providers=["CPUExecutionProvider"]
+            )
+        return self._sessions[players]
+
+    def logits(self, tokens: np.ndarray) -> np.ndarray:
+        """(1, k, F) living players' tokens → (1, k, 3, 97) logits."""
+        session = self._session(tokens.shape[1])
+        return session.run(None, {"tokens": np.ascontiguousarray(tokens, np.float32)})[0]
+
+    def query(self, tokens: np.ndarray, alive: np.ndarray) -> np.ndarray:
+        out = np.zeros((len(alive), 3, 97), dtype=np.float32)
+        live = np.flatnonzero(alive)
+        if len(live):
+            z = self.logits(tokens[None, live])[0] / self.temperature
+            z = np.exp(z - z.max(axis=-1, keepdims=True))
+            out[live] = z / z.sum(axis=-1, keepdims=True)
+        return out

@@ -1,0 +1,26 @@
+"""Export parity of the single-thread ONNX Runtime path (alive players only)."""
+
+import numpy as np
+import torch
+
+from model.features import N_FEATURES
+from model.infer import FastPolicyModel
+from model.net import ModelConfig, MovementModel
+
+
+def test_onnx_on_alive_players_matches_torch_within_1e_4():
+    torch.manual_seed(1)
+    model = MovementModel(ModelConfig(layers=2, width=64, feed_forward=128)).eval()
+    fast = FastPolicyModel(model)
+    tokens = np.random.default_rng(0).normal(size=(10, N_FEATURES)).astype(np.float32)
+    for dead in ([], [4, 8, 9], [0, 1, 2, 3]):
+        alive = np.ones(10, dtype=bool)
+        alive[dead] = False
+        with torch.no_grad():
+            ref = torch.softmax(
+                model(torch.from_numpy(tokens)[None], torch.from_numpy(alive)[None]), dim=-1
+            )[0].numpy()
+        got = fast.query(tokens, alive)
+        assert np.abs(got[alive] - ref[alive]).max() < 1e-4
+        assert (got[~alive] == 0).all()
+        assert np.allclose(got[alive].sum(-1), 1.0, atol=1e-5)
