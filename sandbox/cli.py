@@ -371,9 +371,7 @@ def data_import_awpy(
         traces = awpy_to_traces(doc, source=f"awpy json {path.name}")
     except (OSError, json.JSONDecodeError, InputFormatError) as exc:
         _fail(f"{path}: {exc}")
-    for trace in traces:
-        trace.save(out / f"{path.stem}-r{trace.meta['round']}.parquet")
-    typer.echo(json.dumps({"rounds": len(traces), "out": str(out)}))
+    _save_rounds(traces, out, path.stem)
 
 
 @data_app.command("import-demo")
@@ -388,8 +386,12 @@ def data_import_demo(
         traces = demo_to_traces(*read_demo(path), source=f"cs2 demo {path.name}")
     except InputFormatError as exc:
         _fail(str(exc))
+    _save_rounds(traces, out, path.stem)
+
+
+def _save_rounds(traces, out: Path, stem: str) -> None:
     for trace in traces:
-        trace.save(out / f"{path.stem}-r{trace.meta['round']}.parquet")
+        trace.save(out / f"{stem}-r{trace.meta['round']}.parquet")
     typer.echo(json.dumps({"rounds": len(traces), "out": str(out)}))
 
 

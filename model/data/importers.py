@@ -17,7 +17,7 @@ import numpy as np
 from simulator import layout as L
 from simulator.map import Map
 from simulator.scenario import POSITION_TOLERANCE, Scenario, nearest_valid_point
-from simulator.trace import Trace
+from simulator.trace import PLAYER_FLOATS, Trace
 from simulator.weapons import DEFAULT_WEAPON, WEAPON_NAMES
 
 TEAMS = ("CT", "T")
@@ -206,24 +206,8 @@ def _side_names(frames: list[dict], side: str) -> list[str]:
     return sorted(seen)[:5]
 
 
-_FIELDS = (
-    "x",
-    "y",
-    "z",
-    "vx",
-    "vy",
-    "vz",
-    "yaw",
-    "pitch",
-    "health",
-    "armor",
-    "duck",
-    "alive",
-    "helmet",
-    "walking",
-    "on_ground",
-    "weapon",
-)
+_FIELDS = PLAYER_FLOATS[: PLAYER_FLOATS.index("duck") + 1] + (
+    "alive", "helmet", "walking", "on_ground", "weapon")  # fmt: skip
 _CONTINUOUS = {"x", "y", "z", "vx", "vy", "vz", "health", "armor"}
 
 
