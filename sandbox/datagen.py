@@ -10,6 +10,7 @@ already in the dataset are skipped, so an interrupted run resumes where it stopp
 from __future__ import annotations
 
 import functools
+import hashlib
 import multiprocessing
 import time
 from pathlib import Path
@@ -42,6 +43,11 @@ STYLES = {
 }
 
 
+def round_seed(round_id: str) -> int:
+    """A 32-bit seed from the whole round id (a hash, so ids that share a prefix differ)."""
+    return int.from_bytes(hashlib.sha256(round_id.encode()).digest()[:4], "little")
+
+
 def round_start(starts: str | Path, index: int, rng: np.random.Generator):
     if str(starts) == "retakes":
         return RetakesConfig(offense=int(rng.integers(1, 5)), defense=int(rng.integers(1, 4)))
@@ -54,7 +60,7 @@ def round_start(starts: str | Path, index: int, rng: np.random.Generator):
 def play_round(round_id: str, start, styles: tuple[str, str]) -> tuple[Simulator, float]:
     """One demonstrator-vs-demonstrator round; returns the simulator and its wall time."""
     world = load_map()
-    seed = int.from_bytes(round_id.encode(), "little") % 2**32
+    seed = round_seed(round_id)
     sim = Simulator(world)
     obs = sim.reset(start, seed=seed)
     options = {
@@ -77,14 +83,19 @@ def play_round(round_id: str, start, styles: tuple[str, str]) -> tuple[Simulator
 
 def _work(task, starts):
     index, round_id = task
-    rng = np.random.default_rng(int.from_bytes(round_id.encode(), "little") % 2**32)
+    rng = np.random.default_rng(round_seed(round_id))
     styles = tuple(rng.choice(list(STYLES), size=2))
     sim, _ = play_round(round_id, round_start(starts, index, rng), styles)
     samples = curate(sim.trace(), sim.world)
     return (
         round_id,
         samples,
-        {"styles": list(styles), "ticks": sim.tick, "result": sim.result.reason},
+        {
+            "styles": list(styles),
+            "ticks": sim.tick,
+            "result": sim.result.reason,
+            "think_every": THINK_EVERY,
+        },
     )
 
 

@@ -65,3 +65,15 @@ def test_generate_rejects_a_bad_start_folder(tmp_path):
         app, ["data", "stats", str(tmp_path / "none"), "--out", str(tmp_path / "s")]
     )
     assert result.exit_code == 2 and "no manifest.json" in result.output
+
+
+def test_every_round_id_gets_its_own_start():
+    from sandbox.datagen import round_seed, round_start
+
+    seeds = [round_seed(f"0-{i}") for i in range(6000, 6100)]
+    assert len(set(seeds)) == 100  # ids sharing a prefix must not share a seed
+    starts = {
+        round_start("retakes", i, np.random.default_rng(s)).model_dump_json()
+        for i, s in enumerate(seeds[:20])
+    }
+    assert len(starts) > 5
