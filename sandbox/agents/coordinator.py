@@ -16,6 +16,7 @@ ENEMY_SPEED = 250.0  # u/s: how fast an unseen enemy's possible areas grow
 COVERED_RANGE = 750.0  # visible areas this close to a teammate count as checked
 CHECK_MEMORY = 5.0  # s: a danger area looked at this recently ranks after unchecked ones
 REASSIGN_AFTER = 1.0  # s: a player's danger area changes at most this often
+DANGER_EVERY = 0.25  # s: danger ranking reruns this often (assignments hold a second anyway)
 
 
 @dataclass
@@ -59,6 +60,7 @@ class TeamCoordinator:
         self.checked = np.full(n, -np.inf)
         self.visible = np.zeros(n, dtype=bool)
         self.in_view: set[int] = set()  # enemies a teammate saw at the last update
+        self._danger_at = -np.inf
 
     # --- communication ----------------------------------------------------------------------
     def hear(self, obs: Observation, seen: np.ndarray, now: float) -> None:
@@ -80,6 +82,7 @@ class TeamCoordinator:
         visible |= self._adj[areas].any(axis=0) if mates else False
         self.visible = visible
         self.in_view = {e for e in self.enemies if obs.alive[e] and seen[mates, e].any()}
+        unseen = []
         for e in self.enemies:
             if not obs.alive[e]:
                 self.possible[e] = False
@@ -88,29 +91,40 @@ class TeamCoordinator:
                 self.possible[e, obs.area[e]] = True
                 self.arrival[e, obs.area[e]] = now
             else:
-                self._grow(e, now, visible)
-        self._assign_danger(obs, mates, now)
+                unseen.append(e)
+        if unseen:
+            self._grow(np.array(unseen), now, visible)
+        if now - self._danger_at >= DANGER_EVERY:
+            self._assign_danger(obs, mates, now)
+            self._danger_at = now
 
-    def _grow(self, e: int, now: float, visible: np.ndarray) -> None:
-        possible, arrival = self.possible[e], self.arrival[e]
+    def _grow(self, enemies: np.ndarray, now: float, visible: np.ndarray) -> None:
+        """Spread the enemies' possible areas along nav edges they could have walked by now
+        (all enemies at once), drop what the team sees, and re-seed any set left empty."""
+        possible, arrival = self.possible[enemies], self.arrival[enemies]
         before = possible.copy()
         src, dst, w = self._src, self._dst, self._w
         for _ in range(8):  # several hops can open within one update
-            ok = possible[src] & ~possible[dst] & ~visible[dst]
-            reach = arrival[src] + w / ENEMY_SPEED
-            ok &= reach <= now
+            reach = arrival[:, src] + w / ENEMY_SPEED
+            ok = possible[:, src] & ~possible[:, dst] & ~visible[dst] & (reach <= now)
             if not ok.any():
                 break
-            first = np.full(len(possible), np.inf)
-            np.minimum.at(first, dst[ok], reach[ok])
+            first = np.full(possible.shape, np.inf)
+            rows, cols = np.nonzero(ok)
+            np.minimum.at(first, (rows, dst[cols]), reach[rows, cols])
             joined = np.isfinite(first)
             possible |= joined
             arrival[joined] = first[joined]
         possible &= ~visible
+        for k in np.flatnonzero(~possible.any(axis=1)):
+            self._reseed(possible[k], arrival[k], before[k], visible, now)
+        self.possible[enemies], self.arrival[enemies] = possible, arrival
+
+    def _reseed(self, possible, arrival, before, visible, now) -> None:
+        """Everything was seen: the enemy slipped out of sight, so it is in the nearest unseen
+        areas around where it could have been."""
         reached = before
         while not possible.any() and reached.any():
-            # everything was seen: the enemy slipped out of sight; it is in the nearest
-            # unseen areas around where it could have been
             grown = reached | self._adj[reached].any(axis=0)
             if (grown == reached).all():
                 break
