@@ -42,6 +42,7 @@ class TeamCoordinator:
         self.world, self.team = world, team
         self.slots = [i for i, t in enumerate(obs.team) if t == team]
         self.enemies = [i for i, t in enumerate(obs.team) if t and t != team]
+        self._slot_array = np.array(self.slots, dtype=np.int64)
         g = world.graph.tocoo()
         self._src, self._dst, self._w = g.row, g.col, g.data
         self._adj = (world.graph.toarray() > 0) | (world.graph.toarray().T > 0)
@@ -65,9 +66,10 @@ class TeamCoordinator:
     # --- communication ----------------------------------------------------------------------
     def hear(self, obs: Observation, seen: np.ndarray, now: float) -> None:
         """Record every enemy a teammate sees this tick (shared with the whole team)."""
-        if not seen.any():
+        watchers = seen[self._slot_array]  # (mates, 10)
+        if not watchers.any():
             return
-        watchers = seen[self.slots] & obs.alive[self.slots, None]  # (mates, 10)
+        watchers &= obs.alive[self._slot_array, None]
         for e in np.flatnonzero(watchers.any(axis=0) & obs.alive):
             by = self.slots[int(np.argmax(watchers[:, e]))]
             self.sightings[e] = Sighting(obs.position[e].copy(), int(obs.area[e]), now, by)
@@ -99,26 +101,25 @@ class TeamCoordinator:
             self._danger_at = now
 
     def _grow(self, enemies: np.ndarray, now: float, visible: np.ndarray) -> None:
-        """Spread the enemies' possible areas along nav edges they could have walked by now
-        (all enemies at once), drop what the team sees, and re-seed any set left empty."""
-        possible, arrival = self.possible[enemies], self.arrival[enemies]
-        before = possible.copy()
+        """Spread each enemy's possible areas along nav edges it could have walked by now, drop
+        what the team sees, and re-seed a set left empty."""
         src, dst, w = self._src, self._dst, self._w
-        for _ in range(8):  # several hops can open within one update
-            reach = arrival[:, src] + w / ENEMY_SPEED
-            ok = possible[:, src] & ~possible[:, dst] & ~visible[dst] & (reach <= now)
-            if not ok.any():
-                break
-            first = np.full(possible.shape, np.inf)
-            rows, cols = np.nonzero(ok)
-            np.minimum.at(first, (rows, dst[cols]), reach[rows, cols])
-            joined = np.isfinite(first)
-            possible |= joined
-            arrival[joined] = first[joined]
-        possible &= ~visible
-        for k in np.flatnonzero(~possible.any(axis=1)):
-            self._reseed(possible[k], arrival[k], before[k], visible, now)
-        self.possible[enemies], self.arrival[enemies] = possible, arrival
+        for e in enemies:
+            possible, arrival = self.possible[e], self.arrival[e]  # views: edited in place
+            before = possible.copy()
+            for _ in range(8):  # several hops can open within one update
+                reach = arrival[src] + w / ENEMY_SPEED
+                ok = possible[src] & ~possible[dst] & ~visible[dst] & (reach <= now)
+                if not ok.any():
+                    break
+                first = np.full(len(possible), np.inf)
+                np.minimum.at(first, dst[ok], reach[ok])
+                joined = np.isfinite(first)
+                possible |= joined
+                arrival[joined] = first[joined]
+            possible &= ~visible
+            if not possible.any():
+                self._reseed(possible, arrival, before, visible, now)
 
     def _reseed(self, possible, arrival, before, visible, now) -> None:
         """Everything was seen: the enemy slipped out of sight, so it is in the nearest unseen
