@@ -84,3 +84,14 @@ class FastPolicyModel:
             z = np.exp(z - z.max(axis=-1, keepdims=True))
             out[live] = z / z.sum(axis=-1, keepdims=True)
         return out
+
+
+def model_flops(config, players: int) -> int:
+    """Multiply-add FLOPs (×2) of one query: embedding, encoder layers and head."""
+    d, ff, f = config.width, config.feed_forward, config.features * (2 if config.history else 1)
+    tokens = 3 * players
+    embed = 2 * players * (f * d + 2 * d * d)
+    attention = 2 * tokens * 4 * d * d + 2 * 2 * tokens * tokens * d
+    feed_forward = 2 * 2 * tokens * d * ff
+    head = 2 * tokens * d * 97
+    return embed + config.layers * (attention + feed_forward) + head

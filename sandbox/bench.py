@@ -163,3 +163,81 @@ def bench_data(rounds: int = 6, seed: int = 0) -> dict[str, float]:
         "game_seconds": game_s,
         "players": 10,
     }
+
+
+def _percentiles(times_ms: np.ndarray) -> dict[str, float]:
+    q = np.percentile(times_ms, [1, 10, 25, 50, 75, 90, 99])
+    return {
+        "median_ms": float(q[3]),
+        "iqr_ms": float(q[4] - q[2]),
+        "p1_ms": float(q[0]),
+        "p10_ms": float(q[1]),
+        "p90_ms": float(q[5]),
+        "p99_ms": float(q[6]),
+    }
+
+
+def _matmul_gflops(size: int = 512, repeats: int = 50) -> float:
+    import torch
+
+    a, b = torch.randn(size, size), torch.randn(size, size)
+    torch.mm(a, b)
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        torch.mm(a, b)
+    return 2 * size**3 * repeats / (time.perf_counter() - t0) / 1e9
+
+
+def _query_times(fast, players: int, queries: int) -> np.ndarray:
+    from model.features import N_FEATURES
+
+    tokens = np.random.default_rng(0).normal(size=(1, players, N_FEATURES)).astype(np.float32)
+    fast.logits(tokens)  # build the session outside the timing
+    times = np.empty(queries)
+    for i in range(queries):
+        t0 = time.perf_counter()
+        fast.logits(tokens)
+        times[i] = time.perf_counter() - t0
+    return times * 1e3
+
+
+def bench_inference(queries: int = 1000, checkpoint=None) -> dict:
+    """One-thread ONNX Runtime latency of the default architecture (random weights) on a
+    10-player and a 4 v 3 query, against the compute bound from the measured matmul rate."""
+    import torch
+
+    from model.infer import FastPolicyModel, model_flops
+    from model.net import ModelConfig, MovementModel
+
+    torch.set_num_threads(1)
+    gflops = _matmul_gflops()
+    config = ModelConfig()
+    fast = FastPolicyModel(MovementModel(config))
+    result = {}
+    for key, players in (("ten_players", 10), ("four_v_three", 7)):
+        stats = _percentiles(_query_times(fast, players, queries))
+        flops = model_flops(config, players)
+        bound_ms = flops / (gflops * 1e9) * 1e3
+        result[key] = {
+            **stats,
+            "flops": flops,
+            "bound_ms": bound_ms,
+            "ratio_to_bound": stats["median_ms"] / bound_ms,
+        }
+    ten = result["ten_players"]
+    result.update(
+        median_ms=ten["median_ms"],
+        ratio_to_bound=ten["ratio_to_bound"],
+        amortized_ms_per_tick=ten["median_ms"] / 16,
+        matmul_gflops=gflops,
+        queries=queries,
+        threads=1,
+        model=config.to_dict(),
+    )
+    if checkpoint is not None:
+        from model.train import load_model
+
+        shipped = load_model(checkpoint)
+        stats = _percentiles(_query_times(FastPolicyModel(shipped), 10, queries))
+        result["checkpoint"] = {**stats, "model": shipped.config.to_dict()}
+    return result

@@ -319,6 +319,19 @@ def bench_data_cmd(
     _print(bench_data(rounds=rounds), as_json)
 
 
+@bench_app.command("inference")
+def bench_inference_cmd(
+    queries: int = typer.Option(1000, min=100, help="Timed queries per configuration."),
+    checkpoint: Path = typer.Option(None, help="Also time this checkpoint's configuration."),
+    as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+) -> None:
+    """Single-thread model latency (median, IQR, percentiles) and its ratio to the compute
+    bound from this machine's measured matrix-multiply rate."""
+    from sandbox.bench import bench_inference
+
+    _print(bench_inference(queries=queries, checkpoint=checkpoint), as_json)
+
+
 @data_app.command("generate")
 def data_generate(
     rounds: int = typer.Option(..., min=1, help="Rounds to play (ids seed-0 .. seed-N-1)."),
