@@ -24,3 +24,20 @@ def test_onnx_on_alive_players_matches_torch_within_1e_4():
         assert np.abs(got[alive] - ref[alive]).max() < 1e-4
         assert (got[~alive] == 0).all()
         assert np.allclose(got[alive].sum(-1), 1.0, atol=1e-5)
+
+
+def test_bench_inference_reports_latency_and_bound():
+    import json
+
+    from typer.testing import CliRunner
+
+    from sandbox.cli import app
+
+    result = CliRunner().invoke(app, ["bench", "inference", "--queries", "100"])
+    assert result.exit_code == 0, result.output
+    out = json.loads(result.output)
+    assert {"median_ms", "ratio_to_bound", "amortized_ms_per_tick"} <= set(out)
+    for key in ("ten_players", "four_v_three"):
+        assert {"p1_ms", "p10_ms", "p90_ms", "p99_ms", "iqr_ms", "flops"} <= set(out[key])
+    assert out["four_v_three"]["flops"] < out["ten_players"]["flops"]
+    assert out["amortized_ms_per_tick"] == out["median_ms"] / 16
