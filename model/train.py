@@ -210,12 +210,10 @@ def _write_metrics(run: Path, rows: list[dict]) -> None:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    import matplotlib
+    from matplotlib.figure import Figure  # the object API: no pyplot state, no GUI backend
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     epochs = [r["epoch"] for r in rows]
     ax.plot(epochs, [r["train_loss"] for r in rows], "o-", label="train")
     ax.plot(epochs, [r["test_loss"] for r in rows], "o-", label="test")
@@ -223,7 +221,6 @@ def _write_metrics(run: Path, rows: list[dict]) -> None:
     ax.legend()
     fig.tight_layout()
     fig.savefig(run / "loss.png", dpi=100)
-    plt.close(fig)
 
 
 def _write_json(path: Path, value: dict) -> None:

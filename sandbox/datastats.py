@@ -8,17 +8,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure  # the object API: no pyplot state, no GUI backend
+from PIL import Image
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from PIL import Image  # noqa: E402
-
-from model.data.labels import MISSING  # noqa: E402
-from model.data.store import read_manifest  # noqa: E402
-from simulator.map import load_map  # noqa: E402
-from simulator.map._render import world_to_radar  # noqa: E402
+from model.data.labels import MISSING
+from model.data.store import read_manifest
+from simulator.map import load_map
+from simulator.map._render import world_to_radar
 
 GRID = 128  # density bins across the 1024-px radar
 
@@ -95,7 +92,8 @@ def write_stats(folder: Path, out: Path) -> dict:
 
 def _density(world, points: dict, path: Path, title: str) -> None:
     radar = np.asarray(Image.open(world.nav.radar_file).convert("L"), dtype=float) / 255
-    fig, axes = plt.subplots(1, 2, figsize=(12, 6))
+    fig = Figure(figsize=(12, 6))
+    axes = fig.subplots(1, 2)
     for ax, (team, cmap) in zip(axes, (("CT", "Blues"), ("T", "Oranges")), strict=True):
         px = world_to_radar(world, points[team]) if len(points[team]) else np.zeros((0, 2))
         h, _, _ = np.histogram2d(px[:, 1], px[:, 0], bins=GRID, range=[[0, 1024], [0, 1024]])
@@ -106,11 +104,11 @@ def _density(world, points: dict, path: Path, title: str) -> None:
         ax.axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def _bars(path: Path, alive: dict) -> None:
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     for k, (team, colour) in enumerate((("CT", "tab:blue"), ("T", "tab:orange"))):
         counts = np.bincount(alive[team], minlength=6)[1:6]
         ax.bar(np.arange(1, 6) + (k - 0.5) * 0.4, counts, width=0.4, color=colour, label=team)
@@ -118,20 +116,20 @@ def _bars(path: Path, alive: dict) -> None:
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def _hist(path: Path, values: np.ndarray, xlabel: str) -> None:
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     ax.hist(values, bins=40, range=(0, 40), color="tab:gray")
     ax.set(xlabel=xlabel, ylabel="rounds", title=f"{len(values)} rounds")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def _classes(path: Path, classes: np.ndarray) -> None:
-    fig, ax = plt.subplots(figsize=(12, 4))
+    fig = Figure(figsize=(12, 4))
+    ax = fig.subplots()
     colours = ["k"] + [("tab:blue", "tab:green", "tab:red")[(c - 1) % 3] for c in range(1, 97)]
     ax.bar(np.arange(97), classes / max(classes.sum(), 1), color=colours)
     ax.set_yscale("log")
@@ -142,4 +140,3 @@ def _classes(path: Path, classes: np.ndarray) -> None:
     )
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
