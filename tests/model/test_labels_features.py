@@ -11,17 +11,8 @@ from sandbox.agents.movement import decode, encode
 
 
 def classify(vx, vy, walking=False, crouching=False, airborne=False, jumping=False, vmax=225.0):
-    one = lambda v: np.array([v])  # noqa: E731
-    return int(
-        movement_classes(
-            np.array([[vx, vy, 0.0]]),
-            one(vmax),
-            one(walking),
-            one(crouching),
-            one(airborne),
-            one(jumping),
-        )[0]
-    )
+    flags = (np.array([v]) for v in (vmax, walking, crouching, airborne, jumping))
+    return int(movement_classes(np.array([[vx, vy, 0.0]]), *flags)[0])
 
 
 @pytest.mark.parametrize("direction", range(16))
