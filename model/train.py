@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -23,6 +21,7 @@ from tqdm import tqdm
 from model import features as F
 from model.data.store import iterate_batches, read_manifest
 from model.net import ModelConfig, MovementModel, masked_cross_entropy
+from simulator.files import atomic_write
 
 CHECKPOINT_SCHEMA = 1
 
@@ -167,10 +166,7 @@ def save_checkpoint(path: Path, model: MovementModel, optim, rows: list[dict]) -
         "optimizer": optim.state_dict(),
         "metrics": rows,
     }
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    os.close(fd)
-    torch.save(state, tmp)
-    Path(tmp).replace(path)
+    atomic_write(path, lambda f: torch.save(state, f))
 
 
 def _load(path: Path) -> dict:

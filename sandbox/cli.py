@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import tempfile
 from pathlib import Path
 
 import typer
@@ -107,6 +106,7 @@ def map_render(
     scale: int = typer.Option(2, min=1, max=4, help="Multiple of the 1024-px radar."),
 ) -> None:
     """Draw the top-down map: areas shaded by floor height, places, bombsites."""
+    from simulator.files import atomic_write
     from simulator.map import MapError, load_map
     from simulator.map._render import render_map
 
@@ -116,10 +116,7 @@ def map_render(
     except MapError as exc:
         _fail(str(exc))
     image = render_map(m, area=index, scale=scale)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile(dir=out.parent, suffix=".png", delete=False) as tmp:
-        image.save(tmp, format="PNG")
-    Path(tmp.name).replace(out)
+    atomic_write(out, lambda f: image.save(f, format="PNG"))
     typer.echo(f"wrote {out}")
 
 

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -13,6 +11,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import layout as L
+from .files import atomic_write
 
 TRACE_SCHEMA = 1
 _META_KEY = b"mlmove.trace"
@@ -144,15 +143,7 @@ class Trace:
             "slots": p,
         }
         table = table.replace_schema_metadata({_META_KEY: json.dumps(info).encode()})
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-        os.close(fd)
-        try:
-            pq.write_table(table, tmp, compression="zstd")
-            Path(tmp).replace(path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        atomic_write(path, lambda f: pq.write_table(table, f, compression="zstd"))
 
     @classmethod
     def load(cls, path: Path) -> Trace:

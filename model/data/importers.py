@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from simulator import layout as L
+from simulator.files import atomic_write
 from simulator.map import Map
 from simulator.scenario import POSITION_TOLERANCE, Scenario, nearest_valid_point
 from simulator.trace import PLAYER_FLOATS, Trace
@@ -96,12 +97,9 @@ def plant_states_to_scenarios(data: dict[str, np.ndarray], world: Map) -> tuple[
 
 
 def write_scenarios(scenarios: list[Scenario], out: Path, prefix: str) -> None:
-    out.mkdir(parents=True, exist_ok=True)
     for i, s in enumerate(scenarios):
-        path = out / f"{prefix}-{i:05d}.json"
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(s.model_dump(mode="json")))
-        tmp.replace(path)  # never a half-written scenario file
+        text = json.dumps(s.model_dump(mode="json")).encode()
+        atomic_write(out / f"{prefix}-{i:05d}.json", lambda f, text=text: f.write(text))
 
 
 def _site(world: Map, bomb: np.ndarray) -> str:

@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
 from model import features as F
+from simulator.files import atomic_write
 
 from .curate import Samples
 from .labels import MISSING
@@ -93,12 +92,12 @@ class DatasetWriter:
             "round": np.concatenate([np.full(len(s), i, np.int32) for i, s, _ in self._buffer]),
             "tick": np.concatenate([s.tick for s in parts]),
         }
-        _atomic(self.folder / name, lambda f: np.savez(f, **arrays))
+        atomic_write(self.folder / name, lambda f: np.savez(f, **arrays))
         for *_, entry in self._buffer:
             self.manifest["rounds"].append({**entry, "shard": name})
         self.manifest["shards"].append({"file": name, "samples": int(len(arrays["tick"]))})
         self.manifest["counts"] = counts(self.manifest)
-        _atomic(
+        atomic_write(
             self.folder / "manifest.json",
             lambda f: f.write(json.dumps(self.manifest, indent=1).encode()),
         )
@@ -178,14 +177,3 @@ def iterate_batches(
 
 def labelled_players(labels: np.ndarray) -> int:
     return int((labels[..., 0] != MISSING).sum())
-
-
-def _atomic(path: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        Path(tmp).replace(path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

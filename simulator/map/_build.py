@@ -11,12 +11,12 @@ import csv
 import hashlib
 import io
 import json
-import os
 import subprocess
 import sys
 import tarfile
-import tempfile
 from pathlib import Path
+
+from simulator.files import atomic_write
 
 from ._errors import MapError
 
@@ -98,12 +98,8 @@ def build_asset_files(sdist: Path) -> dict[str, bytes]:
 
 def write_asset(files: dict[str, bytes], out_dir: Path) -> None:
     """Write each file atomically (temporary file, then rename)."""
-    out_dir.mkdir(parents=True, exist_ok=True)
     for name, data in files.items():
-        with tempfile.NamedTemporaryFile(dir=out_dir, delete=False, suffix=".tmp") as tmp:
-            tmp.write(data)
-        os.chmod(tmp.name, 0o644)  # NamedTemporaryFile creates 0600; the asset is public
-        Path(tmp.name).replace(out_dir / name)
+        atomic_write(out_dir / name, lambda f, data=data: f.write(data))
 
 
 def check_asset(files: dict[str, bytes], asset_dir: Path) -> list[str]:

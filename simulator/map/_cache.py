@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import hashlib
 import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+
+from simulator.files import atomic_write
 
 
 def cache_dir() -> Path:
@@ -28,8 +29,5 @@ def cached_arrays(
     except (OSError, ValueError, EOFError):
         pass
     arrays = compute()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile(dir=path.parent, delete=False, suffix=".tmp") as tmp:
-        np.savez(tmp, **arrays)
-    Path(tmp.name).replace(path)
+    atomic_write(path, lambda f: np.savez(f, **arrays))
     return arrays
