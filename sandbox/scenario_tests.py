@@ -28,7 +28,7 @@ import numpy as np
 
 from sandbox.agents import AgentSystem
 from simulator.api import Observation
-from simulator.constants import TICK_RATE
+from simulator.constants import EYE_CROUCHED, EYE_STANDING, TICK_RATE
 from simulator.map import Map
 from simulator.sim import Simulator
 from simulator.spawns import SPAWNS
@@ -188,7 +188,7 @@ def _result(c, obs, agents) -> bool:
 
 def _aiming_at(c, obs, agents) -> bool:
     s = obs.slot(c["player"])
-    eye = obs.position[s] + [0.0, 0.0, 46.0 if obs.crouching[s] else 64.0]
+    eye = obs.position[s] + [0.0, 0.0, EYE_CROUCHED if obs.crouching[s] else EYE_STANDING]
     d = np.asarray(c["point"], dtype=float) - eye
     yaw = math.degrees(math.atan2(d[1], d[0]))
     pitch = -math.degrees(math.atan2(d[2], math.hypot(d[0], d[1])))

@@ -13,6 +13,7 @@ import numpy as np
 
 from model import features as F
 from simulator import layout as L
+from simulator.constants import EYE_CROUCHED, EYE_STANDING
 from simulator.map import Map
 from simulator.sight import enemy_visibility
 from simulator.trace import Trace
@@ -80,7 +81,7 @@ def curate(trace: Trace, world: Map, strategy: int = 1) -> Samples:
         ],
         axis=-1,
     )
-    eye = np.where(crouch, 46.0, 64.0)
+    eye = np.where(crouch, EYE_CROUCHED, EYE_STANDING)
     crosshair = F.crosshair_angles(pos, eye, yaw, pitch, alive, is_t[ticks])
     raw = F.raw_tokens(
         pos,

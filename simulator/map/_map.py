@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from simulator.constants import EYE_STANDING
+
 from . import _graph, _locate, _sight
 from ._asset import NavData, load_nav
 from ._build import ASSET_DIR
@@ -16,7 +18,7 @@ from ._cache import cached_arrays
 from ._errors import MapError
 from ._floors import floor_planes, plane_z
 
-EYE_HEIGHT = 64.0
+EYE_HEIGHT = EYE_STANDING  # area eye points: centre + standing eye height
 SITES = ("A", "B")
 
 
