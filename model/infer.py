@@ -7,6 +7,7 @@ them before the query is therefore exact and makes a 4 v 3 query cheaper than 5 
 from __future__ import annotations
 
 import io
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -34,15 +35,17 @@ def export_onnx(model: MovementModel, players: int, path: Path | None = None) ->
     its own small graph.)"""
     width = model.config.features * (2 if model.config.history else 1)
     buffer = io.BytesIO()
-    torch.onnx.export(
-        _AliveOnly(model.eval()),
-        (torch.zeros(1, players, width),),
-        buffer,
-        input_names=["tokens"],
-        output_names=["logits"],
-        dynamo=False,
-        opset_version=17,
-    )
+    with warnings.catch_warnings():  # the tracer's notes on shape checks it fixes as constants
+        warnings.simplefilter("ignore", torch.jit.TracerWarning)
+        torch.onnx.export(
+            _AliveOnly(model.eval()),
+            (torch.zeros(1, players, width),),
+            buffer,
+            input_names=["tokens"],
+            output_names=["logits"],
+            dynamo=False,
+            opset_version=17,
+        )
     data = buffer.getvalue()
     if path is not None:
         Path(path).write_bytes(data)

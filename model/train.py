@@ -125,7 +125,7 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
         scaler.step(optim)
         scaler.update()
         total, count = total + loss.item(), count + 1
-        bar.set_postfix(loss=f"{total / count:.4f}")
+        bar.set_postfix(loss=f"{total / count:.4f}", refresh=False)  # at tqdm's pace
     return total / max(count, 1)
 
 
@@ -167,6 +167,17 @@ def save_checkpoint(path: Path, model: MovementModel, optim, rows: list[dict]) -
         "metrics": rows,
     }
     atomic_write(path, lambda f: torch.save(state, f))
+
+
+def package_checkpoint(src: Path, dst: Path) -> dict:
+    """Write src's weights, configuration and metrics without the optimizer state (the form
+    shipped with the project, a third of the size); returns the last metrics row."""
+    state = _load(Path(src))
+    model_from_checkpoint(state)  # refuse to ship weights that do not load
+    state.pop("optimizer", None)
+    Path(dst).parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(Path(dst), lambda f: torch.save(state, f))
+    return state["metrics"][-1] if state.get("metrics") else {}
 
 
 def _load(path: Path) -> dict:

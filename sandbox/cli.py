@@ -193,6 +193,25 @@ def train_cmd(
     typer.echo(json.dumps(rows[-1]))
 
 
+model_app = typer.Typer(help="The learned movement model's checkpoints.", no_args_is_help=True)
+app.add_typer(model_app, name="model")
+
+
+@model_app.command("package")
+def model_package(
+    checkpoint: Path = typer.Argument(..., help="A run's best.pt or last.pt."),
+    out: Path = typer.Option(..., help="Where to write the shippable checkpoint."),
+) -> None:
+    """Strip the optimizer state from a checkpoint (the form bundled with the project)."""
+    from model.train import CheckpointError, package_checkpoint
+
+    try:
+        row = package_checkpoint(checkpoint, out)
+    except CheckpointError as exc:
+        _fail(str(exc))
+    typer.echo(json.dumps({"out": str(out), "bytes": out.stat().st_size, **row}))
+
+
 @app.command("scenario-test")
 def scenario_test(
     names: list[str] = typer.Argument(None, help="Tests to run (default: all)."),

@@ -23,7 +23,15 @@ from .player import PlayerContext, build_tree, new_blackboard
 from .rulemove import RuleMove
 from .view import TeamView
 
+
+def _learned(world: Map, rng: np.random.Generator, **options):
+    from .learned import LearnedMove  # loads torch and the checkpoint only when used
+
+    return LearnedMove(world, rng, **options)
+
+
 SOURCES = {
+    "mlmove": _learned,
     "rulemove": RuleMove,
     "gamebot": GameBot,
     "demonstrator": Demonstrator,
@@ -93,10 +101,7 @@ class AgentSystem:
                 source = self.sources.get(name, self.default_source)
                 key = (obs.team[s], source)
                 if key not in self.policies:
-                    options = self.policy_options.get(
-                        f"{key[0]}:{source}", self.policy_options.get(source, {})
-                    )
-                    self.policies[key] = SOURCES[source](self.world, rng.spawn(1)[0], **options)
+                    self.policies[key] = self._make_policy(key, rng)
                 self.assignment[name] = key
         self.blackboards = {
             n: new_blackboard(obs, obs.slot(n), self.think_every) for n in self.assignment
@@ -105,6 +110,21 @@ class AgentSystem:
         self.heard: dict[str, list[tuple[np.ndarray, float]]] = {"CT": [], "T": []}
         self.frozen: set[str] = set()
         self._last_decision = -DECISION_TICKS
+
+    def _make_policy(self, key: tuple[str, str], rng: np.random.Generator):
+        """A new policy instance, or the other team's one for sources that serve both teams
+        with one query (the learned model) when both teams give the same options."""
+        team, source = key
+        options = self._options(key)
+        other = ("T" if team == "CT" else "CT", source)
+        shared = self.policies.get(other)
+        if getattr(shared, "shared_across_teams", False) and options == self._options(other):
+            return shared
+        return SOURCES[source](self.world, rng.spawn(1)[0], **options)
+
+    def _options(self, key: tuple[str, str]) -> dict:
+        team, source = key
+        return self.policy_options.get(f"{team}:{source}", self.policy_options.get(source, {}))
 
     def thinks_at(self, tick: int) -> bool:
         """Whether act() does anything at this tick (callers may skip observing otherwise)."""
@@ -124,6 +144,9 @@ class AgentSystem:
         if not self.thinks_at(obs.tick):
             return {}
         now = obs.tick / TICK_RATE
+        for policy in {id(p): p for p in self.policies.values()}.values():
+            if hasattr(policy, "observe"):
+                policy.observe(obs)
         seen = enemy_sight(self.world, obs)
         self._listen(obs, now)
         for c in self.coordinators.values():
@@ -202,6 +225,14 @@ class AgentSystem:
         bb = self._blackboard(name).inspect()
         bb["source"] = self.assignment[name][1]
         return bb
+
+    def movement_distribution(self, name: str) -> np.ndarray | None:
+        """(3, 97) the learned model's last distribution for a player (t, +125, +250 ms), or
+        None when the player's movement does not come from a model."""
+        self._blackboard(name)
+        policy = self.policies[self.assignment[name]]
+        dist = getattr(policy, "distribution", None)
+        return None if dist is None else dist[SLOT_NAMES.index(name)].copy()
 
     def team_state(self, team: str) -> TeamState:
         if team not in self.coordinators:

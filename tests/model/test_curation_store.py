@@ -31,7 +31,9 @@ def test_labels_come_from_velocity(dust2, scripted):
 def test_feature_values(dust2, scripted):
     s = curate(scripted, dust2)
     raw = dict(zip(F.RAW_NAMES, np.moveaxis(s.raw, -1, 0), strict=True))
-    assert raw["since_shot"][0, 0] == 0.0 and raw["since_shot"][0, 5] == 1.0  # CT fired at t=0
+    # CT fired in the first step: known from tick 1, so 7 ticks ago at the second sample
+    assert raw["since_shot"][0, 0] == 1.0 and raw["since_shot"][1, 5] == 1.0
+    assert raw["since_shot"][1, 0] == pytest.approx(7 / 128 / F.SINCE_SCALE)
     assert raw["bomb_time_left"][0, 0] == pytest.approx(30 / 40)
     assert raw["bomb_time_left"][16, 0] == pytest.approx((30 - 1) / 40)
     assert (raw["site_a"][:, 0] == 1).all() and (raw["strategy"] == 1).all()

@@ -42,6 +42,13 @@ def test_training_writes_metrics_and_resumes(dataset, tmp_path):
     assert model.config == TINY
 
 
+def test_a_tiny_dataset_is_overfit(dataset, tmp_path):
+    config = TrainConfig(epochs=40, batch_size=64, learning_rate=3e-3, position_noise=0.0)
+    rows = train(dataset, tmp_path / "run", TINY, config, progress=False)
+    assert rows[0]["train_loss"] > 1.0 and rows[-1]["train_loss"] < 0.05
+    assert rows[-1]["top1_t"] > 0.95  # the test split holds the same round
+
+
 def test_checkpoints_refuse_mismatches_and_corruption(dataset, tmp_path):
     run = tmp_path / "run"
     train(dataset, run, TINY, TrainConfig(epochs=1, batch_size=64), progress=False)

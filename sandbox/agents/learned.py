@@ -1,0 +1,71 @@
+"""MLMove: the learned movement model as a movement source (dissertation ch. 6).
+
+One instance serves both teams of a game when their options agree: at each 125 ms decision
+it makes one query for all living players (ONNX Runtime, one thread), answers each team from
+it, and keeps every player's 97-way distribution for the viewer.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from model.infer import FastPolicyModel
+from model.live import LiveFeatures
+from simulator.api import Observation
+from simulator.map import Map
+
+from .movement import one_hot
+from .view import TeamView
+
+DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "model" / "checkpoints" / "default.pt"
+
+
+@lru_cache(maxsize=4)
+def _policy_model(checkpoint: str, temperature: float) -> FastPolicyModel:
+    from model.train import load_model  # torch import only when the model is used
+
+    return FastPolicyModel(load_model(Path(checkpoint)), temperature)
+
+
+class LearnedMove:
+    """query(view) → each of the view's players' distribution over the 97 classes at t.
+    argmax: answer the most likely class (one-hot) instead of the distribution to sample."""
+
+    shared_across_teams = True
+
+    def __init__(
+        self,
+        world: Map,
+        rng: np.random.Generator,
+        checkpoint: str | Path = DEFAULT_CHECKPOINT,
+        temperature: float = 1.0,
+        argmax: bool = False,
+    ):
+        if temperature <= 0:
+            raise ValueError(f"temperature must be positive, got {temperature}")
+        self.model = _policy_model(str(checkpoint), float(temperature))
+        self.world, self.argmax = world, argmax
+        self.reset()
+
+    def reset(self) -> None:
+        self.features = LiveFeatures(self.world)
+        self.distribution = np.zeros((10, 3, 97), dtype=np.float32)  # last query, all players
+        self._queried_at = -1
+
+    def observe(self, obs: Observation) -> None:
+        self.features.observe(obs)
+
+    def query(self, view: TeamView) -> dict[str, np.ndarray]:
+        obs = view.obs
+        if self._queried_at != obs.tick:
+            alive = obs.alive & obs.present
+            self.distribution = self.model.query(self.features.tokens(obs), alive)
+            self._queried_at = obs.tick
+        out = {}
+        for name in view.players:
+            p = self.distribution[view.slot(name), 0]
+            out[name] = one_hot(int(np.argmax(p))) if self.argmax else p
+        return out

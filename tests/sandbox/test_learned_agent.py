@@ -1,0 +1,76 @@
+"""The MLMove agent: live features equal curation's, one query serves both teams, full rounds."""
+
+import numpy as np
+import pytest
+
+from model.data.curate import curate
+from model.live import LiveFeatures
+from sandbox.agents import AgentSystem
+from sandbox.agents.learned import DEFAULT_CHECKPOINT
+from simulator.scenario import RetakesConfig
+from simulator.sim import Simulator
+
+
+def play(world, seed, agents):
+    sim = Simulator(world)
+    obs = sim.reset(RetakesConfig(), seed=seed)
+    agents.reset(obs)
+    return sim, obs
+
+
+def test_live_tokens_equal_curated_tokens(dust2):
+    """The tracker fed tick by tick gives the samples curation makes from the trace."""
+    agents = AgentSystem(dust2, default_source="rulemove", seed=3)
+    sim, _ = play(dust2, 3, agents)
+    live = LiveFeatures(dust2)
+    raw = {}
+    while sim.result is None:
+        obs = sim.observe()
+        live.observe(obs)
+        if obs.tick % 8 == 0:
+            raw[obs.tick] = live.raw(obs)
+        sim.step(agents.act(obs))
+    samples = curate(sim.trace(), dust2)
+    assert len(samples) > 20 and set(samples.tick[:-1]) <= set(raw)  # the last: after the loop
+    for tick, expect in zip(samples.tick[:-1], samples.raw, strict=False):
+        np.testing.assert_allclose(raw[int(tick)], expect, atol=1e-5, err_msg=f"tick {tick}")
+
+
+def test_a_full_round_with_mlmove_on_both_teams(dust2):
+    assert DEFAULT_CHECKPOINT.exists(), "the bundled checkpoint ships with the project"
+    agents = AgentSystem(dust2, default_source="mlmove", seed=5)
+    sim, _ = play(dust2, 5, agents)
+    ct, t = agents.policies[("CT", "mlmove")], agents.policies[("T", "mlmove")]
+    assert ct is t  # one instance, one query per decision for both teams
+    moved = 0.0
+    start = sim.observe().position.copy()
+    while sim.result is None:
+        sim.step(agents.act(sim.observe()))
+        if sim.tick == 16 * 20:
+            dist = agents.movement_distribution("CT0")
+            assert dist.shape == (3, 97) and np.allclose(dist.sum(-1), 1.0, atol=1e-4)
+            moved = np.linalg.norm(sim.observe().position - start, axis=1).max()
+    assert sim.result.reason in {"bomb_exploded", "bomb_defused", "offense_eliminated"}
+    assert moved > 100.0  # the model moves players
+    assert agents.inspect("T0")["source"] == "mlmove"
+
+
+def test_mlmove_options_and_errors(dust2):
+    agents = AgentSystem(
+        dust2,
+        default_source="mlmove",
+        policy_options={"CT:mlmove": {"argmax": True}, "T:mlmove": {"temperature": 0.5}},
+    )
+    play(dust2, 1, agents)
+    assert agents.policies[("CT", "mlmove")] is not agents.policies[("T", "mlmove")]
+    rulemove = AgentSystem(dust2, default_source="rulemove")
+    play(dust2, 1, rulemove)
+    assert rulemove.movement_distribution("CT0") is None
+    with pytest.raises(ValueError, match="temperature must be positive"):
+        play(
+            dust2,
+            1,
+            AgentSystem(
+                dust2, policy_options={"mlmove": {"temperature": 0}}, default_source="mlmove"
+            ),
+        )
