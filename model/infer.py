@@ -7,6 +7,7 @@ them before the query is therefore exact and makes a 4 v 3 query cheaper than 5 
 from __future__ import annotations
 
 import io
+import math
 import warnings
 from pathlib import Path
 
@@ -14,19 +15,42 @@ import numpy as np
 import torch
 from torch import nn
 
-from .net import MovementModel
+from .net import N_CLASSES, MovementModel
 
 
 class _AliveOnly(nn.Module):
-    """The exported graph: tokens of living players only, all attending to each other."""
+    """The exported graph: tokens of living players only, all attending to each other. The
+    encoder is written out for this case (the same weights and arithmetic as
+    nn.TransformerEncoderLayer, post-norm with ReLU): no mask, and with one head no head
+    reshapes, which saves the graph a tenth of its time in transposes and reshapes."""
 
     def __init__(self, model: MovementModel):
         super().__init__()
         self.model = model
 
     def forward(self, tokens: torch.Tensor) -> torch.Tensor:
-        alive = torch.ones(tokens.shape[:2], dtype=torch.bool, device=tokens.device)
-        return self.model(tokens, alive)
+        m, c = self.model, self.model.config
+        players = tokens.shape[1]
+        x = m.embed(tokens[0])[:, None, :] + m.times[None]  # (P, 3, W)
+        x = x.reshape(-1, c.width)
+        for layer in m.encoder.layers:
+            x = layer.norm1(x + self._attend(layer.self_attn, x))
+            x = layer.norm2(x + layer.linear2(torch.relu(layer.linear1(x))))
+        return m.head(x).reshape(1, players, -1, N_CLASSES)
+
+    def _attend(self, attn: nn.MultiheadAttention, x: torch.Tensor) -> torch.Tensor:
+        c = self.model.config
+        q, k, v = nn.functional.linear(x, attn.in_proj_weight, attn.in_proj_bias).chunk(3, -1)
+        if c.no_attention:  # each token attends to itself only: softmax of one score is 1
+            return attn.out_proj(v)
+        d = c.width // c.heads
+        if c.heads > 1:
+            q, k, v = (t.reshape(-1, c.heads, d).transpose(0, 1) for t in (q, k, v))
+        w = torch.softmax(q @ k.transpose(-1, -2) / math.sqrt(d), dim=-1)
+        out = w @ v
+        if c.heads > 1:
+            out = out.transpose(0, 1).reshape(-1, c.width)
+        return attn.out_proj(out)
 
 
 def export_onnx(model: MovementModel, players: int, path: Path | None = None) -> bytes:

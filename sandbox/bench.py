@@ -177,15 +177,20 @@ def _percentiles(times_ms: np.ndarray) -> dict[str, float]:
     }
 
 
-def _matmul_gflops(size: int = 512, repeats: int = 50) -> float:
+def _matmul_gflops(size: int = 512, repeats: int = 20, trials: int = 9) -> float:
+    """Peak single-thread fp32 GEMM rate: the best of several trials, so a scheduler hiccup
+    cannot lower the bound (which would flatter the model's ratio to it)."""
     import torch
 
     a, b = torch.randn(size, size), torch.randn(size, size)
     torch.mm(a, b)
-    t0 = time.perf_counter()
-    for _ in range(repeats):
-        torch.mm(a, b)
-    return 2 * size**3 * repeats / (time.perf_counter() - t0) / 1e9
+    best = 0.0
+    for _ in range(trials):
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            torch.mm(a, b)
+        best = max(best, 2 * size**3 * repeats / (time.perf_counter() - t0) / 1e9)
+    return best
 
 
 def _query_times(fast, players: int, queries: int) -> np.ndarray:
@@ -206,24 +211,12 @@ def bench_inference(queries: int = 1000, checkpoint=None) -> dict:
     10-player and a 4 v 3 query, against the compute bound from the measured matmul rate."""
     import torch
 
-    from model.infer import FastPolicyModel, model_flops
     from model.net import ModelConfig, MovementModel
 
     torch.set_num_threads(1)
     gflops = _matmul_gflops()
     config = ModelConfig()
-    fast = FastPolicyModel(MovementModel(config))
-    result = {}
-    for key, players in (("ten_players", 10), ("four_v_three", 7)):
-        stats = _percentiles(_query_times(fast, players, queries))
-        flops = model_flops(config, players)
-        bound_ms = flops / (gflops * 1e9) * 1e3
-        result[key] = {
-            **stats,
-            "flops": flops,
-            "bound_ms": bound_ms,
-            "ratio_to_bound": stats["median_ms"] / bound_ms,
-        }
+    result = _timed_queries(MovementModel(config), gflops, queries)
     ten = result["ten_players"]
     result.update(
         median_ms=ten["median_ms"],
@@ -238,6 +231,28 @@ def bench_inference(queries: int = 1000, checkpoint=None) -> dict:
         from model.train import load_model
 
         shipped = load_model(checkpoint)
-        stats = _percentiles(_query_times(FastPolicyModel(shipped), 10, queries))
-        result["checkpoint"] = {**stats, "model": shipped.config.to_dict()}
+        result["checkpoint"] = {
+            **_timed_queries(shipped, gflops, queries),
+            "path": str(checkpoint),
+            "model": shipped.config.to_dict(),
+        }
     return result
+
+
+def _timed_queries(model, gflops: float, queries: int) -> dict:
+    """Latency of a 10-player and a 4 v 3 query, each against its compute bound."""
+    from model.infer import FastPolicyModel, model_flops
+
+    fast = FastPolicyModel(model)
+    out = {}
+    for key, players in (("ten_players", 10), ("four_v_three", 7)):
+        stats = _percentiles(_query_times(fast, players, queries))
+        flops = model_flops(model.config, players)
+        bound_ms = flops / (gflops * 1e9) * 1e3
+        out[key] = {
+            **stats,
+            "flops": flops,
+            "bound_ms": bound_ms,
+            "ratio_to_bound": stats["median_ms"] / bound_ms,
+        }
+    return out

@@ -217,6 +217,9 @@ def scenario_test(
     names: list[str] = typer.Argument(None, help="Tests to run (default: all)."),
     seeds: int = typer.Option(3, min=1, help="Runs of each case, seeds 0..N-1."),
     folder: Path = typer.Option(None, help="Folder of test files (default scenarios/tests)."),
+    movement: str = typer.Option(
+        None, help="Run the tests' RuleMove players with this movement source (e.g. mlmove)."
+    ),
     as_json: bool = typer.Option(False, "--json", help="Print JSON."),
 ) -> None:
     """Run the agent behaviour tests in scenarios/tests/; exits 1 when a test's pass rate
@@ -232,8 +235,8 @@ def scenario_test(
         _fail(f"unknown scenario test(s) {unknown}; available: {', '.join(tests)}")
     chosen = {n: tests[n] for n in names} if names else tests
     try:
-        results = run_tests(chosen, load_map(), seeds)
-    except ScenarioTestError as exc:
+        results = run_tests(chosen, load_map(), seeds, movement)
+    except (ScenarioTestError, ValueError) as exc:
         _fail(str(exc))
     report = [
         {
@@ -338,13 +341,18 @@ def bench_data_cmd(
 @bench_app.command("inference")
 def bench_inference_cmd(
     queries: int = typer.Option(1000, min=100, help="Timed queries per configuration."),
-    checkpoint: Path = typer.Option(None, help="Also time this checkpoint's configuration."),
+    checkpoint: Path = typer.Option(
+        None, help="Also time this checkpoint's configuration (default: the bundled model)."
+    ),
     as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
 ) -> None:
     """Single-thread model latency (median, IQR, percentiles) and its ratio to the compute
     bound from this machine's measured matrix-multiply rate."""
+    from sandbox.agents.learned import DEFAULT_CHECKPOINT
     from sandbox.bench import bench_inference
 
+    if checkpoint is None and DEFAULT_CHECKPOINT.exists():
+        checkpoint = DEFAULT_CHECKPOINT
     _print(bench_inference(queries=queries, checkpoint=checkpoint), as_json)
 
 

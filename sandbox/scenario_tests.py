@@ -101,15 +101,23 @@ def _expand(spec: dict, world: Map):
             yield f"{source},{site},{area_id}", case
 
 
-def run_case(case: Case, world: Map, seed: int) -> str | None:
-    """None when the case passes, else why it failed."""
+def run_case(case: Case, world: Map, seed: int, movement: str | None = None) -> str | None:
+    """None when the case passes, else why it failed. movement: run the test's RuleMove
+    players with this movement source instead (e.g. "mlmove")."""
     spec = case.spec
+
+    def source(name: str) -> str:
+        return movement if movement and name == "rulemove" else name
+
     sim = Simulator(world)
     obs = sim.reset(spec["scenario"], seed=seed)
     humans = set(spec.get("humans", []))
-    sources = {**spec.get("sources", {}), **{h: "human" for h in humans}}
+    sources = {
+        **{n: source(s) for n, s in spec.get("sources", {}).items()},
+        **{h: "human" for h in humans},
+    }
     agents = AgentSystem(
-        world, sources, seed=seed, default_source=spec.get("default_source", "rulemove")
+        world, sources, seed=seed, default_source=source(spec.get("default_source", "rulemove"))
     )
     agents.reset(obs)
     agents.frozen = set(spec.get("frozen", []))
@@ -147,13 +155,15 @@ def run_case(case: Case, world: Map, seed: int) -> str | None:
     return None
 
 
-def run_tests(paths: dict[str, Path], world: Map, seeds: int) -> list[tuple[Outcome, float]]:
+def run_tests(
+    paths: dict[str, Path], world: Map, seeds: int, movement: str | None = None
+) -> list[tuple[Outcome, float]]:
     results = []
     for path in paths.values():
         cases, rate = load_cases(path, world)
         outcome = Outcome(path.stem)
         for case, seed in itertools.product(cases, range(seeds)):
-            why = run_case(case, world, seed)
+            why = run_case(case, world, seed, movement)
             outcome.runs += 1
             if why is None:
                 outcome.passed += 1

@@ -1,6 +1,7 @@
 """Export parity of the single-thread ONNX Runtime path (alive players only)."""
 
 import numpy as np
+import pytest
 import torch
 
 from model.features import N_FEATURES
@@ -8,9 +9,17 @@ from model.infer import FastPolicyModel
 from model.net import ModelConfig, MovementModel
 
 
-def test_onnx_on_alive_players_matches_torch_within_1e_4():
+@pytest.mark.parametrize(
+    "config",
+    [
+        ModelConfig(layers=2, width=64, feed_forward=128),
+        ModelConfig(layers=1, heads=4, width=64, feed_forward=128),
+        ModelConfig(layers=2, width=64, feed_forward=128, no_attention=True),
+    ],
+)
+def test_onnx_on_alive_players_matches_torch_within_1e_4(config):
     torch.manual_seed(1)
-    model = MovementModel(ModelConfig(layers=2, width=64, feed_forward=128)).eval()
+    model = MovementModel(config).eval()
     fast = FastPolicyModel(model)
     tokens = np.random.default_rng(0).normal(size=(10, N_FEATURES)).astype(np.float32)
     for dead in ([], [4, 8, 9], [0, 1, 2, 3]):

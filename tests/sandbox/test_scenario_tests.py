@@ -57,3 +57,11 @@ def test_malformed_tests_and_unknown_names_are_clear_errors(dust2, tmp_path):
     assert result.exit_code == 2 and "unknown condition kind" in result.output
     result = runner.invoke(app, ["scenario-test", "nope"])
     assert result.exit_code == 2 and "unknown scenario test(s) ['nope']" in result.output
+
+
+def test_tests_run_with_another_movement_source(dust2):
+    path = {"push_bait_spacing": available_tests()["push_bait_spacing"]}
+    ((outcome, _),) = run_tests(path, dust2, seeds=1, movement="mlmove")
+    assert outcome.runs == 1
+    result = runner.invoke(app, ["scenario-test", "push_bait_spacing", "--movement", "smart"])
+    assert result.exit_code == 2 and "unknown movement source 'smart'" in result.output
