@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from .net import N_CLASSES, MovementModel
+from .net import HORIZONS_MS, N_CLASSES, MovementModel
 
 
 class _AliveOnly(nn.Module):
@@ -30,13 +30,12 @@ class _AliveOnly(nn.Module):
 
     def forward(self, tokens: torch.Tensor) -> torch.Tensor:
         m, c = self.model, self.model.config
-        players = tokens.shape[1]
         x = m.embed(tokens[0])[:, None, :] + m.times[None]  # (P, 3, W)
         x = x.reshape(-1, c.width)
         for layer in m.encoder.layers:
             x = layer.norm1(x + self._attend(layer.self_attn, x))
             x = layer.norm2(x + layer.linear2(torch.relu(layer.linear1(x))))
-        return m.head(x).reshape(1, players, -1, N_CLASSES)
+        return m.head(x).reshape(1, -1, len(HORIZONS_MS), N_CLASSES)
 
     def _attend(self, attn: nn.MultiheadAttention, x: torch.Tensor) -> torch.Tensor:
         c = self.model.config
@@ -53,20 +52,20 @@ class _AliveOnly(nn.Module):
         return attn.out_proj(out)
 
 
-def export_onnx(model: MovementModel, players: int, path: Path | None = None) -> bytes:
-    """ONNX bytes (also written to path if given) for a query of `players` living players.
-    (The encoder's attention reshapes are traced with fixed sizes, so each player count gets
-    its own small graph.)"""
+def export_onnx(model: MovementModel, path: Path | None = None) -> bytes:
+    """ONNX bytes (also written to path if given) of one graph for any number of living
+    players (a dynamic axis: every shape in the written-out encoder follows the input)."""
     width = model.config.features * (2 if model.config.history else 1)
     buffer = io.BytesIO()
     with warnings.catch_warnings():  # the tracer's notes on shape checks it fixes as constants
         warnings.simplefilter("ignore", torch.jit.TracerWarning)
         torch.onnx.export(
             _AliveOnly(model.eval()),
-            (torch.zeros(1, players, width),),
+            (torch.zeros(1, 10, width),),
             buffer,
             input_names=["tokens"],
             output_names=["logits"],
+            dynamic_axes={"tokens": {1: "players"}, "logits": {1: "players"}},
             dynamo=False,
             opset_version=17,
         )
@@ -78,30 +77,24 @@ def export_onnx(model: MovementModel, players: int, path: Path | None = None) ->
 
 class FastPolicyModel:
     """ONNX Runtime on one thread; query(tokens (10, F), alive (10,)) → probabilities
-    (10, 3, 97), zeros for dead players. One session per living-player count, made on first
-    use."""
+    (10, 3, 97), zeros for dead players. The session is made on construction, so the first
+    query in a game costs no export."""
 
     def __init__(self, model: MovementModel, temperature: float = 1.0):
         self.model = model.eval()
         self.temperature = temperature
-        self._sessions: dict[int, object] = {}
+        import onnxruntime as ort
 
-    def _session(self, players: int):
-        if players not in self._sessions:
-            import onnxruntime as ort
-
-            options = ort.SessionOptions()
-            options.intra_op_num_threads = options.inter_op_num_threads = 1
-            options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
-            self._sessions[players] = ort.InferenceSession(
-                export_onnx(self.model, players), options, providers=["CPUExecutionProvider"]
-            )
-        return self._sessions[players]
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = options.inter_op_num_threads = 1
+        options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+        self.session = ort.InferenceSession(
+            export_onnx(self.model), options, providers=["CPUExecutionProvider"]
+        )
 
     def logits(self, tokens: np.ndarray) -> np.ndarray:
         """(1, k, F) living players' tokens → (1, k, 3, 97) logits."""
-        session = self._session(tokens.shape[1])
-        return session.run(None, {"tokens": np.ascontiguousarray(tokens, np.float32)})[0]
+        return self.session.run(None, {"tokens": np.ascontiguousarray(tokens, np.float32)})[0]
 
     def query(self, tokens: np.ndarray, alive: np.ndarray) -> np.ndarray:
         out = np.zeros((len(alive), 3, 97), dtype=np.float32)

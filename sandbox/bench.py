@@ -197,7 +197,7 @@ def _query_times(fast, players: int, queries: int) -> np.ndarray:
     from model.features import N_FEATURES
 
     tokens = np.random.default_rng(0).normal(size=(1, players, N_FEATURES)).astype(np.float32)
-    fast.logits(tokens)  # build the session outside the timing
+    fast.logits(tokens)  # warm-up outside the timing
     times = np.empty(queries)
     for i in range(queries):
         t0 = time.perf_counter()

@@ -90,6 +90,11 @@ class Simulator:
         events, self._pending = self._pending, []
         return Observation.from_arrays(g.pf[0], g.pi[0], g.gf[0], g.gi[0], events, self.result)
 
+    def peek(self) -> Observation:
+        """The full state without events; the next observe() still gets them (viewers)."""
+        g = self.games
+        return Observation.from_arrays(g.pf[0], g.pi[0], g.gf[0], g.gi[0], (), self.result)
+
     def is_alive(self, name: str) -> bool:
         return name in L.SLOT_NAMES and bool(self.games.pi[0, L.SLOT_NAMES.index(name), L.ALIVE])
 

@@ -226,6 +226,11 @@ class AgentSystem:
         bb["source"] = self.assignment[name][1]
         return bb
 
+    def aim_point(self, name: str) -> tuple | None:
+        """Where a player's aim is heading (world point), None when it has no target."""
+        target = self._blackboard(name).get("target")
+        return None if target is None or target[2] is None else tuple(target[2])
+
     def movement_distribution(self, name: str) -> np.ndarray | None:
         """(3, 97) the learned model's last distribution for a player (t, +125, +250 ms), or
         None when the player's movement does not come from a model."""

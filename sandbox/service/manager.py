@@ -1,0 +1,52 @@
+"""The sessions of one service: created with unguessable ids, capped in number."""
+
+from __future__ import annotations
+
+import secrets
+import threading
+
+from simulator.map import Map
+
+from .session import Session, SessionError
+
+
+class SessionLimitError(SessionError):
+    """Too many sessions; the message says how many are allowed."""
+
+
+class SessionManager:
+    def __init__(self, world: Map, max_sessions: int = 4):
+        self.world, self.max_sessions = world, max_sessions
+        self._sessions: dict[str, Session] = {}
+        self._lock = threading.Lock()
+
+    def create(self, start, **options) -> Session:
+        with self._lock:
+            if len(self._sessions) >= self.max_sessions:
+                raise SessionLimitError(
+                    f"at most {self.max_sessions} sessions may run at once; delete one first"
+                )
+            session_id = secrets.token_urlsafe(16)
+            session = Session(session_id, self.world, start, **options)
+            self._sessions[session_id] = session
+            return session
+
+    def get(self, session_id: str) -> Session:
+        session = self._sessions.get(session_id)
+        if session is None:
+            raise KeyError(session_id)
+        return session
+
+    def known(self, ids: list[str]) -> list[Session]:
+        return [self._sessions[i] for i in ids if i in self._sessions]
+
+    def delete(self, session_id: str) -> None:
+        with self._lock:
+            session = self._sessions.pop(session_id, None)
+        if session is None:
+            raise KeyError(session_id)
+        session.close()
+
+    def close(self) -> None:
+        for session_id in list(self._sessions):
+            self.delete(session_id)

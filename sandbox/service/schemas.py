@@ -1,0 +1,89 @@
+"""Request bodies of the JSON API (validated by pydantic; FastAPI answers bad ones with 422)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Controller = Literal["mlmove", "rulemove", "gamebot", "demonstrator", "human", "idle"]
+Team = Literal["CT", "T"]
+Site = Literal["A", "B"]
+PlayerName = Literal["CT0", "CT1", "CT2", "CT3", "CT4", "T0", "T1", "T2", "T3", "T4"]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class RandomMode(_Strict):
+    offense: int = Field(4, ge=1, le=5, description="CT players (they retake)")
+    defense: int = Field(3, ge=0, le=5, description="T players (they defend the bomb)")
+    bombsite: Site | None = None
+
+
+class CreateSession(_Strict):
+    """Start from one of: a bundled scenario by name, a scenario object, the retakes random
+    mode, or another session's current state (default: random mode, 4 v 3)."""
+
+    scenario: str | None = Field(None, description="name of a scenario in scenarios/")
+    setup: dict | None = Field(None, description="a scenario object (the scenario file format)")
+    random: RandomMode | None = None
+    from_session: str | None = Field(None, description="id of a session you hold")
+    controllers: dict[PlayerName, Controller] = Field(default_factory=dict)
+    default_controller: Controller = "mlmove"
+    seed: int = Field(0, ge=0, le=2**31 - 1)
+    auto_restart: bool = Field(True, description="start a new round 3 s after one ends")
+
+    @model_validator(mode="after")
+    def _one_start(self) -> CreateSession:
+        given = [k for k in ("scenario", "setup", "random", "from_session") if getattr(self, k)]
+        if len(given) > 1:
+            raise ValueError(
+                f"give at most one of scenario, setup, random, from_session; got {given}"
+            )
+        return self
+
+
+class SetController(_Strict):
+    controller: Controller
+
+
+class MovePlayer(_Strict):
+    position: list[float] | None = Field(
+        None, min_length=2, max_length=3, description="x, y[, z]; snapped to the nav mesh"
+    )
+    yaw: float | None = Field(None, ge=-360.0, le=360.0)
+    pitch: float | None = Field(None, ge=-89.0, le=89.0)
+    health: float | None = Field(None, ge=1.0, le=100.0)
+
+
+class AddPlayer(_Strict):
+    team: Team
+    position: list[float] | None = Field(None, min_length=3, max_length=3)
+
+
+class SetBombsite(_Strict):
+    bombsite: Site
+
+
+class Restart(_Strict):
+    new_random: bool = Field(False, description="in random mode: a fresh random start")
+
+
+class SetClock(_Strict):
+    speed: float | None = Field(None, ge=0.25, le=8.0)
+    paused: bool | None = None
+
+
+class Step(_Strict):
+    ticks: int = Field(1, ge=1, le=1280)
+
+
+class SaveScenario(_Strict):
+    name: str = Field(..., pattern=r"^[A-Za-z0-9_-]{1,64}$")
+    overwrite: bool = False
+
+
+class StartRecording(_Strict):
+    max_seconds: float = Field(60.0, gt=0.0, le=300.0)

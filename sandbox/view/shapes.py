@@ -1,0 +1,55 @@
+"""Geometry for the view, in world units: a unit box mesh, crosses, area diagonals, view rays."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from simulator.api import Observation
+from simulator.map import Map
+
+BOX_VERTICES = np.array(
+    [[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)], dtype=np.float32
+)
+BOX_FACES = np.array(
+    [
+        [0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5],  # -x, +x
+        [0, 4, 5], [0, 5, 1], [2, 3, 7], [2, 7, 6],  # -y, +y
+        [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3],  # -z, +z
+    ],
+    dtype=np.uint32,
+)  # fmt: skip
+RAY_LENGTH = 160.0
+LIFT = 6.0  # overlays float this far above the floor so they are not hidden in the slabs
+
+
+def cross(at: np.ndarray, size: float) -> np.ndarray:
+    """(2, 2, 3) segments of an X centred on a point."""
+    d = size / 2
+    return np.array(
+        [[at + [-d, -d, 0], at + [d, d, 0]], [at + [-d, d, 0], at + [d, -d, 0]]], dtype=float
+    )
+
+
+def box_diagonals(world: Map, areas: np.ndarray, outline: bool = False) -> np.ndarray:
+    """(k, 2, 3) one diagonal per area from its north-west to its south-east corner at floor
+    height (the dissertation's "probability lines"), or with outline the 4 edges of each."""
+    areas = np.asarray(areas, dtype=np.int64)
+    lo, hi = world.nav.box_min[areas], world.nav.box_max[areas]
+    z = world.nav.corner_z[areas] + LIFT
+    nw = np.column_stack([lo, z[:, 0]])
+    se = np.column_stack([hi, z[:, 1]])
+    if not outline:
+        return np.stack([nw, se], axis=1)
+    ne = np.column_stack([hi[:, 0], lo[:, 1], z.mean(axis=1)])
+    sw = np.column_stack([lo[:, 0], hi[:, 1], z.mean(axis=1)])
+    edges = [(nw, ne), (ne, se), (se, sw), (sw, nw)]
+    return np.concatenate([np.stack(e, axis=1) for e in edges])
+
+
+def ray_segments(obs: Observation, alive: np.ndarray) -> np.ndarray:
+    """(10, 2, 3) each living player's view ray from the eye; dead players' rays are empty."""
+    eye = obs.position + [0.0, 0.0, 64.0]
+    yaw, pitch = np.radians(obs.yaw), np.radians(obs.pitch)
+    view = np.stack([np.cos(pitch) * np.cos(yaw), np.cos(pitch) * np.sin(yaw), -np.sin(pitch)], -1)
+    end = eye + view * RAY_LENGTH * alive[:, None]
+    return np.stack([eye, end], axis=1)

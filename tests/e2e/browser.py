@@ -1,0 +1,130 @@
+"""A small headless-Chromium driver over the DevTools protocol (no Playwright needed): open a
+page, run JavaScript, send real mouse and key events, take screenshots."""
+
+from __future__ import annotations
+
+import base64
+import itertools
+import json
+import shutil
+import socket
+import subprocess
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+from websockets.sync.client import connect
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--window-size=1400,900",
+]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Browser:
+    def __init__(self):
+        if CHROMIUM is None:
+            raise RuntimeError("chromium is not installed (apt-get install -y chromium)")
+        self.profile = tempfile.mkdtemp(prefix="chromium-")
+        port = _free_port()
+        self.process = subprocess.Popen(
+            [
+                CHROMIUM,
+                *FLAGS,
+                f"--user-data-dir={self.profile}",
+                f"--remote-debugging-port={port}",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        self.endpoint = f"http://127.0.0.1:{port}"
+        deadline = time.time() + 30
+        while True:
+            try:
+                urllib.request.urlopen(f"{self.endpoint}/json/version", timeout=1)
+                break
+            except OSError:
+                if time.time() > deadline:
+                    raise
+                time.sleep(0.2)
+        request = urllib.request.Request(f"{self.endpoint}/json/new?about:blank", method="PUT")
+        target = json.loads(urllib.request.urlopen(request, timeout=10).read())
+        self.ws = connect(target["webSocketDebuggerUrl"], max_size=None, open_timeout=10)
+        self._ids = itertools.count(1)
+        self.send("Page.enable")
+        self.send("Runtime.enable")
+
+    def send(self, method: str, **params) -> dict:
+        msg_id = next(self._ids)
+        self.ws.send(json.dumps({"id": msg_id, "method": method, "params": params}))
+        while True:
+            reply = json.loads(self.ws.recv(timeout=60))
+            if reply.get("id") == msg_id:
+                if "error" in reply:
+                    raise RuntimeError(f"{method}: {reply['error']}")
+                return reply.get("result", {})
+
+    def goto(self, url: str, settle: float = 8.0) -> None:
+        self.send("Page.navigate", url=url)
+        time.sleep(settle)  # the viser client unpacks and connects
+
+    def js(self, expression: str):
+        result = self.send(
+            "Runtime.evaluate", expression=expression, awaitPromise=True, returnByValue=True
+        )
+        if "exceptionDetails" in result:
+            raise RuntimeError(f"{expression}: {result['exceptionDetails']}")
+        return result["result"].get("value")
+
+    def screenshot(self, path: Path) -> Path:
+        data = self.send("Page.captureScreenshot", format="png")["data"]
+        Path(path).write_bytes(base64.b64decode(data))
+        return Path(path)
+
+    def mouse(self, kind: str, x: float, y: float, button: str = "left", buttons: int = 1) -> None:
+        self.send(
+            "Input.dispatchMouseEvent",
+            type=kind,
+            x=x,
+            y=y,
+            button=button,
+            buttons=buttons,
+            clickCount=1,
+        )
+
+    def drag(self, start: tuple[float, float], end: tuple[float, float], steps: int = 12) -> None:
+        self.mouse("mouseMoved", *start, button="none", buttons=0)
+        self.mouse("mousePressed", *start)
+        for k in range(1, steps + 1):
+            f = k / steps
+            self.mouse(
+                "mouseMoved", start[0] + (end[0] - start[0]) * f, start[1] + (end[1] - start[1]) * f
+            )
+            time.sleep(0.06)
+        self.mouse("mouseReleased", *end)
+
+    def key(self, kind: str, code: str, key: str) -> None:
+        self.send("Input.dispatchKeyEvent", type=kind, code=code, key=key)
+
+    def close(self) -> None:
+        try:
+            self.ws.close()
+        finally:
+            self.process.terminate()
+            self.process.wait(timeout=10)
+            shutil.rmtree(self.profile, ignore_errors=True)

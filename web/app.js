@@ -1,0 +1,219 @@
+// The sandbox page: drives the JSON API, embeds the session's viser viewer, and while the user
+// controls a player captures keys and mouse (capture phase, on the page and inside the viewer,
+// so viser's camera keys do not fire) and streams the held state at 60 Hz.
+"use strict";
+
+const CONTROLLERS = ["mlmove", "rulemove", "gamebot", "demonstrator", "idle"];
+const KEYMAP = { KeyW: "w", KeyA: "a", KeyS: "s", KeyD: "d", ShiftLeft: "shift", ShiftRight: "shift",
+  ControlLeft: "ctrl", ControlRight: "ctrl", Space: "space", KeyE: "e", KeyR: "r" };
+const SENSITIVITY = 0.15; // degrees per pixel of mouse movement
+const $ = (id) => document.getElementById(id);
+
+let sessionId = new URLSearchParams(location.hash.slice(1)).get("session") || localStorage.getItem("session");
+let state = null;
+const control = { name: null, socket: null, keys: new Set(), fire: false, dyaw: 0, dpitch: 0, seq: 0, timer: null };
+
+async function api(method, path, body) {
+  const response = await fetch(path, {
+    method, headers: { "Content-Type": "application/json" },
+    body: body === undefined ? undefined : JSON.stringify(body),
+  });
+  if (response.status === 204) return null;
+  const data = await response.json();
+  if (!response.ok) {
+    const detail = typeof data.detail === "string" ? data.detail : JSON.stringify(data.detail);
+    $("error").textContent = `${method} ${path}: ${detail}`;
+    throw new Error(detail);
+  }
+  $("error").textContent = "";
+  return data;
+}
+
+function fillControllers(select, value) {
+  select.innerHTML = CONTROLLERS.map((c) => `<option${c === value ? " selected" : ""}>${c}</option>`).join("");
+}
+
+async function newSession() {
+  const start = $("start").value;
+  const body = { default_controller: $("default-controller").value, seed: Math.floor(Math.random() * 1e6) };
+  if (start === "random") {
+    body.random = { offense: +$("offense").value, defense: +$("defense").value, bombsite: $("site").value || null };
+  } else if (start === "current" && sessionId) {
+    body.from_session = sessionId;
+  } else {
+    body.scenario = start;
+  }
+  const created = await api("POST", "/api/sessions", body);
+  openSession(created.id);
+}
+
+function openSession(id) {
+  sessionId = id;
+  localStorage.setItem("session", id);
+  location.hash = `session=${id}`;
+  $("session-id").textContent = `id ${id}`;
+  $("viewer").src = `/viewer/${id}/`;
+  $("download-scenario").href = `/api/sessions/${id}/scenario`;
+  refresh();
+}
+
+async function refresh() {
+  if (!sessionId) return;
+  try {
+    state = await api("GET", `/api/sessions/${sessionId}`);
+  } catch (e) {
+    sessionId = null;
+    localStorage.removeItem("session");
+    return;
+  }
+  $("clock").textContent = `tick ${state.tick} · ${state.seconds_to_explosion.toFixed(1)} s to explosion` +
+    (state.result ? ` · ${state.result.winner} won (${state.result.reason})` : "") +
+    (state.paused ? " · paused" : "");
+  $("pause").textContent = state.paused ? "Play" : "Pause";
+  $("record").textContent = state.recording ? "Stop recording" : "Record clip";
+  $("bombsite").value = state.bombsite;
+  drawPlayers();
+}
+
+function drawPlayers() {
+  const rows = state.players.map((p) => {
+    const human = p.controller === "human";
+    return `<tr class="${p.team} ${p.alive ? "" : "dead"} ${control.name === p.name ? "controlling" : ""}">
+      <td>${p.name}</td><td>${Math.round(p.health)}</td><td>${p.place || ""}</td>
+      <td>${human ? "human" : `<select data-player="${p.name}" class="controller">${CONTROLLERS.map(
+        (c) => `<option${c === p.controller ? " selected" : ""}>${c}</option>`).join("")}</select>`}</td>
+      <td><button data-take="${p.name}">${control.name === p.name ? "Release" : "Play"}</button></td>
+      <td><button data-remove="${p.name}" title="remove">✕</button></td></tr>`;
+  });
+  const body = $("players").querySelector("tbody");
+  if (document.activeElement && body.contains(document.activeElement)) return; // mid-edit
+  body.innerHTML = rows.join("");
+}
+
+$("players").addEventListener("change", async (event) => {
+  const name = event.target.dataset.player;
+  if (name) await api("PUT", `/api/sessions/${sessionId}/players/${name}/controller`, { controller: event.target.value });
+  event.target.blur();
+  refresh();
+});
+
+$("players").addEventListener("click", async (event) => {
+  const take = event.target.dataset.take, remove = event.target.dataset.remove;
+  if (take) control.name === take ? releaseControl() : takeControl(take);
+  if (remove) { await api("DELETE", `/api/sessions/${sessionId}/players/${remove}`); refresh(); }
+});
+
+// --- playing as a player --------------------------------------------------------------------
+function takeControl(name) {
+  releaseControl();
+  const scheme = location.protocol === "https:" ? "wss" : "ws";
+  const socket = new WebSocket(`${scheme}://${location.host}/api/sessions/${sessionId}/control/${name}`);
+  Object.assign(control, { name, socket, keys: new Set(), fire: false, dyaw: 0, dpitch: 0 });
+  socket.onmessage = (event) => {
+    const msg = JSON.parse(event.data);
+    if (msg.error) $("error").textContent = msg.error;
+  };
+  socket.onclose = () => { if (control.socket === socket) releaseControl(); };
+  control.timer = setInterval(sendControl, 1000 / 60);
+  $("control-status").textContent = `controlling ${name}: W A S D, shift walk, ctrl crouch, space jump, E defuse, R reload; click the view to aim and fire`;
+  refresh();
+}
+
+function releaseControl() {
+  if (control.socket) control.socket.close();
+  clearInterval(control.timer);
+  Object.assign(control, { name: null, socket: null, timer: null });
+  $("control-status").textContent = "";
+  const doc = viewerDocument();
+  if (doc && doc.pointerLockElement) doc.exitPointerLock();
+  refresh();
+}
+
+function sendControl() {
+  if (!control.socket || control.socket.readyState !== WebSocket.OPEN) return;
+  control.socket.send(JSON.stringify({ seq: control.seq++, keys: [...control.keys], fire: control.fire,
+    dyaw: control.dyaw, dpitch: control.dpitch, sent: performance.now() }));
+  control.dyaw = control.dpitch = 0;
+}
+
+function onKey(event) {
+  if (!control.name) return;
+  const key = KEYMAP[event.code];
+  if (!key) { if (event.code === "Escape") releaseControl(); return; }
+  event.preventDefault();
+  event.stopImmediatePropagation();
+  if (event.type === "keydown") control.keys.add(key); else control.keys.delete(key);
+}
+
+function onMouse(event) {
+  if (!control.name) return;
+  event.stopImmediatePropagation();
+  event.preventDefault();
+  if (event.type === "mousemove") {
+    control.dyaw = Math.max(-180, Math.min(180, control.dyaw - event.movementX * SENSITIVITY));
+    control.dpitch = Math.max(-180, Math.min(180, control.dpitch + event.movementY * SENSITIVITY));
+  } else if (event.button === 0) {
+    control.fire = event.type === "mousedown";
+    const doc = viewerDocument();
+    if (event.type === "mousedown" && doc && !doc.pointerLockElement) doc.body.requestPointerLock();
+  }
+}
+
+function capture(target) {
+  for (const type of ["keydown", "keyup"]) target.addEventListener(type, onKey, true);
+  for (const type of ["mousedown", "mouseup", "mousemove", "pointerdown", "pointerup", "pointermove", "wheel"]) {
+    target.addEventListener(type, (e) => (e.type.startsWith("mouse") ? onMouse(e) : control.name && e.stopImmediatePropagation()), true);
+  }
+}
+
+function viewerDocument() {
+  try { return $("viewer").contentDocument; } catch (e) { return null; }
+}
+
+window.addEventListener("keydown", onKey, true);
+window.addEventListener("keyup", onKey, true);
+$("viewer").addEventListener("load", () => { const w = $("viewer").contentWindow; if (w) capture(w); });
+
+// --- buttons ----------------------------------------------------------------------------------
+$("new-session").onclick = newSession;
+$("delete-session").onclick = async () => {
+  if (!sessionId) return;
+  await api("DELETE", `/api/sessions/${sessionId}`);
+  sessionId = null; localStorage.removeItem("session"); $("viewer").src = "about:blank";
+};
+$("pause").onclick = async () => { await api("PUT", `/api/sessions/${sessionId}/clock`, { paused: !state.paused }); refresh(); };
+$("speed").onchange = async () => { await api("PUT", `/api/sessions/${sessionId}/clock`, { speed: +$("speed").value }); refresh(); };
+$("step").onclick = async () => { await api("POST", `/api/sessions/${sessionId}/step`, { ticks: 16 }); refresh(); };
+$("reset").onclick = async () => { await api("POST", `/api/sessions/${sessionId}/reset`, { new_random: true }); refresh(); };
+$("bombsite").onchange = async () => { await api("PUT", `/api/sessions/${sessionId}/bombsite`, { bombsite: $("bombsite").value }); refresh(); };
+$("add-ct").onclick = async () => { await api("POST", `/api/sessions/${sessionId}/players`, { team: "CT" }); refresh(); };
+$("add-t").onclick = async () => { await api("POST", `/api/sessions/${sessionId}/players`, { team: "T" }); refresh(); };
+$("save-scenario").onclick = async () => {
+  const saved = await api("POST", `/api/sessions/${sessionId}/scenario`, { name: $("scenario-name").value });
+  $("error").textContent = `saved ${saved.path}`;
+};
+$("record").onclick = async () => {
+  if (state.recording) await api("DELETE", `/api/sessions/${sessionId}/recording`);
+  else await api("POST", `/api/sessions/${sessionId}/recording`, { max_seconds: 60 });
+  refresh(); listClips();
+};
+
+async function listClips() {
+  if (!sessionId) return;
+  const clips = await api("GET", `/api/sessions/${sessionId}/clips`);
+  $("clips").innerHTML = clips.map((c) => `<li>${c.seconds.toFixed(1)} s ·
+    <a href="/api/clips/${c.id}/clip.html" target="_blank">play</a> ·
+    <a href="/api/clips/${c.id}/trace.parquet">trace</a> ·
+    <a href="/api/clips/${c.id}/clip.viser">.viser</a></li>`).join("");
+}
+
+async function init() {
+  fillControllers($("default-controller"), "mlmove");
+  const scenarios = await api("GET", "/api/scenarios");
+  $("start").innerHTML += `<option value="current">current state</option>` +
+    scenarios.map((s) => `<option>${s}</option>`).join("");
+  if (sessionId) openSession(sessionId); else await newSession();
+  listClips();
+  setInterval(refresh, 500);
+}
+init();
