@@ -246,6 +246,7 @@ def _edit_player(world: Map, name: str, pf: np.ndarray, pi: np.ndarray, changes:
             world, f"{name}.position", _finite(f"{name}.position", changes["position"], 3)
         )
         pi[L.ON_GROUND] = 1
+        pi[L.AREA] = world.area_at(pf[[L.X, L.Y, L.Z]])[0]  # observers see the new area at once
     if "velocity" in changes:
         pf[[L.VX, L.VY, L.VZ]] = _finite(f"{name}.velocity", changes["velocity"], 3)
     for key, index, lo, hi in (

@@ -26,10 +26,11 @@ from simulator.scenario import (
 
 from . import schemas as S
 from .clips import VISER_CLIENT, ClipError, ClipStore
+from .errors import SessionError
 from .human_input import InputError
 from .manager import SessionLimitError, SessionManager
 from .proxy import proxy_websocket
-from .session import Session, SessionError
+from .session import Session
 
 WEB_DIR = Path(__file__).resolve().parents[2] / "web"
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
@@ -190,10 +191,7 @@ def create_app(config: ServiceConfig | None = None) -> FastAPI:
 
     @app.delete("/api/sessions/{session_id}/recording", tags=["clips"])
     def stop_recording(session_id: str) -> dict:
-        try:
-            return session(session_id).stop_recording()
-        except ClipError as exc:
-            raise HTTPException(507, str(exc)) from exc
+        return session(session_id).stop_recording()
 
     @app.get("/api/sessions/{session_id}/clips", tags=["clips"])
     def list_clips(session_id: str) -> list[dict]:

@@ -19,11 +19,13 @@ from pathlib import Path
 
 import viser
 
+from .errors import SessionError
+
 FILES = ("trace.parquet", "clip.viser", "clip.html", "meta.json")
 VISER_CLIENT = Path(viser.__file__).parent / "client" / "build" / "index.html"
 
 
-class ClipError(ValueError):
+class ClipError(SessionError):
     """Unknown clip or file; the message names what exists."""
 
 
@@ -41,9 +43,12 @@ class ClipStore:
         self.max_clips = max_clips
         self.root.mkdir(parents=True, exist_ok=True)
 
-    def save(self, recording: bytes, trace, meta: dict) -> dict:
+    def check_room(self) -> None:
         if len(self.list()) >= self.max_clips:
             raise ClipError(f"the clip store is full ({self.max_clips} clips); delete some first")
+
+    def save(self, recording: bytes, trace, meta: dict) -> dict:
+        self.check_room()
         clip_id = secrets.token_urlsafe(12)
         tmp = self.root / f".{clip_id}.tmp"
         tmp.mkdir()

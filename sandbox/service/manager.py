@@ -7,7 +7,8 @@ import threading
 
 from simulator.map import Map
 
-from .session import Session, SessionError
+from .errors import SessionError
+from .session import Session
 
 
 class SessionLimitError(SessionError):

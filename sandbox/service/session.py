@@ -29,18 +29,15 @@ from simulator.scenario import (
 )
 from simulator.sim import Simulator
 
-from ..view.scene import Frame, SessionScene
+from ..view.scene import SessionScene, build_frame
 from .clips import ClipStore
+from .errors import SessionError
 from .human_input import HeldKeys
 
 DRAW_HZ = 30.0
 SPEEDS = (0.25, 8.0)
 HUMAN_TIMEOUT = 1.0  # s without input before a human player reverts to its agent
 MAX_CATCH_UP = 64  # ticks stepped at once before the loop gives up on real time
-
-
-class SessionError(ValueError):
-    """A request this session cannot carry out; the message says why and what is allowed."""
 
 
 @dataclass
@@ -95,6 +92,7 @@ class Session:
         self.auto_restart = auto_restart
         self.clips = clips
         self.recording: Recording | None = None
+        self.error: str | None = None  # the last failure inside the game loop
         self.kills: list[np.ndarray] = []
         self.sim = Simulator(world)
         with contextlib.redirect_stdout(io.StringIO()):  # viser prints its address banner
@@ -147,7 +145,7 @@ class Session:
         last_draw = 0.0
         while not self._stop.is_set():
             now = time.perf_counter()
-            with self.lock:
+            with self.lock, self._pause_on_error():
                 if self.clock.paused or self.sim.result is not None:
                     start, done = now, 0
                     self._maybe_restart(now)
@@ -167,6 +165,16 @@ class Session:
                     last_draw = now
                 wait = start + (done + 1) / (TICK_RATE * self.clock.speed) - time.perf_counter()
             time.sleep(min(max(wait, 0.0005), 0.01))
+
+    @contextlib.contextmanager
+    def _pause_on_error(self):
+        """A failure inside the game loop pauses the session and is reported in its state,
+        instead of silently ending the loop thread."""
+        try:
+            yield
+        except Exception as exc:  # noqa: BLE001 - any failure must keep the loop alive
+            self.clock.paused = True
+            self.error = f"{type(exc).__name__}: {exc}"
 
     def _tick(self) -> None:
         obs = self.sim.observe()
@@ -202,37 +210,15 @@ class Session:
 
     def _draw(self, now: float) -> None:
         obs = self.sim.peek()
-        self.scene.update(self._frame(obs))
+        self.scene.update(
+            build_frame(obs, self.agents, self.controllers, self.kills, self._status(obs))
+        )
         rec = self.recording
         if rec is not None:
             rec.serializer.insert_sleep(now - rec.last_frame)
             rec.last_frame = now
             if now - rec.started_wall > rec.max_seconds:  # the clip size limit
                 self.stop_recording()
-
-    def _frame(self, obs: Observation) -> Frame:
-        teams = {t: self.agents.team_state(t) for t in ("CT", "T")}
-        danger, aim, movement = {}, {}, {}
-        for name in self.controllers:
-            slot = obs.slot(name)
-            team = obs.team[slot]
-            danger[name] = teams[team].danger.get(slot, -1)
-            aim[name] = self.agents.aim_point(name)
-            movement[name] = self._movement(name)
-        return Frame(
-            obs=obs,
-            possible={t: s.possible for t, s in teams.items()},
-            danger=danger,
-            aim=aim,
-            movement=movement,
-            controllers=dict(self.controllers),
-            kills=list(self.kills),
-            status=self._status(obs),
-        )
-
-    def _movement(self, name: str) -> np.ndarray | None:
-        dist = self.agents.movement_distribution(name)
-        return None if dist is None else dist[0]
 
     def _status(self, obs: Observation) -> str:
         result = obs.result or self.sim.result
@@ -279,6 +265,7 @@ class Session:
                 "recording": self.recording is not None,
                 "worst_tick_lag_ms": self.clock.worst_lag_ms,
                 "random_mode": self.random_mode is not None,
+                "error": self.error,
             }
 
     def current_scenario(self) -> Scenario:
@@ -379,9 +366,8 @@ class Session:
                 p = np.asarray(position, dtype=float)
                 if p.shape not in ((2,), (3,)) or not np.isfinite(p).all():
                     raise SessionError(f"position must be 2 or 3 finite numbers, got {position}")
-                if p.shape == (2,):
-                    p = np.r_[p, self.sim.peek().position[SLOT_NAMES.index(name), 2]]
-                changes["position"] = nearest_valid_point(self.world, p)
+                z = p[2] if p.shape == (3,) else self.sim.peek().position[SLOT_NAMES.index(name), 2]
+                changes["position"] = self.world.drop_point(p[:2], z)
                 changes["velocity"] = (0.0, 0.0, 0.0)
             for key, value in (("yaw", yaw), ("pitch", pitch), ("health", health)):
                 if value is not None:
@@ -461,6 +447,9 @@ class Session:
         with self.lock:
             if self.recording is not None:
                 raise SessionError("already recording; stop the current clip first")
+            if self.clips is None:
+                raise SessionError("this session has no clip store")
+            self.clips.check_room()
             now = time.perf_counter()
             self.recording = Recording(
                 self.viser.get_scene_serializer(), self.sim.tick, now, now, max_seconds
@@ -472,8 +461,6 @@ class Session:
             rec = self.recording
             if rec is None:
                 raise SessionError("not recording")
-            if self.clips is None:
-                raise SessionError("this session has no clip store")
             self.recording = None
             meta = {
                 "session": self.id,

@@ -50,7 +50,7 @@ class SessionScene:
     ):
         self.server, self.world, self.on_drop = server, world, on_drop
         server.scene.set_up_direction("+z")
-        server.gui.configure_theme(dark_mode=True, control_layout="collapsible")
+        server.gui.configure_theme(dark_mode=True)
         centre = world.centres.mean(axis=0) * SCALE
         server.initial_camera.position = (centre[0], centre[1] - 0.01, 36.0)
         server.initial_camera.look_at = (centre[0], centre[1], 0.0)
@@ -227,6 +227,28 @@ class SessionScene:
             )
             segs.append([start, start + d * length + [0, 0, 0 if move.moving else length]])
         self.movement.points = np.array(segs)
+
+
+def build_frame(obs: Observation, agents, controllers: dict, kills: list, status: str) -> Frame:
+    """What the agents know and intend, gathered for one update of the scene."""
+    teams = {t: agents.team_state(t) for t in ("CT", "T")}
+    danger, aim, movement = {}, {}, {}
+    for name in controllers:
+        slot = obs.slot(name)
+        danger[name] = teams[obs.team[slot]].danger.get(slot, -1)
+        aim[name] = agents.aim_point(name)
+        dist = agents.movement_distribution(name)
+        movement[name] = None if dist is None else dist[0]
+    return Frame(
+        obs=obs,
+        possible={t: s.possible for t, s in teams.items()},
+        danger=danger,
+        aim=aim,
+        movement=movement,
+        controllers=dict(controllers),
+        kills=list(kills),
+        status=status,
+    )
 
 
 def place_colours(place: np.ndarray, n_places: int) -> np.ndarray:

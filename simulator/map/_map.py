@@ -76,6 +76,21 @@ class Map:
         self._check_areas([area])
         return float(plane_z(self.nav, self.floor_plane[area], int(area), np.asarray(xy)[:2]))
 
+    def drop_point(self, xy, z_hint: float) -> np.ndarray:
+        """Where something dropped at (x, y) lands: on the floor of the area under (x, y)
+        nearest in height to z_hint (stacked floors), else at the nearest point of the mesh."""
+        x, y = float(xy[0]), float(xy[1])
+        inside = np.flatnonzero(
+            (self.nav.box_min[:, 0] <= x) & (x <= self.nav.box_max[:, 0])
+            & (self.nav.box_min[:, 1] <= y) & (y <= self.nav.box_max[:, 1])
+        )  # fmt: skip
+        if len(inside) == 0:
+            area = int(self.nearest_area(np.array([x, y, z_hint]))[0])
+            xy = np.clip([x, y], self.nav.box_min[area], self.nav.box_max[area])
+            return np.r_[xy, self.floor_in_area(area, xy)]
+        floors = np.array([self.floor_in_area(a, (x, y)) for a in inside])
+        return np.array([x, y, floors[np.argmin(np.abs(floors - z_hint))]])
+
     def place_at(self, points) -> list[str]:
         """Place name under each point ('' off the mesh or in an unnamed area)."""
         return self.place_of(self.area_at(points))

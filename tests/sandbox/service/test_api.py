@@ -1,0 +1,164 @@
+"""The service's JSON API with the real app (real sessions, viser servers and files)."""
+
+import json
+import time
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from sandbox.service.app import ServiceConfig, create_app
+from simulator.trace import Trace
+from tests.simulator.helpers import open_ground
+
+OPEN = {"default_controller": "rulemove", "auto_restart": False}
+
+
+@pytest.fixture()
+def client(tmp_path):
+    config = ServiceConfig(
+        clips_dir=tmp_path / "clips",
+        scenarios_dir=tmp_path / "scenarios",
+        max_sessions=2,
+        max_clips=2,
+    )
+    with TestClient(create_app(config)) as c:
+        yield c
+
+
+def new_session(client, **body) -> dict:
+    r = client.post("/api/sessions", json={**OPEN, **body})
+    assert r.status_code == 201, r.text
+    return r.json()
+
+
+def paused(client, **body) -> str:
+    sid = new_session(client, **body)["id"]
+    assert client.put(f"/api/sessions/{sid}/clock", json={"paused": True}).status_code == 200
+    return sid
+
+
+def player(state, name) -> dict:
+    return next(p for p in state["players"] if p["name"] == name)
+
+
+def test_sessions_run_in_real_time_and_are_private(client):
+    created = new_session(client, random={"offense": 2, "defense": 1, "bombsite": "A"})
+    sid = created["id"]
+    assert len(sid) >= 20 and created["viewer"] == f"/viewer/{sid}/"
+    assert [p["name"] for p in created["players"]] == ["CT0", "CT1", "T0"]
+    t0 = client.get(f"/api/sessions/{sid}").json()["tick"]
+    time.sleep(1.0)
+    tick = client.get(f"/api/sessions/{sid}").json()["tick"]
+    assert 40 < tick - t0 < 200  # ~128 ticks a second (margins for a loaded CI machine)
+    assert client.get("/api/sessions").json() == []  # no ids, nothing listed
+    assert [s["id"] for s in client.get("/api/sessions", params={"ids": [sid, "nope"]}).json()] == [
+        sid
+    ]
+    r = client.get("/api/sessions/not-a-session")
+    assert r.status_code == 404 and "POST /api/sessions" in r.json()["detail"]
+    assert client.delete(f"/api/sessions/{sid}").status_code == 204
+    assert client.get(f"/api/sessions/{sid}").status_code == 404
+
+
+def test_limits_and_bad_requests_are_clear_4xx(client):
+    sid = new_session(client)["id"]
+    new_session(client)
+    r = client.post("/api/sessions", json=OPEN)
+    assert r.status_code == 429 and "at most 2 sessions" in r.json()["detail"]
+    r = client.put(f"/api/sessions/{sid}/players/CT0/controller", json={"controller": "smart"})
+    assert r.status_code == 422 and "mlmove" in r.text
+    r = client.put(f"/api/sessions/{sid}/clock", json={"speed": 20})
+    assert r.status_code == 422
+    r = client.post(f"/api/sessions/{sid}/step", json={"ticks": 3})
+    assert r.status_code == 400 and "pause it first" in r.json()["detail"]
+    r = client.put(f"/api/sessions/{sid}/players/T4", json={"yaw": 10})
+    assert r.status_code == 400 and "unknown player 'T4'" in r.json()["detail"]
+    r = client.post("/api/sessions", json={**OPEN, "scenario": "nope", "random": {}})
+    assert r.status_code == 422 and "at most one of" in r.text
+    before = client.get(f"/api/sessions/{sid}").json()
+    assert before["speed"] == 1.0 and len(before["players"]) == 7  # undisturbed
+
+
+def test_clock_pause_step_and_speed(client):
+    sid = paused(client)
+    t0 = client.get(f"/api/sessions/{sid}").json()["tick"]
+    time.sleep(0.3)
+    assert client.get(f"/api/sessions/{sid}").json()["tick"] == t0  # paused
+    assert client.post(f"/api/sessions/{sid}/step", json={"ticks": 5}).json()["tick"] == t0 + 5
+    state = client.put(f"/api/sessions/{sid}/clock", json={"speed": 4, "paused": False}).json()
+    assert state["speed"] == 4 and not state["paused"]
+    time.sleep(0.5)
+    assert client.get(f"/api/sessions/{sid}").json()["tick"] > t0 + 150
+
+
+def test_players_are_placed_on_the_mesh_and_edited(client, dust2):
+    sid = paused(client)
+    target = open_ground(dust2)
+    state = client.put(
+        f"/api/sessions/{sid}/players/CT0",
+        json={"position": target.tolist(), "yaw": 45, "health": 30},
+    ).json()
+    ct0 = player(state, "CT0")
+    assert np.allclose(ct0["position"][:2], target[:2]) and ct0["health"] == 30
+    assert ct0["yaw"] == pytest.approx(45) and ct0["place"] == "ExtendedA"
+    off = target + [5000.0, 0.0, 0.0]  # far off the map: the nearest valid point
+    ct0 = player(
+        client.put(f"/api/sessions/{sid}/players/CT0", json={"position": off.tolist()}).json(),
+        "CT0",
+    )
+    assert dust2.area_at(np.array(ct0["position"]))[0] >= 0
+    state = client.put(
+        f"/api/sessions/{sid}/players/CT1/controller", json={"controller": "gamebot"}
+    )
+    assert player(state.json(), "CT1")["controller"] == "gamebot"
+    state = client.put(f"/api/sessions/{sid}/bombsite", json={"bombsite": "B"}).json()
+    assert state["bombsite"] == "B" and state["tick"] == 0
+    n = len(state["players"])
+    assert (
+        len(client.post(f"/api/sessions/{sid}/players", json={"team": "T"}).json()["players"])
+        == n + 1
+    )
+    assert len(client.delete(f"/api/sessions/{sid}/players/CT0").json()["players"]) == n
+
+
+def test_scenarios_are_saved_and_downloaded(client, tmp_path):
+    sid = paused(client, scenario="a_three_way_retake")
+    download = client.get(f"/api/sessions/{sid}/scenario")
+    assert download.status_code == 200 and "attachment" in download.headers["content-disposition"]
+    scenario = download.json()
+    assert {"bombsite", "players", "time_left"} <= set(scenario)
+    r = client.post(f"/api/sessions/{sid}/scenario", json={"name": "mine"})
+    assert r.status_code == 201
+    saved = json.loads((tmp_path / "scenarios" / "mine.json").read_text())
+    assert saved["players"] == scenario["players"]
+    assert client.post(f"/api/sessions/{sid}/scenario", json={"name": "mine"}).status_code == 409
+    assert client.post(f"/api/sessions/{sid}/scenario", json={"name": "../x"}).status_code == 422
+    again = new_session(client, setup=saved)
+    assert len(again["players"]) == len(saved["players"])
+
+
+def test_clips_record_load_back_and_are_limited(client, tmp_path):
+    sid = new_session(client)["id"]
+    assert (
+        client.post(f"/api/sessions/{sid}/recording", json={"max_seconds": 30}).status_code == 201
+    )
+    assert client.post(f"/api/sessions/{sid}/recording", json={}).status_code == 400  # already
+    time.sleep(1.0)
+    meta = client.delete(f"/api/sessions/{sid}/recording").json()
+    assert 0.5 < meta["seconds"] < 2.0 and meta["session"] == sid
+    files = {f: client.get(f"/api/clips/{meta['id']}/{f}") for f in ("clip.viser", "clip.html")}
+    assert all(r.status_code == 200 for r in files.values())
+    assert "__VISER_EMBED_DATA__" in files["clip.html"].text
+    trace = Trace.load(tmp_path / "clips" / meta["id"] / "trace.parquet")
+    assert trace.n_ticks >= meta["end_tick"]
+    assert [c["id"] for c in client.get(f"/api/sessions/{sid}/clips").json()] == [meta["id"]]
+    assert client.get(f"/api/clips/{meta['id']}/secret.txt").status_code == 404
+    client.post(f"/api/sessions/{sid}/recording", json={"max_seconds": 0.3})
+    time.sleep(0.8)  # stops itself at the size limit
+    assert not client.get(f"/api/sessions/{sid}").json()["recording"]
+    assert len(client.get(f"/api/sessions/{sid}/clips").json()) == 2
+    r = client.post(f"/api/sessions/{sid}/recording", json={})
+    assert r.status_code == 400 and "full (2 clips)" in r.json()["detail"]
+    assert client.delete(f"/api/clips/{meta['id']}").status_code == 204
+    assert client.get(f"/api/clips/{meta['id']}/clip.html").status_code == 404

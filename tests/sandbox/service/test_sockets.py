@@ -1,0 +1,96 @@
+"""Websockets of the service: playing as a player, and the viewer proxied to viser."""
+
+import time
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+from starlette.websockets import WebSocketDisconnect
+
+from sandbox.service.app import ServiceConfig, create_app
+from sandbox.service.human_input import HeldKeys, InputError
+from sandbox.service.proxy import SUBPROTOCOL
+
+
+@pytest.fixture()
+def client(tmp_path):
+    with TestClient(create_app(ServiceConfig(clips_dir=tmp_path / "clips"))) as c:
+        yield c
+
+
+def ct0(client, sid) -> dict:
+    return next(
+        p for p in client.get(f"/api/sessions/{sid}").json()["players"] if p["name"] == "CT0"
+    )
+
+
+def test_a_human_player_moves_with_keys_and_reverts_on_disconnect(client):
+    sid = client.post(
+        "/api/sessions",
+        json={"default_controller": "idle", "auto_restart": False, "random": {"defense": 0}},
+    ).json()["id"]
+    start = np.array(ct0(client, sid)["position"])
+    with client.websocket_connect(f"/api/sessions/{sid}/control/CT0") as ws:
+        assert ct0(client, sid)["controller"] == "human"
+        yaw = ct0(client, sid)["yaw"]
+        for seq in range(60):  # one second of W at 60 Hz
+            ws.send_json({"seq": seq, "keys": ["w"], "fire": False, "dyaw": 0.0, "dpitch": 0.0})
+            time.sleep(1 / 60)
+        ack = ws.receive_json()
+        assert "applied" in ack
+        ws.send_json({"seq": 99, "keys": ["jump"]})
+        reply = ws.receive_json()
+        for _ in range(200):  # acks queued before the error reply
+            if "error" in reply:
+                break
+            reply = ws.receive_json()
+        assert "keys must be a list of" in reply["error"]
+        moved = np.array(ct0(client, sid)["position"]) - start
+        heading = np.degrees(np.arctan2(moved[1], moved[0]))
+        assert np.linalg.norm(moved[:2]) > 100  # ran forward
+        assert abs((heading - yaw + 180) % 360 - 180) < 20  # along its view
+    deadline = time.time() + 1.5
+    while ct0(client, sid)["controller"] == "human" and time.time() < deadline:
+        time.sleep(0.05)
+    assert ct0(client, sid)["controller"] == "idle"  # back to its agent within a second
+
+
+def test_control_of_unknown_sessions_or_players_is_refused(client):
+    with (
+        pytest.raises(WebSocketDisconnect),
+        client.websocket_connect("/api/sessions/x/control/CT0") as ws,
+    ):
+        ws.receive_json()
+    sid = client.post("/api/sessions", json={"default_controller": "idle"}).json()["id"]
+    with (
+        pytest.raises(WebSocketDisconnect),
+        client.websocket_connect(f"/api/sessions/{sid}/control/T4") as ws,
+    ):
+        ws.receive_json()
+
+
+def test_held_keys_become_commands_and_bad_messages_are_named():
+    keys = HeldKeys()
+    keys.update(HeldKeys.parse({"seq": 1, "keys": ["w", "d", "shift"], "fire": True, "dyaw": 2.0}))
+    keys.update(HeldKeys.parse({"seq": 2, "keys": ["w", "d", "shift"], "fire": True, "dyaw": 1.0}))
+    cmd = keys.command()
+    assert (cmd.forward, cmd.side, cmd.walk, cmd.fire, cmd.yaw_delta) == (1.0, 1.0, True, True, 3.0)
+    assert keys.command().yaw_delta == 0.0  # the mouse turn is applied once
+    for bad, why in (
+        ({"keys": ["q"]}, "keys must be a list"),
+        ({"dyaw": float("nan")}, "dyaw must be a number"),
+        ({"speed": 3}, "unknown field"),
+    ):
+        with pytest.raises(InputError, match=why):
+            HeldKeys.parse(bad)
+
+
+def test_the_viewer_is_served_and_proxied_on_the_same_port(client):
+    sid = client.post("/api/sessions", json={"default_controller": "idle"}).json()["id"]
+    page = client.get(f"/viewer/{sid}/")
+    assert page.status_code == 200 and "<html" in page.text.lower()
+    assert client.get("/viewer/nope/").status_code == 404
+    with client.websocket_connect(f"/viewer/{sid}", subprotocols=[SUBPROTOCOL]) as ws:
+        assert ws.accepted_subprotocol == SUBPROTOCOL
+        first = ws.receive_bytes()  # viser's msgpack scene messages
+        assert len(first) > 0
