@@ -9,11 +9,13 @@ import json
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
 
 from fastapi import FastAPI, HTTPException, Query, WebSocket, WebSocketDisconnect
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
+from pydantic import BaseModel
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 
 from simulator.map import load_map
 from simulator.scenario import (
@@ -36,6 +38,18 @@ WEB_DIR = Path(__file__).resolve().parents[2] / "web"
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 
 
+class ErrorBody(BaseModel):
+    detail: str
+
+
+ERROR_RESPONSES = {
+    400: {"model": ErrorBody, "description": "the request cannot be carried out (says why)"},
+    404: {"model": ErrorBody, "description": "no such session or clip"},
+    409: {"model": ErrorBody, "description": "a scenario of that name exists"},
+    429: {"model": ErrorBody, "description": "too many sessions"},
+}
+
+
 @dataclass(frozen=True)
 class ServiceConfig:
     clips_dir: Path = Path("clips")
@@ -56,6 +70,7 @@ def create_app(config: ServiceConfig | None = None) -> FastAPI:
         manager.close()
 
     app = FastAPI(
+        responses=ERROR_RESPONSES,
         title="MLMove sandbox",
         version="1",
         description="Watch, edit, play with and record retakes rounds of MLMove and baselines.",
@@ -67,6 +82,13 @@ def create_app(config: ServiceConfig | None = None) -> FastAPI:
     async def _session_error(_request, exc: SessionError):
         status = 429 if isinstance(exc, SessionLimitError) else 400
         return JSONResponse({"detail": str(exc)}, status_code=status)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http_error(request, exc: StarletteHTTPException):
+        headers = dict(exc.headers or {})
+        if exc.status_code == 405:  # Allow: every method any route of this path takes
+            headers["Allow"] = ", ".join(_methods_for(app, request.scope))
+        return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=headers)
 
     @app.exception_handler(ScenarioError)
     async def _scenario_error(_request, exc: ScenarioError):
@@ -94,11 +116,9 @@ def create_app(config: ServiceConfig | None = None) -> FastAPI:
         return {**s.state(), "viewer": f"/viewer/{s.id}/"}
 
     @app.get("/api/sessions", tags=["sessions"])
-    def list_sessions(
-        ids: Annotated[list[str] | None, Query(description="ids you hold")] = None,
-    ) -> list[dict]:
+    def list_sessions(ids: str = Query("", description="comma-separated ids you hold")) -> list:
         """The states of those of the given sessions that exist (ids are never listed)."""
-        return [s.state() for s in manager.known(ids or [])]
+        return [s.state() for s in manager.known([i for i in ids.split(",") if i])]
 
     @app.get("/api/sessions/{session_id}", tags=["sessions"])
     def get_session(session_id: str) -> dict:
@@ -257,6 +277,15 @@ def create_app(config: ServiceConfig | None = None) -> FastAPI:
 
     app.mount("/web", StaticFiles(directory=WEB_DIR), name="web")
     return app
+
+
+def _methods_for(app: FastAPI, scope: dict) -> list[str]:
+    methods = set()
+    for route in app.router.routes:
+        match, _ = route.matches({**scope, "type": "http"})
+        if match is not Match.NONE and getattr(route, "methods", None):
+            methods |= route.methods
+    return sorted(methods)
 
 
 def _start(body: S.CreateSession, manager: SessionManager) -> Scenario | RetakesConfig:

@@ -13,7 +13,7 @@ PlayerName = Literal["CT0", "CT1", "CT2", "CT3", "CT4", "T0", "T1", "T2", "T3", 
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
 
 class RandomMode(_Strict):

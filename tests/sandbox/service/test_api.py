@@ -52,7 +52,7 @@ def test_sessions_run_in_real_time_and_are_private(client):
     tick = client.get(f"/api/sessions/{sid}").json()["tick"]
     assert 40 < tick - t0 < 200  # ~128 ticks a second (margins for a loaded CI machine)
     assert client.get("/api/sessions").json() == []  # no ids, nothing listed
-    assert [s["id"] for s in client.get("/api/sessions", params={"ids": [sid, "nope"]}).json()] == [
+    assert [s["id"] for s in client.get("/api/sessions", params={"ids": f"{sid},nope"}).json()] == [
         sid
     ]
     r = client.get("/api/sessions/not-a-session")
