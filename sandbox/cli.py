@@ -203,6 +203,9 @@ def train_cmd(
     typer.echo(json.dumps(rows[-1]))
 
 
+from sandbox.study.cli import study_app  # noqa: E402 - sub-apps after the main app
+
+app.add_typer(study_app, name="study")
 model_app = typer.Typer(help="The learned movement model's checkpoints.", no_args_is_help=True)
 app.add_typer(model_app, name="model")
 

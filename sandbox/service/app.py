@@ -221,7 +221,10 @@ def create_app(config: ServiceConfig | None = None) -> FastAPI:
     @app.get("/api/clips/{clip_id}/{file}", tags=["clips"])
     def download_clip(clip_id: str, file: str) -> FileResponse:
         try:
-            return FileResponse(clips.path(clip_id, file), filename=file)
+            disposition = "inline" if file.endswith((".html", ".json")) else "attachment"
+            return FileResponse(
+                clips.path(clip_id, file), filename=file, content_disposition_type=disposition
+            )
         except ClipError as exc:
             raise HTTPException(404, str(exc)) from exc
 

@@ -21,7 +21,7 @@ from simulator.map import Map
 from .shapes import BOX_FACES, BOX_VERTICES, box_diagonals, cross, ray_segments
 
 SCALE = 0.01
-PLAYER_SIZE = np.array([40.0, 40.0, 72.0])  # a little wider than the 32-unit hull, to see
+PLAYER_SIZE = np.array([56.0, 56.0, 72.0])  # wider than the 32-unit hull, to be seen from above
 TEAM_COLOURS = {"CT": (70, 130, 255), "T": (240, 150, 40)}
 DEAD = (110, 110, 110)
 ENEMY_COLOURS = ((230, 60, 60), (60, 200, 90), (200, 80, 220), (240, 220, 50), (60, 210, 220))
@@ -209,7 +209,8 @@ class SessionScene:
         """Arrows for the model's most likely commands, length by probability; hidden for
         players whose movement does not come from the model."""
         dist = frame.movement.get(name)
-        self.movement.visible = dist is not None and bool(frame.obs.alive[slot])
+        shown = self.overlay_team.value != "none"  # study clips hide every overlay
+        self.movement.visible = shown and dist is not None and bool(frame.obs.alive[slot])
         if dist is None:
             return
         from sandbox.agents.movement import decode

@@ -1,0 +1,165 @@
+"""The evaluation metrics of SPEC §7, registered by name. Distribution metrics compare the
+traces under test with the reference traces; descriptive ones (mistakes, outcomes) describe
+the traces under test only; minJADE/minJFDE roll options.policy out from the traces under test
+(the nearest-neighbour baseline searches the reference)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.stats import wasserstein_distance
+
+from simulator.trace import Trace
+
+from . import combat, occupancy, rounds, teamwork, trajectory
+from .registry import MetricOptions, MetricResult, register
+
+
+@register("occupancy_emd")
+def occupancy_emd(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """CT + T map-occupancy EMD in radar cells."""
+    test, ref = (occupancy.occupancy(t, options.world) for t in (traces, reference))
+    return MetricResult.of(occupancy.team_emd(test, ref))
+
+
+@register("kill_location_emd")
+def kill_location_emd(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """CT + T EMD of the killers' positions, in radar cells."""
+    test, ref = (occupancy.kill_locations(t, options.world) for t in (traces, reference))
+    return MetricResult.of(occupancy.team_emd(test, ref))
+
+
+def _wasserstein(test: list[np.ndarray], ref: list[np.ndarray]) -> MetricResult:
+    a, b = np.concatenate([np.zeros(0), *test]), np.concatenate([np.zeros(0), *ref])
+    if len(a) == 0 or len(b) == 0:
+        return MetricResult.of(np.nan, False)
+    return MetricResult.of(wasserstein_distance(a, b))
+
+
+@register("lifetime_wasserstein")
+def lifetime_wasserstein(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """1-D Wasserstein distance of player lifetimes (s, capped)."""
+    cap = options.lifetime_cap
+    return _wasserstein(
+        [combat.lifetimes(t, cap) for t in traces], [combat.lifetimes(t, cap) for t in reference]
+    )
+
+
+@register("shots_per_kill_wasserstein")
+def shots_per_kill_wasserstein(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """1-D Wasserstein distance of shots per kill of the players with a kill."""
+    return _wasserstein(
+        [combat.shots_per_kill(t) for t in traces], [combat.shots_per_kill(t) for t in reference]
+    )
+
+
+def _configuration_error(
+    traces: Sequence[Trace],
+    reference: Sequence[Trace],
+    options: MetricOptions,
+    configurations: Sequence[teamwork.Configuration],
+) -> MetricResult:
+    """Absolute % error of the rounds reaching each configuration; valid where the reference
+    has such rounds."""
+    test = teamwork.configuration_rounds(traces, options.world, configurations)
+    ref = teamwork.configuration_rounds(reference, options.world, configurations)
+    error = 100.0 * np.abs(test - ref) / np.maximum(ref, 1)
+    return MetricResult(error, ref > 0)
+
+
+@register("flank_error")
+def flank_error(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per flanking configuration F1-F5 (offense)."""
+    return _configuration_error(traces, reference, options, teamwork.FLANKS)
+
+
+@register("spread_error")
+def spread_error(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per spreading configuration S1-S6 (defense)."""
+    return _configuration_error(traces, reference, options, teamwork.SPREADS)
+
+
+@register("mistake_rounds")
+def mistake_rounds(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Rounds with at least one A and one B positioning mistake; valid where some round is
+    played at that site."""
+    sites = {rounds.bombsite(t) for t in traces}
+    valid = [m.site in sites for m in teamwork.MISTAKES]
+    return MetricResult(teamwork.mistake_rounds(traces, options.world), np.array(valid))
+
+
+@register("ct_win")
+def ct_win(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per round 1 for a CT win, 0 for a T win (its mean is the CT win rate); rounds without
+    a result are masked."""
+    return MetricResult.of([combat.ct_won(t) for t in traces])
+
+
+@register("round_length")
+def round_length(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per round, seconds from the start to the end."""
+    return MetricResult.of([combat.round_length(t) for t in traces])
+
+
+@register("kills_per_round")
+def kills_per_round(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per round, eliminations made by players."""
+    return MetricResult.of([len(rounds.kills(t)) for t in traces])
+
+
+def _trajectory_errors(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> np.ndarray:
+    policy = options.policy
+    if policy is None:
+        raise ValueError(
+            "minJADE/minJFDE need options.policy: a Policy or one of "
+            f"{sorted(trajectory.BASELINES)}"
+        )
+    if isinstance(policy, str):
+        policy = trajectory.BASELINES[policy](reference, options.window_steps)
+    return trajectory.trajectory_errors(
+        traces,
+        policy,
+        k=options.k,
+        stride=options.window_stride,
+        seed=options.seed,
+        steps=options.window_steps,
+    )
+
+
+@register("min_jade")
+def min_jade(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per 5 s window, in world units (trajectory.trajectory_errors gives both at once)."""
+    return MetricResult.of(_trajectory_errors(traces, reference, options)[:, 0])
+
+
+@register("min_jfde")
+def min_jfde(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per 5 s window, in world units."""
+    return MetricResult.of(_trajectory_errors(traces, reference, options)[:, 1])

@@ -1,0 +1,73 @@
+"""Where players are (and kill from): team histograms on the radar grid and their exact EMD.
+
+The dissertation draws positions into a 2400×2400 px radar buffer and reduces it 20×20, so a
+cell covers 1/120 of the radar's width (~37.5 world units on de_dust2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import ot
+from scipy.spatial.distance import cdist
+
+from simulator import layout as L
+from simulator.map import Map
+from simulator.trace import Trace
+
+from . import rounds
+
+GRID = 120  # cells per side
+EMD_MAX_ITERATIONS = 10_000_000  # network simplex iterations: POT's default stops early here
+
+
+def radar_cells(world: Map, xy: np.ndarray) -> np.ndarray:
+    """Flat cell index (row * GRID + column) of world x, y; radar rows grow toward -y."""
+    (ox, oy), scale, size = world.nav.radar_origin, world.nav.radar_scale, world.nav.radar_size
+    col = (xy[..., 0] - ox) / scale * GRID / size
+    row = (oy - xy[..., 1]) / scale * GRID / size
+    col, row = (np.clip(np.floor(c), 0, GRID - 1).astype(np.int64) for c in (col, row))
+    return row * GRID + col
+
+
+def emd(a: np.ndarray, b: np.ndarray) -> float:
+    """Exact earth mover's distance in cell units between two grid histograms, each normalised
+    to sum 1; NaN when either is empty. Only occupied cells enter the cost matrix."""
+    ia, ib = np.flatnonzero(a > 0), np.flatnonzero(b > 0)
+    if len(ia) == 0 or len(ib) == 0:
+        return float("nan")
+    cost = cdist(np.column_stack(np.divmod(ia, GRID)), np.column_stack(np.divmod(ib, GRID)))
+    wa, wb = a[ia] / a[ia].sum(), b[ib] / b[ib].sum()
+    return float(ot.emd2(wa, wb, cost, numItermax=EMD_MAX_ITERATIONS))
+
+
+def occupancy(traces: Sequence[Trace], world: Map) -> np.ndarray:
+    """(2, GRID * GRID) alive-player time per cell for CT and T (ticks weighted by their
+    duration, so traces recorded at different rates pool fairly)."""
+    out = np.zeros((2, GRID * GRID))
+    for trace in traces:
+        on = rounds.alive(trace)
+        team = np.broadcast_to(rounds.teams(trace), on.shape)[on]
+        cells = radar_cells(world, trace.positions[on][:, :2])
+        flat = team * GRID * GRID + cells
+        dt = np.full(len(flat), 1.0 / rounds.tick_rate(trace))
+        out += np.bincount(flat, dt, minlength=2 * GRID * GRID).reshape(2, -1)
+    return out
+
+
+def kill_locations(traces: Sequence[Trace], world: Map) -> np.ndarray:
+    """(2, GRID * GRID) kills per cell of the killer's position, for CT and T killers."""
+    out = np.zeros((2, GRID * GRID))
+    for trace in traces:
+        k = rounds.kills(trace)
+        tick = np.minimum(k[:, 0], trace.n_ticks - 1)
+        team = rounds.teams(trace)[k[:, 1]]
+        cells = radar_cells(world, trace.pf[tick, k[:, 1], L.X : L.Y + 1])
+        np.add.at(out, (team, cells), 1.0)
+    return out
+
+
+def team_emd(test: np.ndarray, reference: np.ndarray) -> float:
+    """CT EMD + T EMD between (2, cells) histograms; NaN when a team is empty on either side."""
+    return emd(test[0], reference[0]) + emd(test[1], reference[1])

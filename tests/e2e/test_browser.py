@@ -1,0 +1,140 @@
+"""The sandbox in a real headless Chromium against the real service on loopback: the page shows
+the map and players, a player dragged in the viewer lands where it was dropped, keys move a
+player under human control, and a recorded clip plays from its standalone HTML page.
+
+Screenshots go to build/screenshots/ (look at them)."""
+
+import json
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+import uvicorn
+from PIL import Image
+
+from sandbox.service.app import ServiceConfig, create_app
+from sandbox.view.scene import SCALE
+from tests.e2e.browser import CHROMIUM, Browser, _free_port
+from tests.simulator.helpers import open_ground
+
+SHOTS = Path(__file__).resolve().parents[2] / "build" / "screenshots"
+CAMERA_HEIGHT, FOV = 36.0, np.radians(75.0)  # SessionScene's initial camera
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed"),
+]
+
+
+@pytest.fixture(scope="module")
+def service(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("service")
+    app = create_app(ServiceConfig(clips_dir=tmp / "clips", scenarios_dir=tmp / "scenarios"))
+    port = _free_port()
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    while not server.started:
+        time.sleep(0.05)
+    yield f"http://127.0.0.1:{port}"
+    server.should_exit = True
+    thread.join(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    b = Browser()
+    yield b
+    b.close()
+
+
+def call(base, method, path, body=None):
+    data = None if body is None else json.dumps(body).encode()
+    req = urllib.request.Request(
+        base + path, data=data, method=method, headers={"Content-Type": "application/json"}
+    )
+    with urllib.request.urlopen(req, timeout=30) as r:
+        return json.loads(r.read() or "null")
+
+
+def ct0(base, sid):
+    return next(
+        p for p in call(base, "GET", f"/api/sessions/{sid}")["players"] if p["name"] == "CT0"
+    )
+
+
+def screen_of(browser, world, point) -> tuple[float, float]:
+    """Page pixel of a world point under the viewer's initial top-down camera."""
+    box = browser.js(
+        "(() => { const r = document.getElementById('viewer').getBoundingClientRect();"
+        " return [r.left, r.top, r.width, r.height]; })()"
+    )
+    left, top, width, height = box
+    centre = world.centres.mean(axis=0)[:2]
+    half = (CAMERA_HEIGHT - point[2] * SCALE) * np.tan(FOV / 2)  # scene units, half the height
+    px = (point[:2] - centre) * SCALE / half * (height / 2)
+    return left + width / 2 + px[0], top + height / 2 - px[1]
+
+
+def test_watch_drag_play_and_record(service, browser, dust2):
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    start = open_ground(dust2) + [0.0, -150.0, 0.0]
+    t_spawn = dust2.centres[dust2.areas_of_place("TSpawn")[0]]
+    setup = {
+        "bombsite": "A",
+        "players": [
+            {"team": "CT", "position": start.tolist(), "yaw": 90.0},
+            {"team": "T", "position": t_spawn.tolist()},
+        ],
+    }
+    body = {"setup": setup, "default_controller": "idle", "auto_restart": False}
+    sid = call(service, "POST", "/api/sessions", body)["id"]
+    call(service, "PUT", f"/api/sessions/{sid}/clock", {"paused": True})
+    browser.goto(f"{service}/#session={sid}", settle=12)
+    assert browser.js("localStorage.getItem('session')") == sid
+    shot = browser.screenshot(SHOTS / "page.png")
+    viewer = np.asarray(Image.open(shot).convert("RGB"))[:, 400:]
+    assert len(np.unique(viewer.reshape(-1, 3), axis=0)) > 200  # the map is drawn
+    blue = np.all(np.abs(viewer.astype(int) - [70, 130, 255]) < 40, axis=-1)
+    assert blue.sum() > 20  # the CT figure
+    canvas = "document.getElementById('viewer').contentDocument.querySelector('canvas') !== null"
+    assert browser.js(canvas)
+
+    # drag CT0 300 units west
+    target = start + [-300.0, 0.0, 0.0]
+    top = [0.0, 0.0, 72.0]  # the top of the figure, which the camera sees
+    browser.drag(screen_of(browser, dust2, start + top), screen_of(browser, dust2, target + top))
+    time.sleep(1.0)
+    browser.screenshot(SHOTS / "dragged.png")
+    moved = np.array(ct0(service, sid)["position"])
+    assert np.linalg.norm(moved[:2] - target[:2]) < 120, (moved, target)
+    assert dust2.area_at(moved)[0] >= 0  # on the nav mesh
+
+    # take control of CT0 and hold W
+    call(service, "PUT", f"/api/sessions/{sid}/clock", {"paused": False})
+    browser.js("document.querySelector('[data-take=CT0]').click()")
+    time.sleep(1.0)
+    assert ct0(service, sid)["controller"] == "human"
+    before = np.array(ct0(service, sid)["position"])
+    browser.key("keyDown", "KeyW", "w")
+    time.sleep(1.0)
+    browser.key("keyUp", "KeyW", "w")
+    after = np.array(ct0(service, sid)["position"])
+    browser.screenshot(SHOTS / "playing.png")
+    assert np.linalg.norm(after[:2] - before[:2]) > 80  # it ran
+    browser.js("document.querySelector('[data-take=CT0]').click()")
+
+    # record a clip and open it offline
+    browser.js("document.getElementById('record').click()")
+    time.sleep(1.5)
+    browser.js("document.getElementById('record').click()")
+    time.sleep(1.0)
+    clips = call(service, "GET", f"/api/sessions/{sid}/clips")
+    assert len(clips) == 1 and clips[0]["seconds"] > 0.5
+    browser.goto(f"{service}/api/clips/{clips[0]['id']}/clip.html", settle=10)
+    assert browser.js("typeof window.__VISER_EMBED_DATA__") == "string"
+    clip = np.asarray(Image.open(browser.screenshot(SHOTS / "clip.png")).convert("RGB"))
+    assert len(np.unique(clip.reshape(-1, 3), axis=0)) > 200

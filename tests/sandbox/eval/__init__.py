@@ -1,0 +1,1 @@
+"""Tests of the evaluation metrics (SPEC §7)."""
