@@ -351,6 +351,18 @@ def bench_data_cmd(
     _print(bench_data(rounds=rounds), as_json)
 
 
+@bench_app.command("serve")
+def bench_serve_cmd(
+    seconds: float = typer.Option(60.0, min=1.0, help="Measured window."),
+    as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+) -> None:
+    """The service with one 5 v 5 MLMove session and a connected viewer: worst tick lag, CPU
+    fraction of one core, and key press → applied latency on loopback."""
+    from sandbox.service.bench import bench_serve
+
+    _print(bench_serve(seconds=seconds), as_json)
+
+
 @bench_app.command("inference")
 def bench_inference_cmd(
     queries: int = typer.Option(1000, min=100, help="Timed queries per configuration."),

@@ -8,6 +8,7 @@ from __future__ import annotations
 import contextlib
 import io
 import threading
+from collections import deque
 import time
 from dataclasses import dataclass, field
 
@@ -46,6 +47,11 @@ class Clock:
     paused: bool = False
     worst_lag_ms: float = 0.0  # the latest a tick ran behind its real-time schedule
     ticks_run: int = 0
+    lags_ms: deque = field(default_factory=lambda: deque(maxlen=1 << 16))  # recent ticks'
+
+    def reset_lag(self) -> None:
+        self.worst_lag_ms = 0.0
+        self.lags_ms.clear()
 
 
 @dataclass
@@ -157,6 +163,7 @@ class Session:
                     while done < due and self.sim.result is None:
                         lag = now - (start + done / (TICK_RATE * self.clock.speed))
                         self.clock.worst_lag_ms = max(self.clock.worst_lag_ms, lag * 1e3)
+                        self.clock.lags_ms.append(lag * 1e3)
                         self._tick()
                         done += 1
                 self._expire_humans()

@@ -1,0 +1,134 @@
+"""`mlmove bench serve`: the real service on loopback with one 5 v 5 MLMove session at 128 Hz,
+one connected viewer receiving its ~30 Hz scene updates, then a human player's key presses.
+
+worst_tick_lag_ms: the latest any tick ran behind its real-time schedule over the window
+    (p99_tick_lag_ms and ticks_over_10ms_late say whether that was one hiccup or a trend).
+cpu_fraction_of_core: CPU time of the whole process (server, session, agents, model, viewer
+    proxy and this benchmark's own clients) per wall second.
+input_latency_ms: from sending a held-key message to receiving the acknowledgement that a
+    tick applied it (a round trip, so an upper bound on press → applied).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import resource
+import threading
+import time
+import urllib.request
+
+import numpy as np
+import uvicorn
+import websockets
+
+from .app import ServiceConfig, create_app
+from .proxy import SUBPROTOCOL
+
+
+def _cpu_seconds() -> float:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _post(base: str, path: str, body: dict) -> dict:
+    req = urllib.request.Request(
+        base + path, json.dumps(body).encode(), {"Content-Type": "application/json"}
+    )
+    with urllib.request.urlopen(req, timeout=60) as r:
+        return json.loads(r.read())
+
+
+async def _watch(url: str, stop: asyncio.Event) -> int:
+    """A viewer: receive scene messages until told to stop; returns the bytes received."""
+    received = 0
+    async with websockets.connect(url, subprotocols=[SUBPROTOCOL], max_size=None) as ws:
+        while not stop.is_set():
+            with contextlib.suppress(TimeoutError):
+                received += len(await asyncio.wait_for(ws.recv(), 0.5))
+    return received
+
+
+async def _press_keys(url: str, presses: int) -> list[float]:
+    """Send held-key messages at 60 Hz; seconds from each send to its 'applied' ack."""
+    sent, latencies = {}, []
+    async with websockets.connect(url) as ws:
+
+        async def acks():
+            async for raw in ws:
+                msg = json.loads(raw)
+                if msg.get("applied") in sent:
+                    latencies.append(time.perf_counter() - sent.pop(msg["applied"]))
+
+        reader = asyncio.create_task(acks())
+        for seq in range(presses):
+            sent[seq] = time.perf_counter()
+            keys = ["w"] if seq % 30 < 15 else ["a"]  # a new key state every quarter second
+            await ws.send(json.dumps({"seq": seq, "keys": keys}))
+            await asyncio.sleep(1 / 60)
+        await asyncio.sleep(0.2)
+        reader.cancel()
+    return latencies
+
+
+def bench_serve(seconds: float = 60.0, warmup: float = 5.0, presses: int = 300) -> dict:
+    import socket
+    import tempfile
+    from pathlib import Path
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    tmp = Path(tempfile.mkdtemp(prefix="bench-serve-"))
+    app = create_app(ServiceConfig(clips_dir=tmp / "clips", scenarios_dir=tmp / "scenarios"))
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    while not server.started:
+        time.sleep(0.05)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        created = _post(
+            base,
+            "/api/sessions",
+            {"random": {"offense": 5, "defense": 5}, "default_controller": "mlmove"},
+        )
+        session = app.state.manager.get(created["id"])
+        result = asyncio.run(_measure(base, session, seconds, warmup, presses))
+    finally:
+        server.should_exit = True
+        thread.join(timeout=10)
+    return result
+
+
+async def _measure(base: str, session, seconds: float, warmup: float, presses: int) -> dict:
+    ws_base = base.replace("http://", "ws://")
+    stop = asyncio.Event()
+    viewer = asyncio.create_task(_watch(f"{ws_base}/viewer/{session.id}", stop))
+    await asyncio.sleep(warmup)  # model sessions, numba caches, the viewer's first scene
+    session.clock.reset_lag()
+    ticks0, cpu0, t0 = session.clock.ticks_run, _cpu_seconds(), time.perf_counter()
+    await asyncio.sleep(seconds)
+    wall = time.perf_counter() - t0
+    cpu, ticks = _cpu_seconds() - cpu0, session.clock.ticks_run - ticks0
+    lag, lags = session.clock.worst_lag_ms, np.array(session.clock.lags_ms)
+    session.restart()  # a fresh round, so the controlled player is alive while keys are pressed
+    latencies = np.array(
+        await _press_keys(f"{ws_base}/api/sessions/{session.id}/control/CT0", presses)
+    )
+    stop.set()
+    viewer_bytes = await viewer
+    return {
+        "worst_tick_lag_ms": lag,
+        "p99_tick_lag_ms": float(np.percentile(lags, 99)),
+        "ticks_over_10ms_late": int((lags > 10.0).sum()),
+        "cpu_fraction_of_core": cpu / wall,
+        "input_latency_ms": float(np.median(latencies) * 1e3),
+        "input_latency_p99_ms": float(np.percentile(latencies, 99) * 1e3),
+        "ticks_per_second": ticks / wall,
+        "seconds": wall,
+        "viewer_kib_per_second": viewer_bytes / 1024 / (wall + warmup),
+        "key_messages_acknowledged": len(latencies),
+        "agents": "10 x mlmove (5 v 5), rounds restart 3 s after they end",
+    }
