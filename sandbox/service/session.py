@@ -8,8 +8,8 @@ from __future__ import annotations
 import contextlib
 import io
 import threading
-from collections import deque
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
