@@ -11,7 +11,7 @@ const $ = (id) => document.getElementById(id);
 
 let sessionId = new URLSearchParams(location.hash.slice(1)).get("session") || localStorage.getItem("session");
 let state = null;
-const control = { name: null, socket: null, keys: new Set(), fire: false, dyaw: 0, dpitch: 0, seq: 0, timer: null };
+const control = { name: null, worker: null, keys: new Set(), fire: false }; // the held state; a worker streams it
 
 async function api(method, path, body) {
   const response = await fetch(path, {
@@ -107,33 +107,28 @@ $("players").addEventListener("click", async (event) => {
 function takeControl(name) {
   releaseControl();
   const scheme = location.protocol === "https:" ? "wss" : "ws";
-  const socket = new WebSocket(`${scheme}://${location.host}/api/sessions/${sessionId}/control/${name}`);
-  Object.assign(control, { name, socket, keys: new Set(), fire: false, dyaw: 0, dpitch: 0 });
-  socket.onmessage = (event) => {
-    const msg = JSON.parse(event.data);
-    if (msg.error) $("error").textContent = msg.error;
+  const worker = new Worker("/web/control-worker.js");
+  Object.assign(control, { name, worker, keys: new Set(), fire: false });
+  worker.onmessage = (event) => {
+    if (event.data.type === "closed" && control.worker === worker) releaseControl();
+    else if (event.data.type === "reply" && event.data.data.error) $("error").textContent = event.data.data.error;
   };
-  socket.onclose = () => { if (control.socket === socket) releaseControl(); };
-  control.timer = setInterval(sendControl, 1000 / 60);
-  $("control-status").textContent = `controlling ${name}: W A S D, shift walk, ctrl crouch, space jump, E defuse, R reload; click the view to aim and fire`;
+  worker.postMessage({ type: "open", url: `${scheme}://${location.host}/api/sessions/${sessionId}/control/${name}` });
+  $("control-status").textContent = `controlling ${name}: W A S D, shift walk, ctrl crouch, space jump, E defuse, R reload; click the view to aim and fire, Esc to stop`;
   refresh();
 }
 
 function releaseControl() {
-  if (control.socket) control.socket.close();
-  clearInterval(control.timer);
-  Object.assign(control, { name: null, socket: null, timer: null });
+  if (control.worker) { control.worker.postMessage({ type: "close" }); control.worker.terminate(); }
+  Object.assign(control, { name: null, worker: null });
   $("control-status").textContent = "";
   const doc = viewerDocument();
   if (doc && doc.pointerLockElement) doc.exitPointerLock();
   refresh();
 }
 
-function sendControl() {
-  if (!control.socket || control.socket.readyState !== WebSocket.OPEN) return;
-  control.socket.send(JSON.stringify({ seq: control.seq++, keys: [...control.keys], fire: control.fire,
-    dyaw: control.dyaw, dpitch: control.dpitch, sent: performance.now() }));
-  control.dyaw = control.dpitch = 0;
+function sendState() {
+  if (control.worker) control.worker.postMessage({ type: "state", keys: [...control.keys], fire: control.fire });
 }
 
 function onKey(event) {
@@ -142,7 +137,9 @@ function onKey(event) {
   if (!key) { if (event.code === "Escape") releaseControl(); return; }
   event.preventDefault();
   event.stopImmediatePropagation();
+  const held = control.keys.has(key);
   if (event.type === "keydown") control.keys.add(key); else control.keys.delete(key);
+  if (held !== control.keys.has(key)) sendState();
 }
 
 function onMouse(event) {
@@ -150,10 +147,10 @@ function onMouse(event) {
   event.stopImmediatePropagation();
   event.preventDefault();
   if (event.type === "mousemove") {
-    control.dyaw = Math.max(-180, Math.min(180, control.dyaw - event.movementX * SENSITIVITY));
-    control.dpitch = Math.max(-180, Math.min(180, control.dpitch + event.movementY * SENSITIVITY));
+    control.worker.postMessage({ type: "turn", dyaw: -event.movementX * SENSITIVITY, dpitch: event.movementY * SENSITIVITY });
   } else if (event.button === 0) {
     control.fire = event.type === "mousedown";
+    sendState();
     const doc = viewerDocument();
     if (event.type === "mousedown" && doc && !doc.pointerLockElement) doc.body.requestPointerLock();
   }

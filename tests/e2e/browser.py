@@ -26,7 +26,10 @@ FLAGS = [
     "--disable-component-update",
     "--disable-sync",
     "--no-first-run",
-    "--window-size=1400,900",
+    "--window-size=1200,800",
+    "--disable-background-timer-throttling",  # the page streams held keys at 60 Hz
+    "--disable-renderer-backgrounding",
+    "--disable-backgrounding-occluded-windows",
 ]
 
 
@@ -62,12 +65,16 @@ class Browser:
                 if time.time() > deadline:
                     raise
                 time.sleep(0.2)
-        request = urllib.request.Request(f"{self.endpoint}/json/new?about:blank", method="PUT")
-        target = json.loads(urllib.request.urlopen(request, timeout=10).read())
+        targets = json.loads(
+            urllib.request.urlopen(f"{self.endpoint}/json/list", timeout=10).read()
+        )
+        target = next(t for t in targets if t["type"] == "page")  # the foreground tab
         self.ws = connect(target["webSocketDebuggerUrl"], max_size=None, open_timeout=10)
         self._ids = itertools.count(1)
         self.send("Page.enable")
         self.send("Runtime.enable")
+        self.send("Page.bringToFront")  # a focused, visible page: timers run at full rate
+        self.send("Emulation.setFocusEmulationEnabled", enabled=True)
 
     def send(self, method: str, **params) -> dict:
         msg_id = next(self._ids)

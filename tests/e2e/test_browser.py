@@ -60,6 +60,13 @@ def call(base, method, path, body=None):
         return json.loads(r.read() or "null")
 
 
+def wait_for(condition, timeout: float = 10.0) -> None:
+    deadline = time.time() + timeout
+    while not condition():
+        assert time.time() < deadline, "timed out"
+        time.sleep(0.1)
+
+
 def ct0(base, sid):
     return next(
         p for p in call(base, "GET", f"/api/sessions/{sid}")["players"] if p["name"] == "CT0"
@@ -116,8 +123,7 @@ def test_watch_drag_play_and_record(service, browser, dust2):
     # take control of CT0 and hold W
     call(service, "PUT", f"/api/sessions/{sid}/clock", {"paused": False})
     browser.js("document.querySelector('[data-take=CT0]').click()")
-    time.sleep(1.0)
-    assert ct0(service, sid)["controller"] == "human"
+    wait_for(lambda: ct0(service, sid)["controller"] == "human")
     before = np.array(ct0(service, sid)["position"])
     browser.key("keyDown", "KeyW", "w")
     time.sleep(1.0)
@@ -128,10 +134,12 @@ def test_watch_drag_play_and_record(service, browser, dust2):
     browser.js("document.querySelector('[data-take=CT0]').click()")
 
     # record a clip and open it offline
-    browser.js("document.getElementById('record').click()")
-    time.sleep(1.5)
-    browser.js("document.getElementById('record').click()")
+    record = "document.getElementById('record')"
+    browser.js(f"{record}.click()")
+    wait_for(lambda: browser.js(f"{record}.textContent") == "Stop recording")
     time.sleep(1.0)
+    browser.js(f"{record}.click()")
+    wait_for(lambda: call(service, "GET", f"/api/sessions/{sid}/clips"))
     clips = call(service, "GET", f"/api/sessions/{sid}/clips")
     assert len(clips) == 1 and clips[0]["seconds"] > 0.5
     browser.goto(f"{service}/api/clips/{clips[0]['id']}/clip.html", settle=10)

@@ -1,6 +1,12 @@
 """The `mlmove` command line: map render, visibility check, benchmark, errors."""
 
 import json
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
 
 import numpy as np
 from PIL import Image
@@ -63,11 +69,34 @@ def test_bench_map_prints_json():
     assert figures["point_to_area_us"] > 0 and figures["los_45_pairs_ms"] > 0
 
 
-def test_summary_and_serve():
+def test_map_summary():
     result = runner.invoke(app, ["map", "summary"])
     info = json.loads(result.output)
     assert info["areas"] == 1118 and set(info["plant_positions"]) == {"A", "B"}
-    assert runner.invoke(app, ["serve"]).exit_code == 0
+
+
+def test_serve_starts_the_sandbox_on_loopback(tmp_path):
+    port = _free_port()
+    mlmove = Path(sys.executable).with_name("mlmove")
+    proc = subprocess.Popen(
+        [str(mlmove), "serve", "--port", str(port), "--clips", str(tmp_path / "clips")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+    )
+    try:
+        page = None
+        for _ in range(150):
+            try:
+                page = urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2).read()
+                break
+            except OSError:
+                time.sleep(0.2)
+        assert page is not None and b"MLMove sandbox" in page
+        spec = json.loads(urllib.request.urlopen(f"http://127.0.0.1:{port}/openapi.json").read())
+        assert "/api/sessions" in spec["paths"]
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
 
 
 def test_scenario_check_and_list(tmp_path):
@@ -82,3 +111,9 @@ def test_scenario_check_and_list(tmp_path):
     )
     result = runner.invoke(app, ["scenarios", "check", str(bad)])
     assert result.exit_code == 2 and "nearest valid point is (150.0, -100.0, 44.0)" in result.output
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
