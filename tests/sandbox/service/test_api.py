@@ -162,3 +162,15 @@ def test_clips_record_load_back_and_are_limited(client, tmp_path):
     assert r.status_code == 400 and "full (2 clips)" in r.json()["detail"]
     assert client.delete(f"/api/clips/{meta['id']}").status_code == 204
     assert client.get(f"/api/clips/{meta['id']}/clip.html").status_code == 404
+
+
+def test_idle_sessions_give_way_to_new_ones(tmp_path):
+    app = create_app(ServiceConfig(clips_dir=tmp_path / "clips", max_sessions=1))
+    app.state.manager.idle_timeout = 0.5
+    with TestClient(app) as client:
+        first = new_session(client)["id"]
+        assert client.post("/api/sessions", json=OPEN).status_code == 429  # still in use
+        time.sleep(0.7)
+        second = new_session(client)["id"]
+        assert client.get(f"/api/sessions/{first}").status_code == 404
+        assert client.get(f"/api/sessions/{second}").status_code == 200
