@@ -1,7 +1,10 @@
 """Synthetic demonstrations: self-play of the scripted demonstrator, curated into a dataset.
 
-Agents think every THINK_EVERY ticks here (64 Hz; the simulator repeats their commands in
-between), which halves their cost; the recorded traces and the 16 Hz samples are unaffected.
+Agents think every THINK_EVERY ticks here (32 Hz; the simulator repeats their commands in
+between, the aim controller scales its steps), a quarter of their cost; the recorded traces and
+the 16 Hz samples are unaffected. On 40 seeded 4 v 3 rounds, thinking at 32 or 64 Hz gave the
+same kills per round (4.68), CT win rate (0.70 / 0.68), shots per kill (25.4 / 25.8) and round
+length (24.1 / 22.5 s).
 Round i of a run with seed s has id "s-i"; its start is a random retake (seeded by the id) or
 scenario file i mod n of a folder; each team draws its demonstrator style from STYLES. Rounds
 already in the dataset are skipped, so an interrupted run resumes where it stopped.
@@ -26,7 +29,7 @@ from simulator.map import load_map
 from simulator.scenario import RetakesConfig, parse_scenario
 from simulator.sim import Simulator
 
-THINK_EVERY = 2  # agents think at 64 Hz during data generation (the sim still runs at 128)
+THINK_EVERY = 4  # agents think at 32 Hz during data generation (the sim still runs at 128)
 STYLES = {
     "steady": DemonstratorConfig(
         route_temperature=0.5, flank_probability=0.1, wait_probability=0.2, direction_noise=0.05
