@@ -99,8 +99,10 @@ def train(
     return rows
 
 
-def _batches(dataset, split, config, seed, noise, device):
-    for b in iterate_batches(dataset, split, config.batch_size, seed=seed, position_noise=noise):
+def _batches(dataset, split, config, seed, noise, device, history=False):
+    for b in iterate_batches(
+        dataset, split, config.batch_size, seed=seed, position_noise=noise, history=history
+    ):
         yield (
             torch.from_numpy(b["tokens"]).to(device),
             torch.from_numpy(b["alive"]).to(device),
@@ -111,9 +113,8 @@ def _batches(dataset, split, config, seed, noise, device):
 def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, progress) -> float:
     model.train()
     total, count = 0.0, 0
-    batches = _batches(
-        dataset, "train", config, config.seed * 1000 + epoch, config.position_noise, device
-    )
+    seed, history = config.seed * 1000 + epoch, model.config.history
+    batches = _batches(dataset, "train", config, seed, config.position_noise, device, history)
     bar = tqdm(batches, desc=f"epoch {epoch + 1}", disable=not progress, unit="batch")
     for k, (tokens, alive, labels) in enumerate(bar):
         if config.max_batches is not None and k >= config.max_batches:
@@ -137,7 +138,8 @@ def evaluate(model, dataset, batch_size, device, max_batches=None) -> dict:
     hits = {k: np.zeros(3) for k in (1, 5)}
     labelled = np.zeros(3)
     config = TrainConfig(batch_size=batch_size)
-    for k, (tokens, alive, labels) in enumerate(_batches(dataset, "test", config, 0, 0.0, device)):
+    batches = _batches(dataset, "test", config, 0, 0.0, device, model.config.history)
+    for k, (tokens, alive, labels) in enumerate(batches):
         if max_batches is not None and k >= max_batches:
             break
         logits = model(tokens, alive)

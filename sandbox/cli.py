@@ -166,6 +166,9 @@ def train_cmd(
     width: int = typer.Option(256, min=8),
     feed_forward: int = typer.Option(2048, min=8),
     no_attention: bool = typer.Option(False, "--no-attention", help="NOATTN ablation."),
+    history: bool = typer.Option(
+        False, "--history", help="HISTORY ablation: the state 125 ms earlier as extra input."
+    ),
     epochs: int = typer.Option(20, min=1),
     batch_size: int = typer.Option(1024, min=1),
     learning_rate: float = typer.Option(4e-5),
@@ -185,6 +188,7 @@ def train_cmd(
             width=width,
             feed_forward=feed_forward,
             no_attention=no_attention,
+            history=history,
         )
         rows = train(
             dataset,

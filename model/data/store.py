@@ -139,11 +139,14 @@ def iterate_batches(
     seed: int = 0,
     shuffle: bool = True,
     position_noise: float = 0.0,
+    history: bool = False,
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split, one shard in memory at a time: tokens (B, 10, N_FEATURES),
     labels (B, 10, 3) int64 (MISSING masked), alive (B, 10). Shards and the samples within
     each are shuffled with the seed, so samples mix across the rounds of a shard.
-    position_noise: std (world units) of Gaussian noise added to positions before encoding."""
+    position_noise: std (world units) of Gaussian noise added to positions before encoding.
+    history: tokens (B, 10, 2 × N_FEATURES), each sample followed by the one 125 ms before it
+    in its round (itself for a round's first sample), as the HISTORY ablation reads them."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
     folder = Path(folder)
@@ -156,23 +159,40 @@ def iterate_batches(
     for name in order:
         try:
             with np.load(folder / name) as shard:
-                data = {k: shard[k] for k in ("raw", "labels", "alive", "round")}
+                data = {k: shard[k] for k in ("raw", "labels", "alive", "round", "tick")}
         except (OSError, ValueError, KeyError) as exc:
             raise DatasetError(f"{folder / name} is unreadable: {exc}") from exc
         keep = np.flatnonzero(in_split[data["round"]])
+        previous = _previous_samples(data["round"], data["tick"]) if history else None
         if shuffle:
             rng.shuffle(keep)
         for start in range(0, len(keep), batch_size):
             idx = keep[start : start + batch_size]
-            raw = data["raw"][idx]
-            if position_noise:
-                raw = raw.copy()
-                raw[..., :3] += rng.normal(0.0, position_noise, raw[..., :3].shape)
+            tokens = _noisy_tokens(data["raw"][idx], position_noise, rng)
+            if previous is not None:
+                before = _noisy_tokens(data["raw"][previous[idx]], position_noise, rng)
+                tokens = np.concatenate([tokens, before], axis=-1)
             yield {
-                "tokens": F.expand(raw),
+                "tokens": tokens,
                 "labels": data["labels"][idx].astype(np.int64),
                 "alive": data["alive"][idx],
             }
+
+
+def _noisy_tokens(raw: np.ndarray, noise: float, rng: np.random.Generator) -> np.ndarray:
+    if noise:
+        raw = raw.copy()
+        raw[..., :3] += rng.normal(0.0, noise, raw[..., :3].shape)
+    return F.expand(raw)
+
+
+def _previous_samples(rounds: np.ndarray, ticks: np.ndarray) -> np.ndarray:
+    """Index of the sample one 16 Hz step earlier in the same round (a round's samples are
+    contiguous and in tick order within a shard), or the sample itself where there is none."""
+    idx = np.arange(len(rounds))
+    prev = np.maximum(idx - 1, 0)
+    ok = (rounds[prev] == rounds) & (ticks[prev] < ticks) & (idx > 0)
+    return np.where(ok, prev, idx)
 
 
 def labelled_players(labels: np.ndarray) -> int:

@@ -52,6 +52,7 @@ class LearnedMove:
 
     def reset(self) -> None:
         self.features = LiveFeatures(self.world)
+        self._previous: np.ndarray | None = None  # last query's tokens (HISTORY models)
         self.distribution = np.zeros((10, 3, 97), dtype=np.float32)  # last query, all players
         self._queried_at = -1
 
@@ -62,10 +63,18 @@ class LearnedMove:
         obs = view.obs
         if self._queried_at != obs.tick:
             alive = obs.alive & obs.present
-            self.distribution = self.model.query(self.features.tokens(obs), alive)
+            self.distribution = self.model.query(self._tokens(obs), alive)
             self._queried_at = obs.tick
         out = {}
         for name in view.players:
             p = self.distribution[view.slot(name), 0]
             out[name] = one_hot(int(np.argmax(p))) if self.argmax else p
         return out
+
+    def _tokens(self, obs: Observation) -> np.ndarray:
+        tokens = self.features.tokens(obs)
+        if not self.model.model.config.history:
+            return tokens
+        before = tokens if self._previous is None else self._previous
+        self._previous = tokens
+        return np.concatenate([tokens, before], axis=-1)  # as the HISTORY loader pairs them

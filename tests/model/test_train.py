@@ -2,6 +2,7 @@
 
 import csv
 
+import numpy as np
 import pytest
 import torch
 from typer.testing import CliRunner
@@ -88,3 +89,20 @@ def test_train_command(dataset, tmp_path):
     assert '"epoch": 1' in result.output
     result = CliRunner().invoke(app, ["train", str(tmp_path / "none"), "--out", str(tmp_path)])
     assert result.exit_code == 2 and "no manifest.json" in result.output
+
+
+def test_history_models_train_on_the_previous_sample(dataset, tmp_path):
+    from model.data.store import iterate_batches
+    from model.features import N_FEATURES
+
+    batch = next(iterate_batches(dataset, "train", 64, shuffle=False, history=True))
+    tokens = batch["tokens"]
+    assert tokens.shape[-1] == 2 * N_FEATURES
+    assert np.array_equal(tokens[0, :, N_FEATURES:], tokens[0, :, :N_FEATURES])  # first sample
+    assert np.array_equal(tokens[1, :, N_FEATURES:], tokens[0, :, :N_FEATURES])  # 125 ms before
+    config = ModelConfig(layers=1, width=32, feed_forward=64, history=True)
+    rows = train(
+        dataset, tmp_path / "h", config, TrainConfig(epochs=1, batch_size=64), progress=False
+    )
+    assert np.isfinite(rows[0]["test_loss"])
+    assert load_model(tmp_path / "h" / "best.pt").config.history

@@ -42,16 +42,16 @@ def test_a_full_round_with_mlmove_on_both_teams(dust2):
     sim, _ = play(dust2, 5, agents)
     ct, t = agents.policies[("CT", "mlmove")], agents.policies[("T", "mlmove")]
     assert ct is t  # one instance, one query per decision for both teams
-    moved = 0.0
     start = sim.observe().position.copy()
+    moved = 0.0
     while sim.result is None:
         sim.step(agents.act(sim.observe()))
+        moved = max(moved, np.linalg.norm(sim.observe().position - start, axis=1).max())
         if sim.tick == 16 * 20:
             dist = agents.movement_distribution("CT0")
             assert dist.shape == (3, 97) and np.allclose(dist.sum(-1), 1.0, atol=1e-4)
-            moved = np.linalg.norm(sim.observe().position - start, axis=1).max()
     assert sim.result.reason in {"bomb_exploded", "bomb_defused", "offense_eliminated"}
-    assert moved > 100.0  # the model moves players
+    assert moved > 300.0  # the model moves players
     assert agents.inspect("T0")["source"] == "mlmove"
 
 
@@ -74,3 +74,20 @@ def test_mlmove_options_and_errors(dust2):
                 dust2, policy_options={"mlmove": {"temperature": 0}}, default_source="mlmove"
             ),
         )
+
+
+def test_mlmove_plays_with_any_checkpoint_config(dust2, tmp_path):
+    """Ablation variants (here HISTORY with random weights) drop into the same agent."""
+    from model.net import ModelConfig, MovementModel
+    from model.train import save_checkpoint
+
+    model = MovementModel(ModelConfig(layers=1, width=32, feed_forward=64, history=True))
+    optim = __import__("torch").optim.Adam(model.parameters())
+    save_checkpoint(tmp_path / "h.pt", model, optim, [])
+    agents = AgentSystem(
+        dust2, default_source="mlmove", policy_options={"mlmove": {"checkpoint": tmp_path / "h.pt"}}
+    )
+    sim, _ = play(dust2, 2, agents)
+    for _ in range(16 * 4):
+        sim.step(agents.act(sim.observe()))
+    assert agents.movement_distribution("CT0").shape == (3, 97)
