@@ -168,7 +168,8 @@ def run_tests(
             if why is None:
                 outcome.passed += 1
             else:
-                outcome.failures.append(f"{case.name} seed {seed}: {why}")
+                name = case.name.replace("rulemove", movement) if movement else case.name
+                outcome.failures.append(f"{name} seed {seed}: {why}")
         results.append((outcome, rate))
     return results
 
