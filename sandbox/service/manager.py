@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import secrets
 import threading
 import time
@@ -37,7 +38,10 @@ class SessionManager:
             session = Session(session_id, self.world, start, **options)
             self._sessions[session_id] = session
             self._seen[session_id] = time.monotonic()
-            return session
+        # Long-lived objects (map, model, scene) leave the collector's view: full collections
+        # over them paused game loops for up to 100 ms, now they scan only what is new.
+        gc.freeze()
+        return session
 
     def get(self, session_id: str) -> Session:
         session = self._sessions.get(session_id)

@@ -153,8 +153,8 @@ class Session:
             now = time.perf_counter()
             with self.lock, self._pause_on_error():
                 if self.clock.paused or self.sim.result is not None:
-                    start, done = now, 0
                     self._maybe_restart(now)
+                    start, done = time.perf_counter(), 0  # a new round starts on time
                 else:
                     due = int((now - start) * TICK_RATE * self.clock.speed)
                     if due - done > MAX_CATCH_UP:  # fell far behind: restart the schedule
