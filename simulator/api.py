@@ -95,6 +95,10 @@ class RoundResult:
     end_tick: int
 
 
+_TEAMS = np.array(("", *L.TEAM_NAMES), dtype=object)  # index (team + 1) × present
+_WEAPONS = np.array(WEAPON_NAMES, dtype=object)
+
+
 @dataclass(frozen=True)
 class Observation:
     """The full state of one game at a tick (arrays over the 10 player slots, CT0-4 then T0-4;
@@ -133,10 +137,7 @@ class Observation:
             names=L.SLOT_NAMES,
             present=pi[:, L.PRESENT] == 1,
             alive=pi[:, L.ALIVE] == 1,
-            team=tuple(
-                L.TEAM_NAMES[t] if ok else ""
-                for t, ok in zip(pi[:, L.TEAM], pi[:, L.PRESENT], strict=True)
-            ),
+            team=tuple(_TEAMS[(pi[:, L.TEAM] + 1) * pi[:, L.PRESENT]].tolist()),
             position=pf[:, L.X : L.Z + 1].copy(),
             velocity=pf[:, L.VX : L.VZ + 1].copy(),
             yaw=pf[:, L.YAW].copy(),
@@ -145,7 +146,7 @@ class Observation:
             health=pf[:, L.HEALTH].copy(),
             armor=pf[:, L.ARMOR].copy(),
             helmet=pi[:, L.HELMET] == 1,
-            weapon=tuple(WEAPON_NAMES[w] for w in pi[:, L.WEAPON]),
+            weapon=tuple(_WEAPONS[pi[:, L.WEAPON]].tolist()),
             ammo=pi[:, L.AMMO].copy(),
             walking=pi[:, L.WALKING] == 1,
             crouching=pf[:, L.DUCK] >= 0.5,

@@ -182,20 +182,3 @@ class TeamCoordinator:
             danger=dict(self.danger),
             sightings=dict(self.sightings),
         )
-
-    def possible_area_lines(self, enemy: int) -> np.ndarray:
-        """(k, 2, 3): the diagonal of each possible area's box, floor to floor."""
-        a = np.flatnonzero(self.possible[enemy])
-        nav = self.world.nav
-        start = np.column_stack([nav.box_min[a], nav.corner_z[a, 0]])
-        end = np.column_stack([nav.box_max[a], nav.corner_z[a, 1]])
-        return np.stack([start, end], axis=1)
-
-    def danger_boxes(self) -> list[tuple[int, np.ndarray, np.ndarray]]:
-        """(player slot, box min corner, box max corner) of each assigned danger area."""
-        nav, out = self.world.nav, []
-        for s, a in self.danger.items():
-            if a >= 0:
-                z = nav.corner_z[a]
-                out.append((s, np.r_[nav.box_min[a], z.min()], np.r_[nav.box_max[a], z.max() + 72]))
-        return out

@@ -6,6 +6,7 @@ import pytest
 from sandbox.agents import AgentError, AgentSystem
 from sandbox.agents.coordinator import ENEMY_SPEED, TeamCoordinator
 from sandbox.agents.perception import enemy_sight
+from sandbox.view.shapes import box_diagonals
 from simulator.scenario import RetakesConfig
 from simulator.sim import Simulator
 from tests.simulator.helpers import make_scenario
@@ -52,7 +53,7 @@ def test_a_seen_enemy_collapses_to_its_area(dust2, far_apart):
     coord.update(obs, seen, 0.125)
     assert np.flatnonzero(coord.possible[5]).tolist() == [obs.area[5]]
     assert coord.sightings[5].by == 0 and coord.in_view == {5}
-    lines = coord.possible_area_lines(5)
+    lines = box_diagonals(dust2, np.flatnonzero(coord.possible[5]))  # the viewer's lines
     assert lines.shape == (1, 2, 3)
 
 
@@ -82,7 +83,7 @@ def test_danger_areas_are_unique_visible_and_ranked(dust2):
     before = dict(danger)
     coord.update(obs, no_sight, 0.5)
     assert coord.danger == before
-    assert len(coord.danger_boxes()) == 3
+    assert len(box_diagonals(dust2, [a for a in coord.danger.values() if a >= 0], True)) == 12
 
 
 def test_perception_needs_line_of_sight_and_field_of_view(dust2):
