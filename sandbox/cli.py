@@ -346,7 +346,7 @@ def bench_agents_cmd(
 
 @bench_app.command("data")
 def bench_data_cmd(
-    rounds: int = typer.Option(6, min=1, help="Timed 5 v 5 rounds."),
+    rounds: int = typer.Option(12, min=1, help="Timed 5 v 5 rounds."),
     as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
 ) -> None:
     """Demonstrator self-play + curation throughput: game-seconds per wall-second per core."""
