@@ -210,6 +210,9 @@ def train_cmd(
 from sandbox.study.cli import study_app  # noqa: E402 - sub-apps after the main app
 
 app.add_typer(study_app, name="study")
+from sandbox.eval.cli import eval_command  # noqa: E402
+
+app.command("eval")(eval_command)
 model_app = typer.Typer(help="The learned movement model's checkpoints.", no_args_is_help=True)
 app.add_typer(model_app, name="model")
 

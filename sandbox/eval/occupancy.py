@@ -9,7 +9,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import ot
 from scipy.spatial.distance import cdist
 
 from simulator import layout as L
@@ -39,6 +38,8 @@ def emd(a: np.ndarray, b: np.ndarray) -> float:
         return float("nan")
     cost = cdist(np.column_stack(np.divmod(ia, GRID)), np.column_stack(np.divmod(ib, GRID)))
     wa, wb = a[ia] / a[ia].sum(), b[ib] / b[ib].sum()
+    import ot  # POT imports torch: only when an EMD is actually computed
+
     return float(ot.emd2(wa, wb, cost, numItermax=EMD_MAX_ITERATIONS))
 
 

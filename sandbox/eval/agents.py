@@ -1,0 +1,83 @@
+"""Agent configurations under evaluation: `--agents mlmove,rulemove,noattn=mlmove@ckpt.pt`.
+
+Each item is [LABEL=]SOURCE[@CHECKPOINT]. The label names the configuration in the report
+and its trace folder; by default it is the source, or SOURCE-<checkpoint stem> with a
+checkpoint. A checkpoint (the ablations and size variants of Tables 7.3 and 7.5) is only
+meaningful for the learned source.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from .trajectory import BASELINES
+
+LEARNED = "mlmove"
+REFERENCE = "reference"  # the label of the reference traces
+RESERVED = (REFERENCE, *BASELINES)  # names the report already uses
+PLAYABLE = ("mlmove", "rulemove", "gamebot", "demonstrator")  # sources that need no person
+_LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+class EvalError(ValueError):
+    """Bad evaluation input (agents, scenarios, reference, output folder); names what is
+    allowed."""
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    label: str
+    source: str
+    checkpoint: Path | None = None
+
+    @property
+    def spec(self) -> str:
+        """The canonical text of this configuration (stored so a resumed run can check it)."""
+        where = f"@{self.checkpoint}" if self.checkpoint else ""
+        return f"{self.label}={self.source}{where}"
+
+    def policy_options(self) -> dict[str, dict]:
+        """AgentSystem policy_options for every player on this configuration."""
+        return {self.source: {"checkpoint": self.checkpoint}} if self.checkpoint else {}
+
+
+def parse_agent(item: str) -> AgentConfig:
+    label, sep, rest = item.partition("=")
+    if not sep or "@" in label:  # no label (a checkpoint path may hold an "=")
+        label, rest = "", item
+    source, _, checkpoint = rest.partition("@")
+    source = source.strip()
+    if source not in PLAYABLE:
+        raise EvalError(
+            f"unknown agent source {source!r} in {item!r}; allowed: {', '.join(PLAYABLE)}"
+        )
+    path = None
+    if checkpoint:
+        if source != LEARNED:
+            raise EvalError(f"{item!r}: only {LEARNED} takes a checkpoint (@PATH)")
+        path = Path(checkpoint).expanduser().resolve()
+        if not path.is_file():
+            raise EvalError(f"{item!r}: checkpoint {path} is not a file")
+    label = label.strip() or (f"{source}-{path.stem}" if path else source)
+    if not _LABEL.fullmatch(label) or label in RESERVED:
+        raise EvalError(
+            f"bad label {label!r} in {item!r}: use letters, digits, '_', '.', '-' "
+            f"(none of {', '.join(RESERVED)}), e.g. noattn={LEARNED}@/path/best.pt"
+        )
+    return AgentConfig(label, source, path)
+
+
+def parse_agents(text: str) -> list[AgentConfig]:
+    """Comma-separated configurations with distinct labels."""
+    configs = [parse_agent(item.strip()) for item in text.split(",") if item.strip()]
+    if not configs:
+        raise EvalError(f"--agents lists no configuration; give some of {', '.join(PLAYABLE)}")
+    labels = [c.label for c in configs]
+    repeated = sorted({x for x in labels if labels.count(x) > 1})
+    if repeated:
+        raise EvalError(
+            f"configuration label(s) {repeated} repeat; name them apart with LABEL=SOURCE@PATH"
+        )
+    return configs

@@ -1,0 +1,108 @@
+"""`mlmove eval`: play, score and report (registered on the main command line as `eval`)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import typer
+
+from .agents import EvalError
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(2)
+
+
+def eval_command(
+    scenarios: Path = typer.Option(..., help="Folder of scenario files (*.json)."),
+    agents: str = typer.Option(
+        "mlmove,rulemove,gamebot",
+        help="Comma-separated [LABEL=]SOURCE[@CHECKPOINT]; sources mlmove, rulemove, "
+        "gamebot, demonstrator; e.g. mlmove,noattn=mlmove@runs/noattn/best.pt.",
+    ),
+    iterations: int = typer.Option(5, min=1, help="Rounds per scenario and configuration."),
+    reference: Path = typer.Option(
+        None,
+        help="Folder of reference traces (imported games or any rounds); default: one "
+        "demonstrator round per scenario, generated into OUT/reference.",
+    ),
+    workers: int = typer.Option(2, min=1, help="Worker processes (one core each)."),
+    out: Path = typer.Option(..., help="Output folder (resumed if it holds a run)."),
+    max_scenarios: int = typer.Option(None, min=1, help="Only the first K scenarios."),
+    seed: int = typer.Option(0, help="Seed of the whole run (rounds derive theirs from it)."),
+    max_seconds: float = typer.Option(
+        None, min=0.1, help="Cut every round after this many game seconds (quick runs)."
+    ),
+    think_every: int = typer.Option(1, help="Agents think every k ticks (1, 2, 4, 8, 16)."),
+    rollout_rounds: int = typer.Option(
+        100, min=0, help="Reference rounds rolled out for minJADE/minJFDE (0: none)."
+    ),
+    latency: Path = typer.Option(
+        None, help="A `mlmove bench inference` JSON to report instead of measuring."
+    ),
+    progress: bool = typer.Option(True, "--progress/--no-progress"),
+) -> None:
+    """Play every scenario with every configuration, score them against the reference
+    (SPEC §7) and write OUT/metrics.json and OUT/report.html."""
+    from model.train import CheckpointError
+    from simulator.trace import TraceError
+
+    from . import runner, scores
+    from .agents import parse_agents
+    from .executor import local_executor
+    from .report import build_report
+
+    try:
+        configs = parse_agents(agents)
+        files = runner.scenario_files(scenarios, max_scenarios)
+        run = runner.RunConfig(tuple(configs), iterations, seed, max_seconds, think_every)
+        given = latency and json.loads(Path(latency).read_text())
+        runner.check_resume(run, out)
+        tasks = runner.plan(run, files, out, with_reference=reference is None)
+        executor = local_executor(workers)
+        played = runner.play(tasks, executor, progress)
+        if reference is None:
+            ref_paths = [t.out for t in tasks if t.iteration is None]
+        else:
+            ref_paths = scores.reference_paths(reference)
+        runs = {
+            a.label: [
+                [t.out for t in tasks if t.agent == a and t.iteration == i]
+                for i in range(iterations)
+            ]
+            for a in configs
+        }
+        summary = scores.score(
+            out, configs, runs, ref_paths, executor, rollout_rounds, seed, progress=progress
+        )
+    except (EvalError, CheckpointError, TraceError, OSError, json.JSONDecodeError) as exc:
+        _fail(str(exc))
+    summary.update(
+        scenarios=len(files),
+        iterations=iterations,
+        reference_source=str(reference) if reference else "demonstrator rounds (generated)",
+        play=played,
+        latency=given or _measure_latency(configs),
+        load_average=[round(x, 2) for x in os.getloadavg()],
+    )
+    scores.write_json(out / "metrics.json", summary)
+    report = build_report(out)
+    typer.echo(
+        json.dumps({"metrics": str(out / "metrics.json"), "report": str(report), "play": played})
+    )
+
+
+def _measure_latency(configs) -> dict:
+    """bench_inference with the first learned configuration's checkpoint."""
+    from sandbox.bench import bench_inference
+
+    from .agents import LEARNED
+    from .scores import learned_checkpoint
+
+    learned = [c for c in configs if c.source == LEARNED]
+    return bench_inference(
+        queries=200, checkpoint=learned_checkpoint(learned[0]) if learned else None
+    )

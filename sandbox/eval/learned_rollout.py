@@ -1,0 +1,55 @@
+"""The learned model as a trajectory.Policy, for minJADE / minJFDE (Table 7.6).
+
+SPEC §7: rollouts move the players, every other input comes from the log. So a step's
+tokens are the log's curated tokens at that tick (curation's own feature code, as in
+training) with the positions replaced by each rollout's. Curation keeps only the stretch
+where both teams have someone alive; past it a step reuses the last curated sample's
+features (only positions change, and the model never trained on that stretch anyway).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from model import features as F
+from model.data.curate import Samples, curate
+from model.infer import FastPolicyModel
+from sandbox.agents.movement import N_CLASSES, STAND_STILL
+from simulator import layout as L
+from simulator.map import Map
+
+from .trajectory import LoggedRound, RolloutState
+
+
+class LearnedRollout:
+    """Each of the k rollouts is its own query (the exported graph holds one game), over the
+    players alive in the log at that step."""
+
+    def __init__(self, world: Map, checkpoint: Path, temperature: float = 1.0):
+        from model.train import load_model
+
+        self.world = world
+        self.model = FastPolicyModel(load_model(Path(checkpoint)), temperature)
+        self._cached: tuple[LoggedRound, Samples] | None = None
+
+    def _samples(self, logged: LoggedRound) -> Samples:
+        if self._cached is None or self._cached[0] is not logged:
+            self._cached = (logged, curate(logged.trace, self.world))
+        return self._cached[1]
+
+    def __call__(self, state: RolloutState) -> np.ndarray:
+        samples = self._samples(state.round)
+        k = len(state.positions)
+        at = np.searchsorted(samples.tick, state.tick, side="right") - 1
+        out = np.zeros((k, L.PLAYER_SLOTS, N_CLASSES))
+        if at < 0:  # no curated sample yet (a team empty from the start): stand still
+            out[..., STAND_STILL] = 1.0
+            return out
+        raw = np.repeat(samples.raw[at][None], k, axis=0)
+        raw[..., :3] = state.positions
+        tokens = F.expand(raw)
+        for i in range(k):
+            out[i] = self.model.query(tokens[i], state.alive)[:, 0]
+        return out

@@ -1,0 +1,56 @@
+"""The report from a tiny run: tables beside the dissertation's numbers, and real figures."""
+
+import numpy as np
+from PIL import Image
+
+from sandbox.eval import report, runner, scores
+from sandbox.eval.agents import parse_agents
+from sandbox.eval.executor import SerialExecutor
+from simulator.scenario import bundled_scenarios
+
+FIGURES = ("occupancy", "kills", "lifetimes", "shots_per_kill", "teamwork")
+
+
+def test_report_builds_from_a_tiny_run(tmp_path):
+    agents = parse_agents("rulemove,gamebot")
+    run = runner.RunConfig(tuple(agents), iterations=2, max_seconds=3.0)
+    files = sorted(bundled_scenarios().values())
+    tasks = runner.plan(run, files, tmp_path, with_reference=True)
+    played = runner.play(tasks, SerialExecutor(), progress=False)
+    assert played["played"] == len(tasks) == 2 * (1 + 2 * 2)
+    runs = {
+        a.label: [[t.out for t in tasks if t.agent == a and t.iteration == i] for i in range(2)]
+        for a in agents
+    }
+    reference = [t.out for t in tasks if t.iteration is None]
+    summary = scores.score(
+        tmp_path, agents, runs, reference, SerialExecutor(), rollout_rounds=0, progress=False
+    )
+    assert summary["configurations"]["gamebot"]["summary"]["occupancy_emd"]["n"] == 2
+    summary.update(
+        scenarios=len(files),
+        iterations=2,
+        reference_source="demonstrator rounds (generated)",
+        play=played,
+        latency={},
+        load_average=[1.0, 1.0, 1.0],
+    )
+    scores.write_json(tmp_path / "metrics.json", summary)
+
+    page = report.build_report(tmp_path).read_text()
+    for text in ("Table 7.1", "Table 7.2", "paper 14.7 ± 1.7", "paper 87", "not measured"):
+        assert text in page
+    assert "Table 7.6" not in page  # no rollouts asked for
+    for name in FIGURES:
+        assert f'src="{name}.png"' in page
+        image = np.asarray(Image.open(tmp_path / f"{name}.png").convert("L"))
+        assert image.std() > 5  # something was drawn
+
+
+def test_ablations_meet_the_dissertations_numbers_by_their_flags():
+    learned = {"source": "mlmove", "model": {"no_attention": False, "history": False}}
+    assert report.paper_name(learned) == "MLMove"
+    assert report.paper_name({**learned, "model": {"no_attention": True}}) == "no attention"
+    assert report.paper_name({**learned, "model": {"history": True}}) == "with history"
+    assert report.paper_name({"source": "gamebot", "model": None}) == "GameBot"
+    assert report.paper_name({"source": "demonstrator", "model": None}) is None

@@ -1,0 +1,145 @@
+"""`mlmove eval` end to end on two short rounds, resuming, the executors, configurations."""
+
+import json
+import math
+import shutil
+
+import numpy as np
+import pytest
+import typer
+from typer.testing import CliRunner
+
+from sandbox.agents.learned import DEFAULT_CHECKPOINT
+from sandbox.eval.agents import EvalError, parse_agents
+from sandbox.eval.cli import eval_command
+from sandbox.eval.executor import ProcessExecutor, SerialExecutor
+from sandbox.eval.learned_rollout import LearnedRollout
+from sandbox.eval.runner import REFERENCE_AGENT, RoundTask, RunConfig, check_resume, play_round
+from sandbox.eval.scores import load_traces, resample
+from sandbox.eval.trajectory import trajectory_errors
+from simulator.scenario import bundled_scenarios
+
+from .builders import make_trace
+
+app = typer.Typer()
+app.command("eval")(eval_command)
+app.command("unused")(lambda: None)  # a second command keeps `eval` a named subcommand
+LATENCY = {
+    "ten_players": {k: 1.0 for k in ("median_ms", "iqr_ms", "p1_ms", "p10_ms", "p90_ms", "p99_ms")}
+}
+
+
+@pytest.fixture
+def scenarios(tmp_path):
+    folder = tmp_path / "scenarios"
+    folder.mkdir()
+    for path in bundled_scenarios().values():
+        shutil.copy(path, folder)
+    return folder
+
+
+def _eval(scenarios, out, latency):
+    result = CliRunner().invoke(
+        app,
+        [
+            "eval",
+            "--scenarios", str(scenarios),
+            "--agents", "rulemove,gamebot",
+            "--iterations", "1",
+            "--workers", "1",
+            "--out", str(out),
+            "--max-seconds", "5.5",
+            "--rollout-rounds", "2",
+            "--latency", str(latency),
+            "--no-progress",
+        ],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    return json.loads(result.output.strip().splitlines()[-1])
+
+
+def test_eval_plays_scores_reports_and_resumes(tmp_path, scenarios):
+    latency = tmp_path / "latency.json"
+    latency.write_text(json.dumps(LATENCY))
+    out = tmp_path / "run"
+    first = _eval(scenarios, out, latency)
+    assert first["play"]["played"] == 6 and first["play"]["skipped"] == 0  # 2 × (ref + 2)
+    traces = sorted(out.glob("traces/*/0/*.parquet"))
+    assert [p.relative_to(out).parts[1] for p in traces] == ["gamebot"] * 2 + ["rulemove"] * 2
+    assert len(list((out / "reference").glob("*.parquet"))) == 2
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics["configurations"]) == {"rulemove", "gamebot"}
+    emd = metrics["configurations"]["rulemove"]["summary"]["occupancy_emd"]
+    assert emd["n"] == 1 and emd["median"] > 0
+    assert len(metrics["configurations"]["gamebot"]["entries"]["spread_error"]) == 6
+    assert metrics["trajectory"]["ground_truth"]["windows"] >= 1  # 5 s windows
+    assert metrics["latency"] == LATENCY
+    assert (out / "report.html").is_file() and (out / "occupancy.png").is_file()
+
+    stamps = {p: p.stat().st_mtime_ns for p in traces}
+    again = _eval(scenarios, out, latency)
+    assert again["play"]["played"] == 0 and again["play"]["skipped"] == 6
+    assert {p: p.stat().st_mtime_ns for p in traces} == stamps
+
+
+def test_resume_refuses_a_different_run(tmp_path):
+    agents = tuple(parse_agents("rulemove"))
+    check_resume(RunConfig(agents, seed=0), tmp_path)
+    check_resume(RunConfig((*agents, *parse_agents("gamebot")), seed=0), tmp_path)  # adds
+    with pytest.raises(EvalError, match="seed=0"):
+        check_resume(RunConfig(agents, seed=1), tmp_path)
+    with pytest.raises(EvalError, match="label 'rulemove'"):
+        check_resume(RunConfig(tuple(parse_agents("rulemove=gamebot")), seed=0), tmp_path)
+
+
+def test_agents_parse_labels_checkpoints_and_errors(tmp_path):
+    ckpt = tmp_path / "noattn.pt"
+    ckpt.write_bytes(b"")
+    configs = parse_agents(f"mlmove, rulemove, mlmove@{ckpt}, abl=mlmove@{ckpt}")
+    assert [c.label for c in configs] == ["mlmove", "rulemove", "mlmove-noattn", "abl"]
+    assert configs[2].policy_options() == {"mlmove": {"checkpoint": ckpt}}
+    assert configs[1].policy_options() == {}
+    for text, message in (
+        ("rulemove,humans", "allowed: .*gamebot"),
+        ("rulemove,rulemove", "repeat"),
+        (f"gamebot@{ckpt}", "only mlmove takes a checkpoint"),
+        (f"mlmove@{tmp_path / 'missing.pt'}", "is not a file"),
+        ("reference=rulemove", "bad label"),
+        ("", "no configuration"),
+    ):
+        with pytest.raises(EvalError, match=message):
+            parse_agents(text)
+
+
+def test_executors_run_every_task_and_raise_task_errors():
+    tasks = [1.0, 4.0, 9.0]
+    for executor in (SerialExecutor(), ProcessExecutor(2)):
+        assert sorted(executor.map_unordered(math.sqrt, tasks)) == [1.0, 2.0, 3.0]
+    with pytest.raises(ValueError, match="math domain"):
+        list(SerialExecutor().map_unordered(math.sqrt, [-1.0]))
+    with pytest.raises(ValueError, match="at least 1"):
+        ProcessExecutor(0)
+
+
+def test_resample_keeps_every_eighth_tick_and_maps_event_ticks():
+    t = 33
+    trace = make_trace(
+        np.zeros((t, 10, 3)),
+        np.ones((t, 10)),
+        events=[{"kind": "elimination", "tick": 17, "source": "CT0", "target": "T0"}],
+        result={"winner": "CT", "reason": "bomb_defused", "end_tick": 31},
+    )
+    slow = resample(trace, 16)
+    assert slow.n_ticks == 5 and slow.meta["tick_rate"] == 16
+    assert slow.events[0]["tick"] == 2 and slow.result["end_tick"] == 3
+    assert resample(slow, 16) is slow
+
+
+def test_the_learned_model_rolls_out_from_a_logged_round(tmp_path, dust2):
+    scenario = bundled_scenarios()["a_three_way_retake"]
+    out = tmp_path / "round.parquet"
+    play_round(RoundTask(REFERENCE_AGENT, None, scenario, 3, out, 6 * 128, 1))
+    (trace,) = load_traces([out])
+    policy = LearnedRollout(dust2, DEFAULT_CHECKPOINT)
+    errors = trajectory_errors([trace], policy, k=2)
+    assert errors.shape == (1, 2) and np.isfinite(errors).all() and (errors > 0).all()
