@@ -75,6 +75,34 @@ def export_onnx(model: MovementModel, path: Path | None = None) -> bytes:
     return data
 
 
+class _Masked(nn.Module):
+    def __init__(self, model: MovementModel):
+        super().__init__()
+        self.model = model
+
+    def forward(self, tokens: torch.Tensor, alive: torch.Tensor) -> torch.Tensor:
+        return self.model(tokens, alive)
+
+
+def export_onnx_batched(model: MovementModel) -> bytes:
+    """ONNX bytes of the full model (dead players masked) with a dynamic batch of games."""
+    width = model.config.features * (2 if model.config.history else 1)
+    buffer = io.BytesIO()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", torch.jit.TracerWarning)
+        torch.onnx.export(
+            _Masked(model.eval()),
+            (torch.zeros(2, 10, width), torch.ones(2, 10, dtype=torch.bool)),
+            buffer,
+            input_names=["tokens", "alive"],
+            output_names=["logits"],
+            dynamic_axes={"tokens": {0: "games"}, "alive": {0: "games"}, "logits": {0: "games"}},
+            dynamo=False,
+            opset_version=17,
+        )
+    return buffer.getvalue()
+
+
 class FastPolicyModel:
     """ONNX Runtime on one thread; query(tokens (10, F), alive (10,)) → probabilities
     (10, 3, 97), zeros for dead players. The session is made on construction, so the first
@@ -83,18 +111,32 @@ class FastPolicyModel:
     def __init__(self, model: MovementModel, temperature: float = 1.0):
         self.model = model.eval()
         self.temperature = temperature
+        self.session = self._new_session(export_onnx(self.model))
+        self._batched = None  # the masked many-games graph, made on first use
+
+    @staticmethod
+    def _new_session(graph: bytes):
         import onnxruntime as ort
 
         options = ort.SessionOptions()
         options.intra_op_num_threads = options.inter_op_num_threads = 1
         options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
-        self.session = ort.InferenceSession(
-            export_onnx(self.model), options, providers=["CPUExecutionProvider"]
-        )
+        return ort.InferenceSession(graph, options, providers=["CPUExecutionProvider"])
 
     def logits(self, tokens: np.ndarray) -> np.ndarray:
         """(1, k, F) living players' tokens → (1, k, 3, 97) logits."""
         return self.session.run(None, {"tokens": np.ascontiguousarray(tokens, np.float32)})[0]
+
+    def query_many(self, tokens: np.ndarray, alive: np.ndarray) -> np.ndarray:
+        """Several games at once: tokens (G, 10, F), alive (G, 10) → (G, 10, 3, 97), zeros for
+        dead players. One call of the full model with dead players masked as keys (exact: no
+        token attends across games or to the dead), for workers that run games in lockstep."""
+        if self._batched is None:
+            self._batched = self._new_session(export_onnx_batched(self.model))
+        feed = {"tokens": np.ascontiguousarray(tokens, np.float32), "alive": alive.astype(bool)}
+        z = self._batched.run(None, feed)[0] / self.temperature
+        z = np.exp(z - z.max(axis=-1, keepdims=True))
+        return np.where(alive[..., None, None], z / z.sum(axis=-1, keepdims=True), 0.0)
 
     def query(self, tokens: np.ndarray, alive: np.ndarray) -> np.ndarray:
         out = np.zeros((len(alive), 3, 97), dtype=np.float32)

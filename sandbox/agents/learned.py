@@ -63,7 +63,7 @@ class LearnedMove:
         obs = view.obs
         if self._queried_at != obs.tick:
             alive = obs.alive & obs.present
-            self.distribution = self.model.query(self._tokens(obs), alive)
+            self.distribution = self.model.query(self.tokens(obs), alive)
             self._queried_at = obs.tick
         out = {}
         for name in view.players:
@@ -71,7 +71,13 @@ class LearnedMove:
             out[name] = one_hot(int(np.argmax(p))) if self.argmax else p
         return out
 
-    def _tokens(self, obs: Observation) -> np.ndarray:
+    def prefill(self, tick: int, distribution: np.ndarray) -> None:
+        """Take this tick's (10, 3, 97) distribution from a query batched across games (call
+        observe and tokens first); the decision at this tick then makes no query of its own."""
+        self.distribution, self._queried_at = distribution, tick
+
+    def tokens(self, obs: Observation) -> np.ndarray:
+        """This tick's model input (with the previous query's tokens for HISTORY models)."""
         tokens = self.features.tokens(obs)
         if not self.model.model.config.history:
             return tokens

@@ -126,6 +126,10 @@ class AgentSystem:
         team, source = key
         return self.policy_options.get(f"{team}:{source}", self.policy_options.get(source, {}))
 
+    def decides_at(self, tick: int) -> bool:
+        """Whether act() at this tick queries the movement sources (every 125 ms)."""
+        return self.thinks_at(tick) and tick - self._last_decision >= DECISION_TICKS
+
     def thinks_at(self, tick: int) -> bool:
         """Whether act() does anything at this tick (callers may skip observing otherwise)."""
         return tick % self.think_every == 0
@@ -151,7 +155,7 @@ class AgentSystem:
         self._listen(obs, now)
         for c in self.coordinators.values():
             c.hear(obs, seen, now)
-        if obs.tick - self._last_decision >= DECISION_TICKS:
+        if self.decides_at(obs.tick):
             self._decide(obs, seen, now)
         commands = {}
         for name, key in self.assignment.items():

@@ -11,16 +11,13 @@ Layout under the output folder:
 Seeds are common random numbers: round (iteration i, scenario s) has the same simulator and
 agent seed for every configuration, so configurations differ by their agents only.
 
-Why a worker plays one game at a time, even for MLMove: the exported ONNX graph takes one
-game's living players, (1, players, F), and every token attends to every other, so putting
-several games' players into one call is not exact (players would attend across games). The
-torch model's batch axis is exact but pads every game to 10 players and runs eager torch.
-Measured on this machine (default architecture, one thread): 1.42 ms for 5 players, 2.52 ms
-for 10, 9.11 ms for 40, so a query's cost is already within ~20% of linear in players and
-there is little to amortise; and with the bundled checkpoint the model is ~4% of an MLMove
-round's time (the behaviour trees, coordinators and simulator are the rest). What is exact
-is batched: one query per game per decision for the living players of both teams together.
-Each worker process builds the ONNX session once and reuses it for all its rounds.
+A worker plays its rounds in groups of GROUP games stepped in lockstep. At each 125 ms
+decision the learned model is queried once for the group: the living players of every game
+whose agents are deciding, in one call of the masked model with a batch of games (exact: no
+token attends across games or to the dead; `FastPolicyModel.query_many`), and each game's
+MLMove source takes its share (`LearnedMove.prefill`). Measured before batching: the model
+was ~4% of an MLMove round (the behaviour trees, coordinators and simulator are the rest),
+so batching trims that share rather than the whole.
 """
 
 from __future__ import annotations
@@ -31,6 +28,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from tqdm import tqdm
 
 from sandbox.agents import AgentSystem
@@ -46,6 +44,7 @@ from .executor import Executor
 
 REFERENCE_AGENT = AgentConfig(REFERENCE, "demonstrator")
 THINK_EVERY = (1, 2, 4, 8, 16)
+GROUP = 8  # rounds a worker steps in lockstep
 
 
 @dataclass(frozen=True)
@@ -165,33 +164,83 @@ def check_resume(run: RunConfig, out: Path) -> None:
 
 
 def play_round(task: RoundTask) -> RoundInfo:
-    """Play one round and save its trace (the executor's unit of work)."""
+    """Play one round and save its trace."""
+    return play_group([task])[0]
+
+
+def play_group(tasks: Sequence[RoundTask]) -> list[RoundInfo]:
+    """Play rounds in lockstep (one batched model query per decision) and save their traces
+    (the executor's unit of work)."""
     world = load_map()
-    sim = Simulator(world)
-    obs = sim.reset(parse_scenario(task.scenario), seed=task.seed)
-    agents = AgentSystem(
-        world,
-        default_source=task.agent.source,
-        seed=task.seed,
-        policy_options=task.agent.policy_options(),
-        think_every=task.think_every,
-    )
-    agents.reset(obs)
-    limit = task.max_ticks if task.max_ticks is not None else float("inf")
+    games = [_Game(world, t) for t in tasks]
     t0 = time.perf_counter()
-    while sim.result is None and sim.tick < limit:
-        sim.step(agents.act(sim.observe()) if agents.thinks_at(sim.tick) else None)
-    wall = time.perf_counter() - t0
-    trace = sim.trace()
-    trace.meta["eval"] = {
-        "configuration": task.agent.spec,
-        "iteration": task.iteration,
-        "scenario": task.scenario.stem,
-        "think_every": task.think_every,
-    }
-    trace.save(task.out)
-    reason = sim.result.reason if sim.result else None
-    return RoundInfo(task.agent.label, task.iteration, task.scenario.stem, sim.tick, wall, reason)
+    while any(g.running for g in games):
+        playing = [g for g in games if g.running]
+        observations = {id(g): g.sim.observe() for g in playing if g.agents.thinks_at(g.sim.tick)}
+        _batched_queries([g for g in playing if id(g) in observations], observations)
+        for g in playing:
+            obs = observations.get(id(g))
+            g.sim.step(g.agents.act(obs) if obs is not None else None)
+    wall = (time.perf_counter() - t0) / len(games)  # lockstep: the group's time, shared
+    return [g.save(wall) for g in games]
+
+
+class _Game:
+    def __init__(self, world, task: RoundTask):
+        self.task = task
+        self.sim = Simulator(world)
+        obs = self.sim.reset(parse_scenario(task.scenario), seed=task.seed)
+        self.agents = AgentSystem(
+            world,
+            default_source=task.agent.source,
+            seed=task.seed,
+            policy_options=task.agent.policy_options(),
+            think_every=task.think_every,
+        )
+        self.agents.reset(obs)
+        self.limit = task.max_ticks if task.max_ticks is not None else float("inf")
+
+    @property
+    def running(self) -> bool:
+        return self.sim.result is None and self.sim.tick < self.limit
+
+    def learned(self) -> list:
+        return list(
+            {id(p): p for p in self.agents.policies.values() if hasattr(p, "prefill")}.values()
+        )
+
+    def save(self, wall: float) -> RoundInfo:
+        task, sim = self.task, self.sim
+        trace = sim.trace()
+        trace.meta["eval"] = {
+            "configuration": task.agent.spec,
+            "iteration": task.iteration,
+            "scenario": task.scenario.stem,
+            "think_every": task.think_every,
+        }
+        trace.save(task.out)
+        reason = sim.result.reason if sim.result else None
+        return RoundInfo(
+            task.agent.label, task.iteration, task.scenario.stem, sim.tick, wall, reason
+        )
+
+
+def _batched_queries(games: list[_Game], observations: dict) -> None:
+    """One model call per model for the deciding games' learned sources (see the module doc)."""
+    by_model: dict[int, list] = {}
+    for g in games:
+        obs = observations[id(g)]
+        if not g.agents.decides_at(obs.tick):
+            continue
+        for policy in g.learned():
+            policy.observe(obs)  # idempotent: act() observes the same events again
+            by_model.setdefault(id(policy.model), []).append((policy, obs))
+    for pending in by_model.values():
+        model = pending[0][0].model
+        tokens = np.stack([p.tokens(obs) for p, obs in pending])
+        alive = np.stack([obs.alive & obs.present for _, obs in pending])
+        for (policy, obs), dist in zip(pending, model.query_many(tokens, alive), strict=True):
+            policy.prefill(obs.tick, dist)
 
 
 def play(tasks: Sequence[RoundTask], executor: Executor, progress: bool = True) -> dict:
@@ -203,9 +252,10 @@ def play(tasks: Sequence[RoundTask], executor: Executor, progress: bool = True) 
         total=len(pending), disable=not progress, unit="round", desc="rounds", smoothing=0.05
     ) as bar:
         bar.set_postfix(skipped=len(tasks) - len(pending))
-        for info in executor.map_unordered(play_round, pending):
-            infos.append(info)
-            bar.update(1)
+        groups = [pending[i : i + GROUP] for i in range(0, len(pending), GROUP)]
+        for group in executor.map_unordered(play_group, groups):
+            infos.extend(group)
+            bar.update(len(group))
     wall = time.perf_counter() - t0
     per_label: dict[str, list[RoundInfo]] = {}
     for info in infos:

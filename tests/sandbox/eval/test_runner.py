@@ -14,7 +14,14 @@ from sandbox.eval.agents import EvalError, parse_agents
 from sandbox.eval.cli import eval_command
 from sandbox.eval.executor import ProcessExecutor, SerialExecutor
 from sandbox.eval.learned_rollout import LearnedRollout
-from sandbox.eval.runner import REFERENCE_AGENT, RoundTask, RunConfig, check_resume, play_round
+from sandbox.eval.runner import (
+    REFERENCE_AGENT,
+    RoundTask,
+    RunConfig,
+    check_resume,
+    play_group,
+    play_round,
+)
 from sandbox.eval.scores import load_traces, resample
 from sandbox.eval.trajectory import trajectory_errors
 from simulator.scenario import bundled_scenarios
@@ -143,3 +150,19 @@ def test_the_learned_model_rolls_out_from_a_logged_round(tmp_path, dust2):
     policy = LearnedRollout(dust2, DEFAULT_CHECKPOINT)
     errors = trajectory_errors([trace], policy, k=2)
     assert errors.shape == (1, 2) and np.isfinite(errors).all() and (errors > 0).all()
+
+
+def test_lockstep_games_batch_the_model_and_play_as_alone(tmp_path):
+    """Rounds stepped together with one model call per decision equal rounds played alone."""
+    (mlmove,) = parse_agents("mlmove")
+    scenario = bundled_scenarios()["a_three_way_retake"]
+
+    def task(seed, folder):
+        return RoundTask(mlmove, 0, scenario, seed, tmp_path / folder / f"{seed}.parquet", 384, 1)
+
+    together = play_group([task(s, "group") for s in (1, 2, 3)])
+    alone = [play_round(task(s, "alone")) for s in (1, 2, 3)]
+    assert [i.ticks for i in together] == [i.ticks for i in alone]
+    for s in (1, 2, 3):
+        a, b = (load_traces([tmp_path / f / f"{s}.parquet"])[0] for f in ("group", "alone"))
+        np.testing.assert_allclose(a.pf, b.pf, atol=1e-3)
