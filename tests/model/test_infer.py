@@ -50,3 +50,14 @@ def test_bench_inference_reports_latency_and_bound():
         assert {"p1_ms", "p10_ms", "p90_ms", "p99_ms", "iqr_ms", "flops"} <= set(out[key])
     assert out["four_v_three"]["flops"] < out["ten_players"]["flops"]
     assert out["amortized_ms_per_tick"] == out["median_ms"] / 16
+
+
+def test_many_games_in_one_call_equal_one_call_each():
+    torch.manual_seed(2)
+    fast = FastPolicyModel(MovementModel(ModelConfig(layers=2, width=64, feed_forward=128)))
+    rng = np.random.default_rng(1)
+    tokens = rng.normal(size=(4, 10, N_FEATURES)).astype(np.float32)
+    alive = rng.random((4, 10)) > 0.3
+    many = fast.query_many(tokens, alive)
+    alone = np.stack([fast.query(tokens[g], alive[g]) for g in range(4)])
+    assert np.abs(many - alone).max() < 1e-5 and (many[~alive] == 0).all()
