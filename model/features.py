@@ -53,6 +53,12 @@ def crosshair_angles(pos, eye_height, yaw, pitch, alive, is_t) -> np.ndarray:
     return np.where(np.isfinite(np.min(dist, axis=2)), angle, np.inf)
 
 
+def known_at(event_tick: int) -> int:
+    """The first tick whose state includes an event stamped event_tick: events happen in the
+    step from their tick to the next, so curation and live play both date them one later."""
+    return event_tick + 1
+
+
 def seconds_since(flags: np.ndarray, times: np.ndarray) -> np.ndarray:
     """(S, P) bool events at sample times (S,) -> seconds since the latest event at or before
     each sample (inf before the first)."""

@@ -55,27 +55,20 @@ class _AliveOnly(nn.Module):
 def export_onnx(model: MovementModel, path: Path | None = None) -> bytes:
     """ONNX bytes (also written to path if given) of one graph for any number of living
     players (a dynamic axis: every shape in the written-out encoder follows the input)."""
-    width = model.config.features * (2 if model.config.history else 1)
-    buffer = io.BytesIO()
-    with warnings.catch_warnings():  # the tracer's notes on shape checks it fixes as constants
-        warnings.simplefilter("ignore", torch.jit.TracerWarning)
-        torch.onnx.export(
-            _AliveOnly(model.eval()),
-            (torch.zeros(1, 10, width),),
-            buffer,
-            input_names=["tokens"],
-            output_names=["logits"],
-            dynamic_axes={"tokens": {1: "players"}, "logits": {1: "players"}},
-            dynamo=False,
-            opset_version=17,
-        )
-    data = buffer.getvalue()
+    width = model.config.input_width
+    data = _export(
+        _AliveOnly(model.eval()),
+        {"tokens": torch.zeros(1, 10, width)},
+        {"tokens": {1: "players"}, "logits": {1: "players"}},
+    )
     if path is not None:
         Path(path).write_bytes(data)
     return data
 
 
 class _Masked(nn.Module):
+    """The full model with only tokens and alive as inputs (temperature is applied after)."""
+
     def __init__(self, model: MovementModel):
         super().__init__()
         self.model = model
@@ -86,21 +79,34 @@ class _Masked(nn.Module):
 
 def export_onnx_batched(model: MovementModel) -> bytes:
     """ONNX bytes of the full model (dead players masked) with a dynamic batch of games."""
-    width = model.config.features * (2 if model.config.history else 1)
+    width, games = model.config.input_width, {0: "games"}
+    return _export(
+        _Masked(model.eval()),
+        {"tokens": torch.zeros(2, 10, width), "alive": torch.ones(2, 10, dtype=torch.bool)},
+        {"tokens": games, "alive": games, "logits": games},
+    )
+
+
+def _export(module: nn.Module, inputs: dict[str, torch.Tensor], dynamic_axes: dict) -> bytes:
     buffer = io.BytesIO()
-    with warnings.catch_warnings():
+    with warnings.catch_warnings():  # the tracer's notes on shape checks it fixes as constants
         warnings.simplefilter("ignore", torch.jit.TracerWarning)
         torch.onnx.export(
-            _Masked(model.eval()),
-            (torch.zeros(2, 10, width), torch.ones(2, 10, dtype=torch.bool)),
+            module,
+            tuple(inputs.values()),
             buffer,
-            input_names=["tokens", "alive"],
+            input_names=list(inputs),
             output_names=["logits"],
-            dynamic_axes={"tokens": {0: "games"}, "alive": {0: "games"}, "logits": {0: "games"}},
+            dynamic_axes=dynamic_axes,
             dynamo=False,
             opset_version=17,
         )
     return buffer.getvalue()
+
+
+def _softmax(logits: np.ndarray) -> np.ndarray:
+    z = np.exp(logits - logits.max(axis=-1, keepdims=True))
+    return z / z.sum(axis=-1, keepdims=True)
 
 
 class FastPolicyModel:
@@ -134,23 +140,20 @@ class FastPolicyModel:
         if self._batched is None:
             self._batched = self._new_session(export_onnx_batched(self.model))
         feed = {"tokens": np.ascontiguousarray(tokens, np.float32), "alive": alive.astype(bool)}
-        z = self._batched.run(None, feed)[0] / self.temperature
-        z = np.exp(z - z.max(axis=-1, keepdims=True))
-        return np.where(alive[..., None, None], z / z.sum(axis=-1, keepdims=True), 0.0)
+        probs = _softmax(self._batched.run(None, feed)[0] / self.temperature)
+        return np.where(alive[..., None, None], probs, 0.0)
 
     def query(self, tokens: np.ndarray, alive: np.ndarray) -> np.ndarray:
         out = np.zeros((len(alive), 3, 97), dtype=np.float32)
         live = np.flatnonzero(alive)
         if len(live):
-            z = self.logits(tokens[None, live])[0] / self.temperature
-            z = np.exp(z - z.max(axis=-1, keepdims=True))
-            out[live] = z / z.sum(axis=-1, keepdims=True)
+            out[live] = _softmax(self.logits(tokens[None, live])[0] / self.temperature)
         return out
 
 
 def model_flops(config, players: int) -> int:
     """Multiply-add FLOPs (×2) of one query: embedding, encoder layers and head."""
-    d, ff, f = config.width, config.feed_forward, config.features * (2 if config.history else 1)
+    d, ff, f = config.width, config.feed_forward, config.input_width
     tokens = 3 * players
     embed = 2 * players * (f * d + 2 * d * d)
     attention = 2 * tokens * 4 * d * d + 2 * 2 * tokens * tokens * d

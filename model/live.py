@@ -12,11 +12,13 @@ import numpy as np
 
 from simulator.api import Observation
 from simulator.constants import EYE_CROUCHED, EYE_STANDING, TICK_RATE
-from simulator.layout import PLAYER_SLOTS
+from simulator.layout import PLAYER_SLOTS, SLOT_NAMES
 from simulator.map import Map
 from simulator.sight import enemy_visibility
 
 from . import features as F
+
+_SLOT = {name: i for i, name in enumerate(SLOT_NAMES)}
 
 
 class LiveFeatures:
@@ -26,17 +28,14 @@ class LiveFeatures:
     def __init__(self, world: Map):
         self.world = world
         self.last = np.full((PLAYER_SLOTS, len(F.SINCE_NAMES)), -np.inf)
-        self._slots = {}
 
     def observe(self, obs: Observation) -> None:
-        """Events stamped tick k are known from tick k + 1 (curation's rule)."""
-        if not self._slots:
-            self._slots = {n: i for i, n in enumerate(obs.names)}
+        """Events count from the tick they are known at (features.known_at, as in curation)."""
         for e in obs.events:
             if e.kind == "shoot":
-                self.last[self._slots[e.source], 0] = (e.tick + 1) / TICK_RATE
+                self.last[_SLOT[e.source], 0] = F.known_at(e.tick) / TICK_RATE
             elif e.kind == "hurt" and e.target is not None:
-                self.last[self._slots[e.target], 1] = (e.tick + 1) / TICK_RATE
+                self.last[_SLOT[e.target], 1] = F.known_at(e.tick) / TICK_RATE
 
     def raw(self, obs: Observation, strategy: int = 1) -> np.ndarray:
         """(10, N_RAW) float32 compact tokens of this tick (features.expand makes the model's)."""

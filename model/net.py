@@ -39,6 +39,11 @@ class ModelConfig:
         if min(self.layers, self.heads, self.width, self.feed_forward) < 1:
             raise ValueError("layers, heads, width and feed_forward must be positive")
 
+    @property
+    def input_width(self) -> int:
+        """Numbers per player token: the features, twice with HISTORY (now and 125 ms before)."""
+        return self.features * (2 if self.history else 1)
+
     def to_dict(self) -> dict:
         return asdict(self)
 
@@ -57,9 +62,8 @@ class MovementModel(nn.Module):
         super().__init__()
         self.config = config or ModelConfig()
         c = self.config
-        inputs = c.features * (2 if c.history else 1)
         self.embed = nn.Sequential(
-            nn.Linear(inputs, c.width),
+            nn.Linear(c.input_width, c.width),
             nn.LeakyReLU(),
             nn.Linear(c.width, c.width),
             nn.LeakyReLU(),

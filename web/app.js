@@ -29,8 +29,8 @@ async function api(method, path, body) {
   return data;
 }
 
-function fillControllers(select, value) {
-  select.innerHTML = CONTROLLERS.map((c) => `<option${c === value ? " selected" : ""}>${c}</option>`).join("");
+function controllerOptions(value) {
+  return CONTROLLERS.map((c) => `<option${c === value ? " selected" : ""}>${c}</option>`).join("");
 }
 
 async function newSession() {
@@ -80,8 +80,7 @@ function drawPlayers() {
     const human = p.controller === "human";
     return `<tr class="${p.team} ${p.alive ? "" : "dead"} ${control.name === p.name ? "controlling" : ""}">
       <td>${p.name}</td><td>${Math.round(p.health)}</td><td>${p.place || ""}</td>
-      <td>${human ? "human" : `<select data-player="${p.name}" class="controller">${CONTROLLERS.map(
-        (c) => `<option${c === p.controller ? " selected" : ""}>${c}</option>`).join("")}</select>`}</td>
+      <td>${human ? "human" : `<select data-player="${p.name}" class="controller">${controllerOptions(p.controller)}</select>`}</td>
       <td><button data-take="${p.name}">${control.name === p.name ? "Release" : "Play"}</button></td>
       <td><button data-remove="${p.name}" title="remove">✕</button></td></tr>`;
   });
@@ -205,7 +204,7 @@ async function listClips() {
 }
 
 async function init() {
-  fillControllers($("default-controller"), "mlmove");
+  $("default-controller").innerHTML = controllerOptions("mlmove");
   const scenarios = await api("GET", "/api/scenarios");
   $("start").innerHTML += `<option value="current">current state</option>` +
     scenarios.map((s) => `<option>${s}</option>`).join("");

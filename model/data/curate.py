@@ -116,13 +116,12 @@ def _labels(trace: Trace, ticks: np.ndarray, alive: np.ndarray, rate: int) -> np
 
 
 def _event_flags(trace: Trace, n_ticks: int) -> tuple[np.ndarray, np.ndarray]:
-    """(T, 10) shooter-fired and target-hurt flags from the trace's events. An event stamped
-    tick k happened in the step from k to k + 1, so it is first known at tick k + 1 (as in
-    live play, where the observation of tick k cannot contain it yet)."""
+    """(T, 10) shooter-fired and target-hurt flags from the trace's events, at the tick each is
+    known (features.known_at: live play cannot see an event in the observation of its tick)."""
     shot = np.zeros((n_ticks, L.PLAYER_SLOTS), dtype=bool)
     hurt = np.zeros_like(shot)
     for e in trace.events:
-        tick = int(e["tick"]) + 1
+        tick = F.known_at(int(e["tick"]))
         if 0 <= tick < n_ticks:
             if e["kind"] == "shoot":
                 shot[tick, L.SLOT_NAMES.index(e["source"])] = True

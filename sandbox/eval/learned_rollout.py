@@ -24,8 +24,8 @@ from .trajectory import LoggedRound, RolloutState
 
 
 class LearnedRollout:
-    """Each of the k rollouts is its own query (the exported graph holds one game), over the
-    players alive in the log at that step."""
+    """The k rollouts are one query with a batch of k games (FastPolicyModel.query_many), over
+    the players alive in the log at that step."""
 
     def __init__(self, world: Map, checkpoint: Path, temperature: float = 1.0):
         from model.train import load_model
@@ -49,7 +49,6 @@ class LearnedRollout:
             return out
         raw = np.repeat(samples.raw[at][None], k, axis=0)
         raw[..., :3] = state.positions
-        tokens = F.expand(raw)
-        for i in range(k):
-            out[i] = self.model.query(tokens[i], state.alive)[:, 0]
+        alive = np.broadcast_to(state.alive, (k, L.PLAYER_SLOTS))
+        out[:] = self.model.query_many(F.expand(raw), alive)[:, :, 0]
         return out

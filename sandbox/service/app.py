@@ -17,6 +17,7 @@ from pydantic import BaseModel
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match
 
+from simulator.files import atomic_write
 from simulator.map import load_map
 from simulator.scenario import (
     RetakesConfig,
@@ -320,6 +321,4 @@ async def _send_acks(websocket: WebSocket, human) -> None:
 
 
 def _write_json(path: Path, value: dict) -> None:
-    from simulator.files import atomic_write
-
     atomic_write(path, lambda f: f.write(json.dumps(value, indent=2).encode()))

@@ -6,14 +6,12 @@ anything."""
 from __future__ import annotations
 
 import contextlib
-import io
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
-import viser
 
 from sandbox.agents import SOURCES, AgentSystem
 from simulator.api import Observation
@@ -30,7 +28,7 @@ from simulator.scenario import (
 )
 from simulator.sim import Simulator
 
-from ..view.scene import SessionScene, build_frame
+from ..view.scene import SessionScene, build_frame, local_server
 from .clips import ClipStore
 from .errors import SessionError
 from .human_input import HeldKeys
@@ -101,8 +99,7 @@ class Session:
         self.error: str | None = None  # the last failure inside the game loop
         self.kills: list[np.ndarray] = []
         self.sim = Simulator(world)
-        with contextlib.redirect_stdout(io.StringIO()):  # viser prints its address banner
-            self.viser = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+        self.viser = local_server()
         self.scene = SessionScene(self.viser, world, self._dropped)
         self.scenario = self._scenario_of(start)
         self._start_round(self.scenario)
@@ -129,7 +126,6 @@ class Session:
         self._rebuild_agents(obs)
         self.kills = []
         self._ended_at = None
-        self.obs = obs
 
     def _rebuild_agents(self, obs: Observation) -> None:
         """New agents for a controller change (their memories restart; the game does not)."""
@@ -196,7 +192,6 @@ class Session:
         for e in obs.events:
             if e.kind == "elimination":
                 self.kills.append(obs.position[obs.slot(e.source)].copy())
-        self.obs = obs
 
     def _maybe_restart(self, now: float) -> None:
         if self.sim.result is None or not self.auto_restart or self.recording is not None:
@@ -204,10 +199,7 @@ class Session:
         if self._ended_at is None:
             self._ended_at = now
         elif now - self._ended_at > 3.0:
-            if self.random_mode is not None:
-                self.seed += 1
-                self.scenario = self._scenario_of(self.random_mode)
-            self._start_round(self.scenario)
+            self.restart(new_random=True)
 
     def _expire_humans(self) -> None:
         now = time.monotonic()
@@ -391,11 +383,10 @@ class Session:
         with contextlib.suppress(SessionError):
             self.move_player(name, position=point)
 
-    def restart(self, scenario: Scenario | None = None, new_random: bool = False) -> None:
+    def restart(self, new_random: bool = False) -> None:
+        """Start the round again (in random mode with new_random: a fresh random start)."""
         with self.lock:
-            if scenario is not None:
-                self.scenario, self.random_mode = scenario, None
-            elif new_random and self.random_mode is not None:
+            if new_random and self.random_mode is not None:
                 self.seed += 1
                 self.scenario = self._scenario_of(self.random_mode)
             self._start_round(self.scenario)
@@ -483,11 +474,3 @@ class Session:
 def _check_controller(name: str) -> None:
     if name not in SOURCES:
         raise SessionError(f"unknown controller {name!r}; available: {', '.join(sorted(SOURCES))}")
-
-
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]

@@ -3,16 +3,13 @@ scenario started from the same state with the same seed, so the movement is all 
 
 Clips get random ids (`secrets`), so neither a file name nor a clip's place in a list says
 which configuration played it. Every clip, an agent's round or a recorded human's, is drawn by
-`replay_trace` from its round's trace: one drawing path for all, and nothing an agent's overlay
-might add (SessionScene draws the model's movement arrows even with overlays off) can give a
-configuration away. The study folder is built under a temporary name and renamed into place,
-so it is complete or absent.
+`replay_trace` from its round's trace: one drawing path for all, with no agent state to draw,
+so nothing but the movement can give a configuration away. The study folder is built under a
+temporary name and renamed into place, so it is complete or absent.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
 import secrets
 import shutil
 from pathlib import Path
@@ -21,7 +18,7 @@ from tqdm import tqdm
 
 from sandbox.agents import SOURCES, AgentError
 from sandbox.service.clips import standalone_html
-from sandbox.view.offline import record_round, replay_trace
+from sandbox.view.offline import play_round, replay_trace
 from simulator.map import Map, load_map
 from simulator.scenario import (
     Scenario,
@@ -162,8 +159,6 @@ def create_study(
 def _play(world: Map, scenario: Scenario, agent: str, seed: int, max_seconds: float) -> Trace:
     """The round's trace with every player on one movement source."""
     try:
-        with contextlib.redirect_stdout(io.StringIO()):  # viser announces its stop
-            _recording, trace = record_round(world, scenario, agent, seed, max_seconds)
+        return play_round(world, scenario, agent, seed, max_seconds)
     except AgentError as exc:
         raise StudyError(str(exc)) from exc
-    return trace

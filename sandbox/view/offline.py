@@ -1,5 +1,5 @@
-"""Rendering a whole round to a viser recording without a browser or real time: the clips of
-a user study, and any scripted recording."""
+"""Rounds to viser recordings without a browser or real time (the clips of a user study):
+play_round plays one, replay_trace draws any recorded round."""
 
 from __future__ import annotations
 
@@ -7,7 +7,6 @@ import contextlib
 import io
 
 import numpy as np
-import viser
 
 from sandbox.agents import AgentSystem
 from simulator import layout as L
@@ -17,56 +16,34 @@ from simulator.map import Map
 from simulator.sim import Simulator
 from simulator.trace import Trace
 
-from .scene import Frame, SessionScene, build_frame
+from .scene import Frame, SessionScene, local_server
 
 FRAME_TICKS = 4  # 32 frames per second of game time
 
 
-def record_round(
+def play_round(
     world: Map, start, default_source: str, seed: int = 0, max_seconds: float = 40.0
-) -> tuple[bytes, object]:
-    """(viser recording, trace) of one round from a scenario with every player on one
-    movement source; the recording has no labels saying which source it was."""
-    with contextlib.redirect_stdout(io.StringIO()):  # viser prints its address banner
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    try:
-        scene = SessionScene(server, world, on_drop=lambda *_: None)
-        scene.overlay_team.value = "none"  # participants judge movement, not overlays
-        sim = Simulator(world)
-        obs = sim.reset(start, seed=seed)
-        agents = AgentSystem(world, default_source=default_source, seed=seed)
-        agents.reset(obs)
-        names = [n for n, ok in zip(obs.names, obs.present, strict=True) if ok]
-        serializer = server.get_scene_serializer()
-        kills = []
-        while sim.result is None and sim.tick < max_seconds * TICK_RATE:
-            obs = sim.observe()
-            kills += [
-                obs.position[obs.slot(e.source)].copy()
-                for e in obs.events
-                if e.kind == "elimination"
-            ]
-            if obs.tick % FRAME_TICKS == 0:
-                status = f"**{obs.seconds_to_explosion:4.1f} s** to explosion"
-                scene.update(
-                    build_frame(sim.peek(), agents, dict.fromkeys(names, ""), kills, status)
-                )
-                serializer.insert_sleep(FRAME_TICKS / TICK_RATE)
-            sim.step(agents.act(obs))
-        return serializer.serialize(), sim.trace()
-    finally:
-        server.stop()
+) -> Trace:
+    """The trace of one round from a scenario with every player on one movement source (to
+    be drawn by replay_trace, like any recorded round)."""
+    sim = Simulator(world)
+    obs = sim.reset(start, seed=seed)
+    agents = AgentSystem(world, default_source=default_source, seed=seed)
+    agents.reset(obs)
+    while sim.result is None and sim.tick < max_seconds * TICK_RATE:
+        sim.step(agents.act(sim.observe()))
+    return sim.trace()
 
 
 def replay_trace(world: Map, trace: Trace, max_seconds: float | None = None) -> bytes:
     """A viser recording of a recorded round (a human's, an imported game's), drawn exactly like
-    record_round's clips (same scene, 32 frames per second, no overlays) so that a study
-    participant cannot tell a replay from a live agent by its look. Traces at other rates than
+    every other clip (same scene, 32 frames per second, no overlays) so that a study
+    participant cannot tell a human's replay from an agent's by its look. Traces at other rates than
     the simulator's (imported games are 16 Hz) are interpolated to the frame times."""
     rate = trace.meta.get("tick_rate", TICK_RATE)
     end = (trace.n_ticks - 1) / rate
     if max_seconds is not None:
-        end = min(end, max_seconds - 1e-9)  # record_round stops before tick max_seconds·rate
+        end = min(end, max_seconds - 1e-9)  # play_round stops before tick max_seconds·rate
     frame_ticks = np.arange(0, int(end * TICK_RATE) + 1, FRAME_TICKS)
     pf, pi = _resample(trace, frame_ticks * rate / TICK_RATE)
     start = trace.meta["scenario"]
@@ -79,8 +56,8 @@ def replay_trace(world: Map, trace: Trace, max_seconds: float | None = None) -> 
         for e in trace.events
         if e["kind"] == "elimination"
     ]
-    with contextlib.redirect_stdout(io.StringIO()):  # viser's banner and its stop notice
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    with contextlib.redirect_stdout(io.StringIO()):  # viser's stop notice
+        server = local_server()
         try:
             scene = SessionScene(server, world, on_drop=lambda *_: None)
             scene.overlay_team.value = "none"

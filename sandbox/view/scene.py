@@ -8,12 +8,15 @@ Scene units are world units × SCALE (about metres), z up, camera straight down,
 from __future__ import annotations
 
 import colorsys
+import contextlib
+import io
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import viser
 
+from sandbox.agents.movement import decode
 from simulator.api import Observation
 from simulator.layout import SLOT_NAMES
 from simulator.map import Map
@@ -26,6 +29,12 @@ TEAM_COLOURS = {"CT": (70, 130, 255), "T": (240, 150, 40)}
 DEAD = (110, 110, 110)
 ENEMY_COLOURS = ((230, 60, 60), (60, 200, 90), (200, 80, 220), (240, 220, 50), (60, 210, 220))
 HIDDEN = np.array([0.0, 0.0, -1e4])  # where absent players' instances wait
+
+
+def local_server() -> viser.ViserServer:
+    """A viser server on a free loopback port, without its address banner."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        return viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
 
 
 @dataclass
@@ -213,8 +222,6 @@ class SessionScene:
         self.movement.visible = shown and dist is not None and bool(frame.obs.alive[slot])
         if dist is None:
             return
-        from sandbox.agents.movement import decode
-
         top = np.argsort(dist)[::-1][:5]
         start = (frame.obs.position[slot] + [0, 0, 8.0]) * SCALE
         segs = []

@@ -33,7 +33,7 @@ FLAGS = [
 ]
 
 
-def _free_port() -> int:
+def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
@@ -44,7 +44,7 @@ class Browser:
         if CHROMIUM is None:
             raise RuntimeError("chromium is not installed (apt-get install -y chromium)")
         self.profile = tempfile.mkdtemp(prefix="chromium-")
-        port = _free_port()
+        port = free_port()
         self.process = subprocess.Popen(
             [
                 CHROMIUM,

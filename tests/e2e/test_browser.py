@@ -17,7 +17,7 @@ from PIL import Image
 
 from sandbox.service.app import ServiceConfig, create_app
 from sandbox.view.scene import SCALE
-from tests.e2e.browser import CHROMIUM, Browser, _free_port
+from tests.e2e.browser import CHROMIUM, Browser, free_port
 from tests.simulator.helpers import open_ground
 
 SHOTS = Path(__file__).resolve().parents[2] / "build" / "screenshots"
@@ -33,7 +33,7 @@ pytestmark = [
 def service(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("service")
     app = create_app(ServiceConfig(clips_dir=tmp / "clips", scenarios_dir=tmp / "scenarios"))
-    port = _free_port()
+    port = free_port()
     server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()

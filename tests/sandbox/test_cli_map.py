@@ -1,7 +1,6 @@
 """The `mlmove` command line: map render, visibility check, benchmark, errors."""
 
 import json
-import socket
 import subprocess
 import sys
 import time
@@ -13,6 +12,7 @@ from PIL import Image
 from typer.testing import CliRunner
 
 from sandbox.cli import app
+from tests.e2e.browser import free_port
 
 runner = CliRunner()
 
@@ -76,7 +76,7 @@ def test_map_summary():
 
 
 def test_serve_starts_the_sandbox_on_loopback(tmp_path):
-    port = _free_port()
+    port = free_port()
     mlmove = Path(sys.executable).with_name("mlmove")
     proc = subprocess.Popen(
         [str(mlmove), "serve", "--port", str(port), "--clips", str(tmp_path / "clips")],
@@ -111,9 +111,3 @@ def test_scenario_check_and_list(tmp_path):
     )
     result = runner.invoke(app, ["scenarios", "check", str(bad)])
     assert result.exit_code == 2 and "nearest valid point is (150.0, -100.0, 44.0)" in result.output
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]

@@ -16,7 +16,7 @@ from sandbox.study import ResponseStore, Study
 from sandbox.study.app import create_study_app
 from sandbox.study.cli import study_app
 from sandbox.study.results import dunn, holm, rate
-from sandbox.view.offline import record_round
+from sandbox.view.offline import play_round
 from simulator.scenario import bundled_scenarios, parse_scenario
 
 SCENARIOS = ("a_three_way_retake", "b_two_vs_one_late")
@@ -25,7 +25,7 @@ AGENTS = ("rulemove", "gamebot", "human-trace")
 
 def _human_trace(world, name: str):
     """A stand-in for an imported human round: the demonstrator's, thinned to 16 Hz."""
-    _, trace = record_round(
+    trace = play_round(
         world, parse_scenario(bundled_scenarios()[name]), "demonstrator", max_seconds=2
     )
     return dataclasses.replace(
