@@ -33,6 +33,7 @@ class LearnedRollout:
         self.world = world
         self.model = FastPolicyModel(load_model(Path(checkpoint)), temperature)
         self._cached: tuple[LoggedRound, Samples] | None = None
+        self._previous: tuple[tuple, np.ndarray] | None = None  # (window step, tokens)
 
     def _samples(self, logged: LoggedRound) -> Samples:
         if self._cached is None or self._cached[0] is not logged:
@@ -50,5 +51,16 @@ class LearnedRollout:
         raw = np.repeat(samples.raw[at][None], k, axis=0)
         raw[..., :3] = state.positions
         alive = np.broadcast_to(state.alive, (k, L.PLAYER_SLOTS))
-        out[:] = self.model.query_many(F.expand(raw), alive)[:, :, 0]
+        out[:] = self.model.query_many(self._tokens(state, F.expand(raw)), alive)[:, :, 0]
         return out
+
+    def _tokens(self, state: RolloutState, tokens: np.ndarray) -> np.ndarray:
+        """HISTORY models get the previous step's tokens beside the current ones (the current
+        twice at a window's first step), as the live agent pairs its queries."""
+        if not self.model.model.config.history:
+            return tokens
+        key = (id(state.round), state.start, state.step)
+        previous = self._previous
+        before = previous[1] if previous and previous[0] == (*key[:2], key[2] - 1) else tokens
+        self._previous = (key, tokens)
+        return np.concatenate([tokens, before], axis=-1)
