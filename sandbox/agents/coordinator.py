@@ -3,6 +3,7 @@ and the ranking and assignment of danger areas."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -11,6 +12,8 @@ from scipy import sparse
 from simulator.api import Observation
 from simulator.map import Map
 from simulator.spawns import SPAWNS
+
+from ._areas import grow_possible, touching
 
 ENEMY_SPEED = 250.0  # u/s: how fast an unseen enemy's possible areas grow
 COVERED_RANGE = 750.0  # visible areas this close to a teammate count as checked
@@ -37,16 +40,36 @@ class TeamState:
     sightings: dict[int, Sighting] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class _WalkEdges:
+    src: np.ndarray  # directed walking edges src -> dst
+    dst: np.ndarray
+    hop_time: np.ndarray  # s an enemy takes along each edge
+    indptr: np.ndarray  # the symmetric adjacency as CSR rows
+    indices: np.ndarray
+
+
+@functools.lru_cache(maxsize=4)
+def _walk_edges(world: Map) -> _WalkEdges:
+    """Per map, not per coordinator: two coordinators start every round."""
+    g = world.graph.tocoo()
+    adjacency = sparse.csr_array(world.adjacency)
+    return _WalkEdges(
+        g.row.astype(np.int64),
+        g.col.astype(np.int64),
+        np.asarray(g.data / ENEMY_SPEED, dtype=np.float64),
+        adjacency.indptr.astype(np.int64),
+        adjacency.indices.astype(np.int64),
+    )
+
+
 class TeamCoordinator:
     def __init__(self, world: Map, team: str, obs: Observation):
         self.world, self.team = world, team
         self.slots = [i for i, t in enumerate(obs.team) if t == team]
         self.enemies = [i for i, t in enumerate(obs.team) if t and t != team]
         self._slot_array = np.array(self.slots, dtype=np.int64)
-        g = world.graph.tocoo()
-        self._src, self._dst, self._w = g.row, g.col, g.data
-        self._adj = (world.graph.toarray() > 0) | (world.graph.toarray().T > 0)
-        self._adj_sparse = sparse.csr_array(self._adj.astype(np.float32))
+        self._edges = _walk_edges(world)
         n = world.n_areas
         start = np.zeros(n, dtype=bool)
         enemy_team = "T" if team == "CT" else "CT"
@@ -81,7 +104,7 @@ class TeamCoordinator:
         areas = obs.area[mates]
         visible = self.world.pvs[areas].any(axis=0) if mates else np.zeros(self.world.n_areas, bool)
         visible[areas] = True
-        visible |= self._adj[areas].any(axis=0) if mates else False
+        visible |= self.world.adjacency[areas].any(axis=0) if mates else False
         self.visible = visible
         self.in_view = {e for e in self.enemies if obs.alive[e] and seen[mates, e].any()}
         unseen = []
@@ -103,30 +126,19 @@ class TeamCoordinator:
     def _grow(self, enemies: np.ndarray, now: float, visible: np.ndarray) -> None:
         """Spread each enemy's possible areas along nav edges it could have walked by now, drop
         what the team sees, and re-seed a set left empty."""
-        src, dst, w = self._src, self._dst, self._w
-        for e in enemies:
-            possible, arrival = self.possible[e], self.arrival[e]  # views: edited in place
-            before = possible.copy()
-            for _ in range(8):  # several hops can open within one update
-                reach = arrival[src] + w / ENEMY_SPEED
-                ok = possible[src] & ~possible[dst] & ~visible[dst] & (reach <= now)
-                if not ok.any():
-                    break
-                first = np.full(len(possible), np.inf)
-                np.minimum.at(first, dst[ok], reach[ok])
-                joined = np.isfinite(first)
-                possible |= joined
-                arrival[joined] = first[joined]
-            possible &= ~visible
-            if not possible.any():
-                self._reseed(possible, arrival, before, visible, now)
+        before = self.possible[enemies]
+        e = self._edges
+        grow_possible(self.possible, self.arrival, enemies, e.src, e.dst, e.hop_time, visible, now)
+        for k, enemy in enumerate(enemies):
+            if not self.possible[enemy].any():
+                self._reseed(self.possible[enemy], self.arrival[enemy], before[k], visible, now)
 
     def _reseed(self, possible, arrival, before, visible, now) -> None:
         """Everything was seen: the enemy slipped out of sight, so it is in the nearest unseen
         areas around where it could have been."""
         reached = before
         while not possible.any() and reached.any():
-            grown = reached | self._adj[reached].any(axis=0)
+            grown = reached | self.world.adjacency[reached].any(axis=0)
             if (grown == reached).all():
                 break
             reached = grown
@@ -143,7 +155,7 @@ class TeamCoordinator:
         near = np.linalg.norm(world.centres[None, :, :2] - pos[:, None, :2], axis=2)
         # visible areas near a teammate count as checked: someone has them in view
         self.checked[(world.pvs[obs.area[mates]] & (near <= COVERED_RANGE)).any(axis=0)] = now
-        touches_hidden = self._adj_sparse @ (~self.visible).astype(np.float32) > 0
+        touches_hidden = touching(self._edges.indptr, self._edges.indices, ~self.visible)
         union = np.flatnonzero(self.possible[self.enemies].any(axis=0))
         offered = touches_hidden & world.pvs[obs.area[mates]].any(axis=0)
         # how soon an enemy could reach each offered area: from its nearest possible area

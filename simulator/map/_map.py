@@ -136,6 +136,12 @@ class Map:
             np.min(np.linalg.norm(self.centres[near] - p, axis=1) + self.geodesic[near, goal])
         )
 
+    @functools.cached_property
+    def adjacency(self) -> np.ndarray:
+        """(n, n) bool: areas joined by a nav connection in either direction."""
+        joined = self.graph.toarray() > 0
+        return joined | joined.T
+
     def _neighbours(self, area: int) -> np.ndarray:
         g = self.graph
         return g.indices[g.indptr[area] : g.indptr[area + 1]]
