@@ -58,14 +58,6 @@ NGI = 7
 NCF = 4
 # cb: button bits
 B_WALK, B_CROUCH, B_JUMP, B_FIRE, B_RELOAD, B_USE = 1, 2, 4, 8, 16, 32
-BUTTONS = {
-    "walk": B_WALK,
-    "crouch": B_CROUCH,
-    "jump": B_JUMP,
-    "fire": B_FIRE,
-    "reload": B_RELOAD,
-    "use": B_USE,
-}
 
 SITE_NAMES = ("A", "B")
 # round end reasons

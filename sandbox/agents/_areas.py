@@ -49,3 +49,15 @@ def touching(indptr, indices, flags):
                 out[i] = True
                 break
     return out
+
+
+@numba.njit(cache=True)
+def nearest_from(distance, rows, cols):
+    """out[j] = min over i in rows of distance[i, cols[j]] (inf when rows is empty)."""
+    out = np.full(cols.shape[0], np.inf)
+    for i in rows:
+        for j in range(cols.shape[0]):
+            d = distance[i, cols[j]]
+            if d < out[j]:
+                out[j] = d
+    return out

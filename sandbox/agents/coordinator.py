@@ -13,7 +13,7 @@ from simulator.api import Observation
 from simulator.map import Map
 from simulator.spawns import SPAWNS
 
-from ._areas import grow_possible, touching
+from ._areas import grow_possible, nearest_from, touching
 
 ENEMY_SPEED = 250.0  # u/s: how fast an unseen enemy's possible areas grow
 COVERED_RANGE = 750.0  # visible areas this close to a teammate count as checked
@@ -63,6 +63,13 @@ def _walk_edges(world: Map) -> _WalkEdges:
     )
 
 
+def _distances(xy: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(len(points), len(xy)) planar distances."""
+    dx = xy[None, :, 0] - points[:, None, 0]
+    dy = xy[None, :, 1] - points[:, None, 1]
+    return np.sqrt(dx * dx + dy * dy)
+
+
 class TeamCoordinator:
     def __init__(self, world: Map, team: str, obs: Observation):
         self.world, self.team = world, team
@@ -93,8 +100,9 @@ class TeamCoordinator:
         if not watchers.any():
             return
         watchers &= obs.alive[self._slot_array, None]
-        for e in np.flatnonzero(watchers.any(axis=0) & obs.alive):
-            by = self.slots[int(np.argmax(watchers[:, e]))]
+        first = watchers.argmax(axis=0).tolist()  # the first teammate who sees each enemy
+        for e in np.flatnonzero(watchers.any(axis=0) & obs.alive).tolist():
+            by = self.slots[first[e]]
             self.sightings[e] = Sighting(obs.position[e].copy(), int(obs.area[e]), now, by)
 
     # --- possible areas ---------------------------------------------------------------------
@@ -151,25 +159,26 @@ class TeamCoordinator:
         if not mates:
             self.danger = {}
             return
-        pos = obs.position[mates]
-        near = np.linalg.norm(world.centres[None, :, :2] - pos[:, None, :2], axis=2)
+        seen_by = world.pvs[obs.area[mates]]  # (mates, n)
+        pos = obs.position[mates, :2]
+        near = _distances(world.centres[:, :2], pos)  # (mates, n)
         # visible areas near a teammate count as checked: someone has them in view
-        self.checked[(world.pvs[obs.area[mates]] & (near <= COVERED_RANGE)).any(axis=0)] = now
+        self.checked[(seen_by & (near <= COVERED_RANGE)).any(axis=0)] = now
         touches_hidden = touching(self._edges.indptr, self._edges.indices, ~self.visible)
-        union = np.flatnonzero(self.possible[self.enemies].any(axis=0))
-        offered = touches_hidden & world.pvs[obs.area[mates]].any(axis=0)
+        union = np.flatnonzero(self.possible_anywhere())
+        offered = touches_hidden & seen_by.any(axis=0)
         # how soon an enemy could reach each offered area: from its nearest possible area
         reach_all = np.zeros(world.n_areas, dtype=np.float32)
         if len(union):
             cols = np.flatnonzero(offered)
-            reach_all[cols] = world.geodesic[np.ix_(union, cols)].min(axis=0) / ENEMY_SPEED
+            reach_all[cols] = nearest_from(world.geodesic, union, cols) / ENEMY_SPEED
         taken: set[int] = set()
         for k, s in enumerate(mates):
             keep = self.danger.get(s, -1)
             if keep >= 0 and now - self._assigned_at.get(s, -np.inf) < REASSIGN_AFTER:
                 taken.add(keep)
                 continue
-            free = world.pvs[obs.area[s]] & touches_hidden
+            free = seen_by[k] & touches_hidden
             free[list(taken)] = False
             cand = np.flatnonzero(free)
             if len(cand) == 0:
@@ -177,12 +186,15 @@ class TeamCoordinator:
                 continue
             reach = reach_all[cand]
             recent = now - self.checked[cand] < CHECK_MEMORY
-            dist = np.linalg.norm(world.centres[cand, :2] - pos[k, :2], axis=1)
-            best = cand[np.lexsort((dist, recent, reach))[0]]
+            best = cand[np.lexsort((near[k, cand], recent, reach))[0]]
             if best != keep:
                 self._assigned_at[s] = now
             self.danger[s] = int(best)
             taken.add(int(best))
+
+    def possible_anywhere(self) -> np.ndarray:
+        """(n,) bool: the areas where some enemy may be."""
+        return self.possible[self.enemies].any(axis=0)
 
     def mark_checked(self, area: int, now: float) -> None:
         self.checked[area] = now

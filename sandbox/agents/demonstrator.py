@@ -123,7 +123,7 @@ class Demonstrator:
         near = (world.geodesic[:, bomb] <= HOLD_RANGE) & world.pvs[bomb] & ~world.stuck
         near[bomb] = True
         cand = np.flatnonzero(near)
-        threat = view.coordinator.possible[view.coordinator.enemies].any(axis=0)
+        threat = view.coordinator.possible_anywhere()
         exposure = (
             world.pvs[np.ix_(cand, np.flatnonzero(threat))].mean(axis=1)
             if threat.any()
@@ -202,12 +202,11 @@ class Demonstrator:
         return None
 
     def _enemy_near(self, view: TeamView, pos: np.ndarray) -> bool:
-        c = view.coordinator
-        union = c.possible[c.enemies].any(axis=0)
-        if not union.any():
+        xy = view.possible_xy
+        if not len(xy):
             return False
-        d = np.linalg.norm(self.world.centres[union, :2] - pos[:2], axis=1)
-        return bool(d.min() <= NEAR_ENEMY)
+        dx, dy = xy[:, 0] - pos[0], xy[:, 1] - pos[1]
+        return bool(np.sqrt((dx * dx + dy * dy).min()) <= NEAR_ENEMY)
 
     def _distribution(self, cls: int) -> np.ndarray:
         dist = np.zeros(97)

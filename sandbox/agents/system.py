@@ -3,6 +3,7 @@ sources, driving a Simulator one tick at a time."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -213,15 +214,14 @@ class AgentSystem:
 
     def _sample(self, dist: np.ndarray) -> int:
         p = np.asarray(dist, dtype=np.float64)
-        if p.shape != (N_CLASSES,) or not np.isfinite(p).all() or p.min() < 0 or p.sum() <= 0:
+        if p.shape != (N_CLASSES,):
             return STAND_STILL
         cumulative = np.cumsum(p)
-        return int(
-            min(
-                np.searchsorted(cumulative, self.rng.random() * cumulative[-1], side="right"),
-                N_CLASSES - 1,
-            )
-        )
+        total = float(cumulative[-1])  # nan or inf when any entry is
+        if not (math.isfinite(total) and total > 0) or p.min() < 0:
+            return STAND_STILL
+        index = int(np.searchsorted(cumulative, self.rng.random() * total, side="right"))
+        return min(index, N_CLASSES - 1)
 
     # --- inspection -------------------------------------------------------------------------
     def inspect(self, name: str) -> dict:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,3 +30,8 @@ class TeamView:
 
     def speed(self, name: str) -> float:
         return float(np.hypot(*self.obs.velocity[self.slot(name), :2]))
+
+    @functools.cached_property
+    def possible_xy(self) -> np.ndarray:
+        """(k, 2) centres of the areas where some enemy may be (once per decision)."""
+        return self.world.centres[self.coordinator.possible_anywhere(), :2]
