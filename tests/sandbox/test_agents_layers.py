@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from sandbox.agents import AgentError, AgentSystem
+from sandbox.agents._areas import grow_possible, nearest_from, touching
 from sandbox.agents.coordinator import ENEMY_SPEED, TeamCoordinator
 from sandbox.agents.perception import enemy_sight
 from sandbox.view.shapes import box_diagonals
@@ -157,3 +158,26 @@ def test_reset_player_clears_memory(dust2):
     assert agents.inspect("CT0")["memory"]
     agents.reset_player("CT0", obs)
     assert agents.inspect("CT0")["memory"] == {}
+
+
+def test_area_kernels_on_a_small_graph():
+    # a line 0 - 1 - 2 - 3 with 250-unit edges both ways (one second per edge)
+    src = np.array([0, 1, 1, 2, 2, 3])
+    dst = np.array([1, 0, 2, 1, 3, 2])
+    hop = np.full(6, 250.0 / ENEMY_SPEED)
+    possible = np.zeros((2, 4), dtype=bool)
+    possible[:, 0] = True
+    arrival = np.zeros((2, 4))
+    hidden = np.zeros(4, dtype=bool)
+    grow_possible(possible, arrival, np.array([0]), src, dst, hop, hidden, 2.0)
+    assert possible[0].tolist() == [True, True, True, False]  # two hops in two seconds
+    assert arrival[0, :3].tolist() == [0.0, 1.0, 2.0]
+    assert possible[1].tolist() == [True, False, False, False]  # enemy 1 was not grown
+    seen = np.array([False, True, False, False])
+    grow_possible(possible, arrival, np.array([1]), src, dst, hop, seen, 5.0)
+    assert possible[1].tolist() == [True, False, False, False]  # a seen area blocks the way
+    indptr, indices = np.array([0, 1, 3, 5, 6]), np.array([1, 0, 2, 1, 3, 2])
+    assert touching(indptr, indices, seen).tolist() == [True, False, True, False]
+    distance = np.arange(16.0).reshape(4, 4)
+    assert nearest_from(distance, np.array([2, 1]), np.array([3, 0])).tolist() == [7.0, 4.0]
+    assert np.isinf(nearest_from(distance, np.array([], dtype=np.int64), np.array([0]))).all()

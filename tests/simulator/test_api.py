@@ -6,7 +6,8 @@ import warnings
 import numpy as np
 import pytest
 
-from simulator.api import CommandError
+from simulator import layout as L
+from simulator.api import Command, CommandError
 from simulator.scenario import RetakesConfig, ScenarioError, parse_scenario
 from simulator.sim import Simulator
 from tests.simulator.helpers import make_scenario, open_ground
@@ -189,3 +190,14 @@ def test_bundled_scenarios_start_rounds(dust2):
     for path in found.values():
         obs = Simulator(dust2).reset(parse_scenario(path))
         assert obs.present.sum() == len(json.loads(path.read_text())["players"])
+
+
+def test_command_checks_catch_each_bad_value_and_buttons_pack_bits():
+    Command(forward=1, side=np.float64(-0.5), yaw_delta=3).check("CT0")  # ints, numpy floats
+    bad = [("yaw_delta", float("nan")), ("pitch_delta", float("inf")), ("side", -1.5)]
+    bad += [("forward", "1"), ("forward", np.float32(0.5))]
+    for name, value in bad:
+        with pytest.raises(CommandError, match=f"CT0.{name}"):
+            Command(**{name: value}).check("CT0")
+    assert Command(walk=True, use=True).buttons == L.B_WALK | L.B_USE
+    assert Command(crouch=1, jump=True, fire=True, reload=True).buttons == 2 | 4 | 8 | 16
