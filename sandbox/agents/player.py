@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from simulator.api import Command, Observation
 from simulator.constants import (
     DT,
@@ -36,7 +34,7 @@ class PlayerContext:
 
     slot: int
     obs: Observation
-    seen: np.ndarray
+    visible: list[int]  # the living enemies this player sees now, by slot
     now: float
     bb: Blackboard
     team: TeamCoordinator
@@ -63,16 +61,11 @@ def _distance(obs: Observation, a: int, b: int) -> float:
     return math.dist(obs.position[a].tolist(), obs.position[b].tolist())
 
 
-def _enemies(ctx: PlayerContext) -> list[int]:
-    return [e for e in ctx.team.enemies if ctx.obs.alive[e]]
-
-
 # --- memory ---------------------------------------------------------------------------------
 def remember(ctx: PlayerContext) -> Status:
     memory = ctx.bb.setdefault("memory", {})
-    for e in _enemies(ctx):
-        if ctx.seen[ctx.slot, e]:
-            memory[e] = (ctx.obs.position[e].copy(), ctx.now)
+    for e in ctx.visible:
+        memory[e] = (ctx.obs.position[e].copy(), ctx.now)
     for e in list(memory):
         if ctx.now - memory[e][1] > OWN_MEMORY or not ctx.obs.alive[e]:
             del memory[e]
@@ -81,11 +74,11 @@ def remember(ctx: PlayerContext) -> Status:
 
 # --- targets --------------------------------------------------------------------------------
 def sees_enemy(ctx: PlayerContext) -> bool:
-    return any(ctx.seen[ctx.slot, e] for e in _enemies(ctx))
+    return bool(ctx.visible)
 
 
 def target_enemy(ctx: PlayerContext) -> Status:
-    visible = [e for e in _enemies(ctx) if ctx.seen[ctx.slot, e]]
+    visible = ctx.visible
     tracked = ctx.bb.get("tracked")
     if tracked not in visible:
         tracked = min(visible, key=lambda e: _distance(ctx.obs, ctx.slot, e))

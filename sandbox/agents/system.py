@@ -168,8 +168,9 @@ class AgentSystem:
                 if name in policy.commands:
                     commands[name] = policy.commands[name]
                 continue
+            visible = np.flatnonzero(seen[slot]).tolist()  # seen pairs are living enemies
             ctx = PlayerContext(
-                slot, obs, seen, now, self.blackboards[name], self.coordinators[team], self.world
+                slot, obs, visible, now, self.blackboards[name], self.coordinators[team], self.world
             )
             self.trees[name].tick(ctx)
             commands[name] = self.blackboards[name]["command"]
