@@ -7,6 +7,8 @@ from pathlib import Path
 
 import typer
 
+from sandbox.cli_errors import fail
+
 app = typer.Typer(
     help="MLMove sandbox: human-like Counter-Strike retakes agents on de_dust2.",
     no_args_is_help=True,
@@ -23,11 +25,6 @@ scenario_app = typer.Typer(
     help="Round start states (JSON): list and validate.", no_args_is_help=True
 )
 app.add_typer(scenario_app, name="scenarios")
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
 
 
 @app.command()
@@ -76,11 +73,11 @@ def map_build(
     try:
         files = build_asset_files(sdist or download_sdist(cache_dir() / "awpy"))
     except MapError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     if check:
         differ = check_asset(files, ASSET_DIR)
         if differ:
-            _fail(f"committed asset differs from a fresh build: {', '.join(differ)}")
+            fail(f"committed asset differs from a fresh build: {', '.join(differ)}")
         typer.echo(f"asset in {ASSET_DIR} matches a fresh build ({len(files)} files)")
         return
     from simulator.map._build import write_asset
@@ -102,7 +99,7 @@ def map_check_visibility(
     try:
         scores = compare_pvs(m.pvs, read_area_vis(reference, m.n_areas))
     except MapError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     if as_json:
         typer.echo(json.dumps(scores))
     else:
@@ -124,7 +121,7 @@ def map_render(
     try:
         index = None if area is None else int(m.index_of(area)[0])
     except MapError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     image = render_map(m, area=index, scale=scale)
     atomic_write(out, lambda f: image.save(f, format="PNG"))
     typer.echo(f"wrote {out}")
@@ -149,7 +146,7 @@ def scenario_check(path: Path = typer.Argument(..., help="Scenario JSON file."))
         scenario = parse_scenario(path)
         check_on_mesh(load_map(), scenario)
     except ScenarioError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     teams = [p.team for p in scenario.players]
     typer.echo(
         f"ok: site {scenario.bombsite}, {teams.count('CT')} CT vs {teams.count('T')} T, "
@@ -203,7 +200,7 @@ def train_cmd(
             ),
         )
     except (ValueError, DatasetError, CheckpointError) as exc:
-        _fail(str(exc))
+        fail(str(exc))
     typer.echo(json.dumps(rows[-1]))
 
 
@@ -228,7 +225,7 @@ def model_package(
     try:
         row = package_checkpoint(checkpoint, out)
     except CheckpointError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     typer.echo(json.dumps({"out": str(out), "bytes": out.stat().st_size, **row}))
 
 
@@ -249,15 +246,15 @@ def scenario_test(
 
     tests = available_tests(folder or TEST_DIR)
     if not tests:
-        _fail(f"no scenario tests (*.json) in {folder or TEST_DIR}")
+        fail(f"no scenario tests (*.json) in {folder or TEST_DIR}")
     unknown = [n for n in names or [] if n not in tests]
     if unknown:
-        _fail(f"unknown scenario test(s) {unknown}; available: {', '.join(tests)}")
+        fail(f"unknown scenario test(s) {unknown}; available: {', '.join(tests)}")
     chosen = {n: tests[n] for n in names} if names else tests
     try:
         results = run_tests(chosen, load_map(), seeds, movement)
     except (ScenarioTestError, ValueError) as exc:
-        _fail(str(exc))
+        fail(str(exc))
     report = [
         {
             "test": o.name,
@@ -303,7 +300,7 @@ def scenario_import_csknow(
     try:
         scenarios, counts = plant_states_to_scenarios(read_plant_states(path), load_map())
     except InputFormatError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     write_scenarios(scenarios, out, path.stem)
     typer.echo(json.dumps({**counts, "out": str(out)}))
 
@@ -343,7 +340,7 @@ def bench_agents_cmd(
     from sandbox.bench import bench_agents
 
     if source not in SOURCES:
-        _fail(f"unknown movement source {source!r}; available: {', '.join(sorted(SOURCES))}")
+        fail(f"unknown movement source {source!r}; available: {', '.join(sorted(SOURCES))}")
     _print(bench_agents(rounds=rounds, source=source), as_json)
 
 
@@ -401,11 +398,11 @@ def data_generate(
     from sandbox.datagen import generate
 
     if starts != "retakes" and not Path(starts).is_dir():
-        _fail(f"--starts must be 'retakes' or a folder of scenario files, got {starts!r}")
+        fail(f"--starts must be 'retakes' or a folder of scenario files, got {starts!r}")
     try:
         counts = generate(out, rounds, starts=starts, workers=workers, seed=seed)
     except DatasetError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     typer.echo(json.dumps(counts))
 
 
@@ -422,7 +419,7 @@ def data_stats(
     try:
         summary = write_stats(dataset, out)
     except DatasetError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     summary.pop("classes")
     typer.echo(json.dumps(summary))
 
@@ -439,7 +436,7 @@ def data_import_awpy(
         doc = json.loads(path.read_text())
         traces = awpy_to_traces(doc, source=f"awpy json {path.name}")
     except (OSError, json.JSONDecodeError, InputFormatError) as exc:
-        _fail(f"{path}: {exc}")
+        fail(f"{path}: {exc}")
     _save_rounds(traces, out, path.stem)
 
 
@@ -454,7 +451,7 @@ def data_import_demo(
     try:
         traces = demo_to_traces(*read_demo(path), source=f"cs2 demo {path.name}")
     except InputFormatError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     _save_rounds(traces, out, path.stem)
 
 
@@ -485,7 +482,7 @@ def data_curate(
         given = json.loads(labels.read_text()) if labels else {}
         counts = build_dataset(traces, out, load_map(), given, split_seed=seed)
     except (OSError, ValueError, TraceError, CurationError) as exc:
-        _fail(str(exc))
+        fail(str(exc))
     typer.echo(json.dumps(counts))
 
 

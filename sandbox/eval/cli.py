@@ -8,12 +8,9 @@ from pathlib import Path
 
 import typer
 
+from sandbox.cli_errors import fail
+
 from .agents import EvalError
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
 
 
 def eval_command(
@@ -79,7 +76,7 @@ def eval_command(
             out, configs, runs, ref_paths, executor, rollout_rounds, seed, progress=progress
         )
     except (EvalError, CheckpointError, TraceError, OSError, json.JSONDecodeError) as exc:
-        _fail(str(exc))
+        fail(str(exc))
     summary.update(
         scenarios=len(files),
         iterations=iterations,

@@ -7,17 +7,14 @@ from pathlib import Path
 
 import typer
 
+from sandbox.cli_errors import fail
+
 from .store import StudyError
 
 study_app = typer.Typer(
     help="User study: rank unlabeled clips by how human-like the movement is.",
     no_args_is_help=True,
 )
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
 
 
 @study_app.command("create")
@@ -48,7 +45,7 @@ def create(
             human_traces=human_traces,
         )
     except StudyError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     typer.echo(json.dumps({"scenarios": len(study.scenarios), "clips": len(study.configs)}))
 
 
@@ -66,7 +63,7 @@ def serve(
     try:
         app = create_study_app(study)
     except StudyError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     typer.echo(f"MLMove study on http://{host}:{port}/")
     uvicorn.run(app, host=host, port=port, log_level="warning")
 
@@ -82,6 +79,6 @@ def results(
     try:
         summary = write_results(study, out)
     except StudyError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     ratings = {c: round(r["mu"], 2) for c, r in summary["configurations"].items()}
     typer.echo(json.dumps({"responses": summary["responses"], "mu": ratings}))
