@@ -51,15 +51,6 @@ class Command:
         return cmd
 
     def check(self, player: str) -> None:
-        f, s, y, p = self.forward, self.side, self.yaw_delta, self.pitch_delta
-        if (  # the usual case at a glance (agents send this every tick); else find the fault
-            type(f) is type(s) is type(y) is type(p) is float
-            and -1.0 <= f <= 1.0
-            and -1.0 <= s <= 1.0
-            and math.isfinite(y)
-            and math.isfinite(p)
-        ):
-            return
         for name in ("forward", "side", "yaw_delta", "pitch_delta"):
             v = getattr(self, name)
             if not isinstance(v, int | float) or not math.isfinite(v):

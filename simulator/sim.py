@@ -139,17 +139,14 @@ class Simulator:
     def _apply_commands(self, commands: Mapping[str, Command | dict]) -> None:
         g = self.games
         parsed = {}
-        pi = g.pi[0]
-        playing = ((pi[:, L.PRESENT] == 1) & (pi[:, L.ALIVE] == 1)).tolist()
         for name, value in commands.items():
-            slot = _SLOT.get(name)
-            problem = None if slot is not None and playing[slot] else self._command_problem(name)
+            problem = self._command_problem(name)
             if problem:
                 if self.strict:
                     raise CommandError(problem)
                 warnings.warn(f"{problem}; command ignored", stacklevel=3)
                 continue
-            parsed[slot] = Command.parse(name, value)
+            parsed[_SLOT[name]] = Command.parse(name, value)
         for slot, cmd in parsed.items():  # all parsed before any is applied
             g.cf[0, slot] = (cmd.forward, cmd.side, cmd.yaw_delta, cmd.pitch_delta)
             g.cb[0, slot] = cmd.buttons

@@ -63,7 +63,7 @@ def _walk_edges(world: Map) -> _WalkEdges:
     )
 
 
-def _distances(xy: np.ndarray, points: np.ndarray) -> np.ndarray:
+def planar_distances(xy: np.ndarray, points: np.ndarray) -> np.ndarray:
     """(len(points), len(xy)) planar distances."""
     dx = xy[None, :, 0] - points[:, None, 0]
     dy = xy[None, :, 1] - points[:, None, 1]
@@ -161,7 +161,7 @@ class TeamCoordinator:
             return
         seen_by = world.pvs[obs.area[mates]]  # (mates, n)
         pos = obs.position[mates, :2]
-        near = _distances(world.centres[:, :2], pos)  # (mates, n)
+        near = planar_distances(world.centres[:, :2], pos)  # (mates, n)
         # visible areas near a teammate count as checked: someone has them in view
         self.checked[(seen_by & (near <= COVERED_RANGE)).any(axis=0)] = now
         touches_hidden = touching(self._edges.indptr, self._edges.indices, ~self.visible)

@@ -18,6 +18,7 @@ import numpy as np
 
 from simulator.map import Map
 
+from .coordinator import planar_distances
 from .movement import CROUCH, RUN, STAND_STILL, WALK, decode, direction_bin, encode
 from .routing import PathFollower, move_toward, waypoint_areas
 from .rulemove import OFFENSE_ROUTES
@@ -205,8 +206,7 @@ class Demonstrator:
         xy = view.possible_xy
         if not len(xy):
             return False
-        dx, dy = xy[:, 0] - pos[0], xy[:, 1] - pos[1]
-        return bool(np.sqrt((dx * dx + dy * dy).min()) <= NEAR_ENEMY)
+        return bool(planar_distances(xy, pos[None, :2]).min() <= NEAR_ENEMY)
 
     def _distribution(self, cls: int) -> np.ndarray:
         dist = np.zeros(97)
