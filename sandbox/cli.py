@@ -284,25 +284,50 @@ def scenario_test(
 
 @scenario_app.command("import-csknow")
 def scenario_import_csknow(
-    path: Path = typer.Argument(..., help="CSKNOW plant-state HDF5 file."),
-    out: Path = typer.Option(..., help="Folder for the scenario files (one per row)."),
+    paths: list[Path] = typer.Argument(..., help="CSKNOW plant-state HDF5 file(s)."),
+    out: Path = typer.Option(..., help="Folder for the scenario files (one per kept row)."),
+    exclude: list[Path] = typer.Option(
+        [], help="Plant-state file(s) whose states are left out (e.g. the evaluation starts)."
+    ),
 ) -> None:
     """Turn CSKNOW plant states (e.g. the 1430 real pro post-plant starts) into scenario
-    files; positions off the nav mesh are snapped to the nearest valid point and counted."""
-    from model.data.importers import (
+    files; positions off the nav mesh are snapped to the nearest valid point and counted.
+    Rows without a living CT and a living T are skipped. With --exclude, rows matching a
+    state of those files are dropped (a training pool that holds no evaluation start)."""
+    import numpy as np
+
+    from model.data.csknow import (
         InputFormatError,
+        matches,
         plant_states_to_scenarios,
         read_plant_states,
         write_scenarios,
     )
     from simulator.map import load_map
 
+    world, report = load_map(), {"out": str(out), "files": {}}
     try:
-        scenarios, counts = plant_states_to_scenarios(read_plant_states(path), load_map())
+        excluded = [read_plant_states(p) for p in exclude]
+        for path in paths:
+            states = read_plant_states(path)
+            playable = states.playable()
+            keep = playable.copy()
+            for other in excluded:
+                keep &= ~matches(states, other)
+            scenarios, counts = plant_states_to_scenarios(states, world, np.flatnonzero(keep))
+            write_scenarios(scenarios, out, path.stem)
+            report["files"][path.stem] = {
+                **counts,
+                "unplayable": int((~playable).sum()),
+                "excluded": int((playable & ~keep).sum()),
+            }
     except InputFormatError as exc:
         fail(str(exc))
-    write_scenarios(scenarios, out, path.stem)
-    typer.echo(json.dumps({**counts, "out": str(out)}))
+    per_file = report["files"].values()
+    for key in ("scenarios", "players", "snapped", "unplayable", "excluded"):
+        report[key] = sum(c[key] for c in per_file)
+    report["max_snap_distance"] = max(c["max_snap_distance"] for c in per_file)
+    typer.echo(json.dumps(report))
 
 
 @bench_app.command("map")
@@ -389,19 +414,21 @@ def bench_inference_cmd(
 def data_generate(
     rounds: int = typer.Option(..., min=1, help="Rounds to play (ids seed-0 .. seed-N-1)."),
     out: Path = typer.Option(..., help="Dataset folder (resumed if it exists)."),
-    starts: str = typer.Option("retakes", help="'retakes' or a folder of scenario files."),
+    starts: str = typer.Option(
+        "retakes",
+        help="Where rounds start: SOURCE[:WEIGHT],... with sources 'retakes' (random mode) or "
+        "folders of scenario files, e.g. 'POOL:0.7,retakes:0.3'.",
+    ),
     workers: int = typer.Option(1, min=1, help="Processes."),
     seed: int = typer.Option(0, help="Run seed: round ids, starts, styles, split."),
 ) -> None:
     """Self-play of the scripted demonstrator, curated into a dataset; resumable."""
     from model.data.store import DatasetError
-    from sandbox.datagen import generate
+    from sandbox.datagen import StartError, StartMix, generate
 
-    if starts != "retakes" and not Path(starts).is_dir():
-        fail(f"--starts must be 'retakes' or a folder of scenario files, got {starts!r}")
     try:
-        counts = generate(out, rounds, starts=starts, workers=workers, seed=seed)
-    except DatasetError as exc:
+        counts = generate(out, rounds, starts=StartMix.parse(starts), workers=workers, seed=seed)
+    except (DatasetError, StartError) as exc:
         fail(str(exc))
     typer.echo(json.dumps(counts))
 

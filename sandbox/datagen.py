@@ -5,8 +5,9 @@ between, the aim controller scales its steps), a quarter of their cost; the reco
 the 16 Hz samples are unaffected. On 40 seeded 4 v 3 rounds, thinking at 32 or 64 Hz gave the
 same kills per round (4.68), CT win rate (0.70 / 0.68), shots per kill (25.4 / 25.8) and round
 length (24.1 / 22.5 s).
-Round i of a run with seed s has id "s-i"; its start is a random retake (seeded by the id) or
-scenario file i mod n of a folder; each team draws its demonstrator style from STYLES. Rounds
+Round i of a run with seed s has id "s-i"; its start comes from a StartMix: a weighted mixture
+of the retakes random mode and folders of scenario files (e.g. real plant states), drawn by the
+generator seeded from the id. Each team draws its demonstrator style from STYLES. Rounds
 already in the dataset are skipped, so an interrupted run resumes where it stopped.
 """
 
@@ -16,6 +17,7 @@ import functools
 import hashlib
 import multiprocessing
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +28,7 @@ from model.data.store import DatasetWriter
 from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import DemonstratorConfig
 from simulator.map import load_map
-from simulator.scenario import RetakesConfig, parse_scenario
+from simulator.scenario import RetakesConfig, Scenario, parse_scenario
 from simulator.sim import Simulator
 
 THINK_EVERY = 4  # agents think at 32 Hz during data generation (the sim still runs at 128)
@@ -51,13 +53,65 @@ def round_seed(round_id: str) -> int:
     return int.from_bytes(hashlib.sha256(round_id.encode()).digest()[:4], "little")
 
 
-def round_start(starts: str | Path, index: int, rng: np.random.Generator):
-    if str(starts) == "retakes":
-        return RetakesConfig(offense=int(rng.integers(1, 5)), defense=int(rng.integers(1, 4)))
-    files = sorted(Path(starts).glob("*.json"))
-    if not files:
-        raise FileNotFoundError(f"no scenario files (*.json) in {starts}")
-    return parse_scenario(files[index % len(files)])
+RETAKES = "retakes"
+
+
+class StartError(ValueError):
+    """A --starts value that names no usable source; says what is allowed."""
+
+
+@dataclass(frozen=True)
+class StartMix:
+    """Where rounds start: (source, weight) pairs, a source being "retakes" (random 1-4 CT v
+    1-3 T on the spawn areas) or a folder of scenario files. Written "SOURCE[:WEIGHT],..."
+    (weights default to 1 and are normalised)."""
+
+    sources: tuple[tuple[str, float], ...]
+
+    @classmethod
+    def parse(cls, text: str) -> StartMix:
+        sources = []
+        for item in str(text).split(","):
+            name, weight = item.strip(), 1.0
+            head, sep, tail = name.rpartition(":")
+            if sep and _is_number(tail):
+                name, weight = head, float(tail)
+            if not name or not (weight > 0 and np.isfinite(weight)):
+                raise StartError(f"--starts item {item!r}: want SOURCE[:WEIGHT], weight > 0")
+            if name != RETAKES and not any(Path(name).glob("*.json")):
+                raise StartError(
+                    f"--starts source {name!r} is neither {RETAKES!r} nor a folder of "
+                    "scenario files (*.json)"
+                )
+            sources.append((name, weight))
+        return cls(tuple(sources))
+
+    def __str__(self) -> str:
+        return ",".join(f"{name}:{weight:g}" for name, weight in self.sources)
+
+    def draw(self, rng: np.random.Generator) -> tuple[str, RetakesConfig | Scenario]:
+        """(a label of the start, the start) for one round."""
+        weights = np.array([w for _, w in self.sources])
+        name = self.sources[int(rng.choice(len(weights), p=weights / weights.sum()))][0]
+        if name == RETAKES:
+            start = RetakesConfig(offense=int(rng.integers(1, 5)), defense=int(rng.integers(1, 4)))
+            return RETAKES, start
+        files = _scenario_files(name)
+        path = files[int(rng.integers(len(files)))]
+        return path.name, parse_scenario(path)
+
+
+@functools.lru_cache(maxsize=16)
+def _scenario_files(folder: str) -> tuple[Path, ...]:
+    return tuple(sorted(Path(folder).glob("*.json")))
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def play_round(round_id: str, start, styles: tuple[str, str]) -> tuple[Simulator, float]:
@@ -84,17 +138,18 @@ def play_round(round_id: str, start, styles: tuple[str, str]) -> tuple[Simulator
     return sim, time.perf_counter() - t0
 
 
-def _work(task, starts):
-    index, round_id = task
+def _work(round_id: str, starts: StartMix):
     rng = np.random.default_rng(round_seed(round_id))
     styles = tuple(rng.choice(list(STYLES), size=2))
-    sim, _ = play_round(round_id, round_start(starts, index, rng), styles)
+    label, start = starts.draw(rng)
+    sim, _ = play_round(round_id, start, styles)
     samples = curate(sim.trace(), sim.world)
     return (
         round_id,
         samples,
         {
             "styles": list(styles),
+            "start": label,
             "ticks": sim.tick,
             "result": sim.result.reason,
             "think_every": THINK_EVERY,
@@ -105,15 +160,16 @@ def _work(task, starts):
 def generate(
     out: Path,
     rounds: int,
-    starts: str | Path = "retakes",
+    starts: StartMix | str = RETAKES,
     workers: int = 1,
     seed: int = 0,
     progress: bool = True,
 ) -> dict:
     """Play and curate `rounds` rounds into the dataset at `out` (resuming if it exists)."""
+    starts = starts if isinstance(starts, StartMix) else StartMix.parse(starts)
     writer = DatasetWriter(out, source=f"demonstrator self-play, starts={starts}, seed={seed}")
     done = writer.done
-    tasks = [(i, f"{seed}-{i}") for i in range(rounds) if f"{seed}-{i}" not in done]
+    tasks = [f"{seed}-{i}" for i in range(rounds) if f"{seed}-{i}" not in done]
     work = functools.partial(_work, starts=starts)
     bar = tqdm(total=len(tasks), disable=not progress, unit="round", desc="self-play")
     try:

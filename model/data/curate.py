@@ -1,8 +1,10 @@
 """From a trace (128 Hz) to training samples (16 Hz): player tokens and movement labels.
 
-Only the post-plant part of a round with at least one player alive on each team is kept
-(dissertation §4.1). Labels come from positions and velocities (labels.py), never from the
-recorded keys, so imported real games and our own traces are labelled alike.
+The post-plant part of a round is kept while a CT lives. The dissertation (§4.1) also cut
+it when the last T died; we keep those states, because the agent must still retake then
+(walk to the bomb and defuse) and a model that never saw them stands still. Labels come
+from positions and velocities (labels.py), never from the recorded keys, so imported real
+games and our own traces are labelled alike.
 """
 
 from __future__ import annotations
@@ -55,9 +57,10 @@ def curate(trace: Trace, world: Map, strategy: int = 1) -> Samples:
     pf, pi = trace.pf, trace.pi
     alive_t = (pi[:, :, L.ALIVE] == 1) & (pi[:, :, L.PRESENT] == 1)
     is_t = pi[:, :, L.TEAM] == 1
-    both = (alive_t & ~is_t).any(axis=1) & (alive_t & is_t).any(axis=1)
-    # post-plant with both teams alive: keep the leading stretch where that holds
-    end = int(np.argmin(both)) if not both.all() else len(both)
+    offense = (alive_t & ~is_t).any(axis=1)
+    # post-plant with a living CT: keep the leading stretch where that holds (also once every T
+    # is dead, as the CTs must still walk to the bomb and defuse)
+    end = int(np.argmin(offense)) if not offense.all() else len(offense)
     ticks = np.arange(0, end, step)
     if len(ticks) == 0:
         return _empty()

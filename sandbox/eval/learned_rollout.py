@@ -3,8 +3,8 @@
 SPEC §7: rollouts move the players, every other input comes from the log. So a step's
 tokens are the log's curated tokens at that tick (curation's own feature code, as in
 training) with the positions replaced by each rollout's. Curation keeps only the stretch
-where both teams have someone alive; past it a step reuses the last curated sample's
-features (only positions change, and the model never trained on that stretch anyway).
+where a CT is alive; past it a step reuses the last curated sample's features (only
+positions change).
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ from tests.simulator.helpers import make_scenario, open_ground
 
 @pytest.fixture(scope="module")
 def scripted(dust2):
-    """CT0 runs north for 2 s, then the T is killed: samples stop there."""
+    """CT0 runs north for 2 s, then the T is killed and CT0 runs on for 1 s."""
     ground = open_ground(dust2) - [0, 250, 0]
     t_spawn = dust2.centres[dust2.areas_of_place("TSpawn")[0]]
     sim = Simulator(dust2)

@@ -12,11 +12,13 @@ from model.data.store import DatasetError, DatasetWriter, iterate_batches, read_
 from sandbox.agents.movement import encode
 
 
-def test_samples_at_16_hz_until_a_team_is_dead(dust2, scripted):
+def test_samples_at_16_hz_while_a_ct_lives(dust2, scripted):
     s = curate(scripted, dust2)
-    # 16 Hz up to tick 256, the last state with the T alive (it dies before the next step)
-    assert s.tick.tolist() == list(range(0, 257, 8))
-    assert s.raw.shape == (33, 10, F.N_RAW) and s.alive[:, [0, 5]].all()
+    # 16 Hz to the end: past tick 256, when the T dies, the CT must still go and defuse
+    assert s.tick.tolist() == list(range(0, len(scripted.pf), 8))
+    assert s.raw.shape == (49, 10, F.N_RAW) and s.alive[:, 0].all()
+    assert s.alive[s.tick <= 256, 5].all() and not s.alive[s.tick > 256, 5].any()
+    assert (s.labels[s.tick > 256, 5] == MISSING).all()  # the dead are not labelled
 
 
 def test_labels_come_from_velocity(dust2, scripted):

@@ -105,7 +105,8 @@ def test_post_plant_frames_become_a_16_hz_trace(dust2):
 def test_imported_rounds_are_labelled_like_our_own(dust2):
     (trace,) = awpy_to_traces(match())
     samples = curate(trace, dust2, strategy=0)
-    assert len(samples) == 40  # until bob dies at frame 20 (t = 2.5 s)
+    assert len(samples) == 49  # every frame: the CT lives on after bob dies at frame 20
+    assert samples.alive[:40, 5].all() and not samples.alive[40:, 5].any()
     assert (samples.labels[:30, 0, 0] == encode(0, 0)).all()  # running +x
     assert (samples.labels[:30, 5, 0] == 0).all()  # standing
     assert (samples.raw[:, :, -1] == 0).all()  # strategy: save

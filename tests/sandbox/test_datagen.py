@@ -47,20 +47,16 @@ def test_generate_resumes_and_stats_draw_pictures(tmp_path):
 
 
 def test_generate_rejects_a_bad_start_folder(tmp_path):
-    result = runner.invoke(
-        app,
-        [
-            "data",
-            "generate",
-            "--rounds",
-            "1",
-            "--out",
-            str(tmp_path),
-            "--starts",
-            str(tmp_path / "missing"),
-        ],
-    )
-    assert result.exit_code == 2 and "--starts must be 'retakes' or a folder" in result.output
+    for starts, message in (
+        (str(tmp_path / "missing"), "is neither 'retakes' nor a folder of scenario files"),
+        ("retakes:-1", "want SOURCE[:WEIGHT], weight > 0"),
+    ):
+        result = runner.invoke(
+            app,
+            ["data", "generate", "--rounds", "1", "--out", str(tmp_path), "--starts", starts],
+        )
+        assert result.exit_code == 2 and message in result.output, result.output
+    assert not (tmp_path / "manifest.json").exists()
     result = runner.invoke(
         app, ["data", "stats", str(tmp_path / "none"), "--out", str(tmp_path / "s")]
     )
@@ -68,12 +64,26 @@ def test_generate_rejects_a_bad_start_folder(tmp_path):
 
 
 def test_every_round_id_gets_its_own_start():
-    from sandbox.datagen import round_seed, round_start
+    from sandbox.datagen import StartMix, round_seed
 
     seeds = [round_seed(f"0-{i}") for i in range(6000, 6100)]
     assert len(set(seeds)) == 100  # ids sharing a prefix must not share a seed
-    starts = {
-        round_start("retakes", i, np.random.default_rng(s)).model_dump_json()
-        for i, s in enumerate(seeds[:20])
-    }
+    mix = StartMix.parse("retakes")
+    starts = {mix.draw(np.random.default_rng(s))[1].model_dump_json() for s in seeds[:20]}
     assert len(starts) > 5
+
+
+def test_a_start_mixture_draws_from_each_source_by_weight(tmp_path):
+    from sandbox.datagen import StartMix
+
+    folder = tmp_path / "pool"
+    folder.mkdir()
+    for i in range(3):
+        scenario = {"bombsite": "B", "players": [{"team": "CT", "position": [-1424, 2560 + i, 1]}]}
+        (folder / f"s{i}.json").write_text(json.dumps(scenario))
+    mix = StartMix.parse(f"{folder}:3,retakes")
+    assert mix.sources == ((str(folder), 3.0), ("retakes", 1.0))
+    rng = np.random.default_rng(0)
+    labels = [mix.draw(rng)[0] for _ in range(400)]
+    assert 0.68 < 1 - labels.count("retakes") / 400 < 0.82  # 3 : 1
+    assert {"s0.json", "s1.json", "s2.json"} <= set(labels)
