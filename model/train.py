@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -19,7 +21,7 @@ import torch
 from tqdm import tqdm
 
 from model import features as F
-from model.data.store import iterate_batches, read_manifest
+from model.data.store import dataset_folders, iterate_batches, read_manifest
 from model.net import ModelConfig, MovementModel, masked_cross_entropy
 from simulator.files import atomic_write
 
@@ -30,8 +32,15 @@ class CheckpointError(ValueError):
     """A checkpoint that is corrupt or does not fit the model or features in use."""
 
 
+SCHEDULES = ("constant", "cosine")
+
+
 @dataclass(frozen=True)
 class TrainConfig:
+    """SPEC §5's recipe by default (Adam at a constant 4e-5, batch 1024, 20 epochs).
+    schedule "cosine": linear warm-up over warmup_steps, then a cosine decay to
+    final_lr_fraction × learning_rate at the end of the last epoch."""
+
     learning_rate: float = 4e-5
     batch_size: int = 1024
     epochs: int = 20
@@ -39,20 +48,58 @@ class TrainConfig:
     seed: int = 0
     device: str = "auto"  # cuda with mixed precision when present, else cpu
     max_batches: int | None = None  # per epoch, for quick runs
+    schedule: str = "constant"
+    warmup_steps: int = 0
+    final_lr_fraction: float = 0.05
+
+    def __post_init__(self):
+        if self.schedule not in SCHEDULES:
+            raise ValueError(f"schedule {self.schedule!r}; allowed: {', '.join(SCHEDULES)}")
+        if not (self.learning_rate > 0 and self.batch_size >= 1 and self.epochs >= 1):
+            raise ValueError("learning_rate must be > 0, batch_size and epochs >= 1")
+        if self.warmup_steps < 0 or not 0 <= self.final_lr_fraction <= 1:
+            raise ValueError("warmup_steps must be >= 0 and final_lr_fraction in 0..1")
+
+    def rate(self, step: int, total_steps: int) -> float:
+        """The learning rate of optimizer step `step` (0-based) of `total_steps`."""
+        if self.schedule == "constant":
+            return self.learning_rate
+        if step < self.warmup_steps:
+            return self.learning_rate * (step + 1) / self.warmup_steps
+        span = max(total_steps - self.warmup_steps, 1)
+        progress = min((step - self.warmup_steps) / span, 1.0)
+        floor = self.final_lr_fraction
+        return self.learning_rate * (floor + (1 - floor) * 0.5 * (1 + math.cos(math.pi * progress)))
+
+
+# The recipes `mlmove train --recipe` offers: the SPEC's, and the one measured best for a
+# 2-hour run on 2 CPU cores (see the model card for the sweep).
+RECIPES = {
+    "spec": (ModelConfig(), TrainConfig()),
+    "cpu": (
+        ModelConfig(layers=1, feed_forward=256),
+        TrainConfig(learning_rate=1e-3, schedule="cosine", warmup_steps=500, epochs=5),
+    ),
+}
 
 
 def train(
-    dataset: Path,
+    dataset: Path | Sequence[Path],
     run: Path,
     model_config: ModelConfig | None = None,
     config: TrainConfig | None = None,
     progress: bool = True,
+    init: Path | None = None,
 ) -> list[dict]:
-    """Train (or resume) a run; returns the metrics rows of every epoch so far."""
+    """Train (or resume) a run on one dataset or several aggregated ones; returns the metrics
+    rows of every epoch so far. init: start from that checkpoint's weights (fine-tuning, e.g.
+    a DAgger iteration), with a fresh optimizer; the model configuration is the checkpoint's."""
     config = config or TrainConfig()
     run = Path(run)
     run.mkdir(parents=True, exist_ok=True)
-    read_manifest(dataset)  # fail early on a foreign dataset
+    datasets = dataset_folders(dataset)
+    for folder in datasets:
+        read_manifest(folder)  # fail early on a foreign dataset
     device = torch.device(
         "cuda"
         if config.device == "auto" and torch.cuda.is_available()
@@ -64,7 +111,9 @@ def train(
         model = model_from_checkpoint(state).to(device)
         rows = state["metrics"]
     else:
-        model = MovementModel(model_config or ModelConfig()).to(device)
+        model = (load_model(init) if init else MovementModel(model_config or ModelConfig())).to(
+            device
+        )
         state, rows = None, []
     optim = torch.optim.Adam(
         model.parameters(), lr=config.learning_rate, betas=(0.9, 0.999), eps=1e-8
@@ -73,7 +122,12 @@ def train(
         optim.load_state_dict(state["optimizer"])
     _write_json(
         run / "run.json",
-        {"model": model.config.to_dict(), "train": asdict(config), "dataset": str(dataset)},
+        {
+            "model": model.config.to_dict(),
+            "train": asdict(config),
+            "datasets": [str(d) for d in datasets],
+            "init": str(init) if init else None,
+        },
     )
     amp = device.type == "cuda"
     scaler = torch.amp.GradScaler("cuda", enabled=amp)
@@ -81,15 +135,16 @@ def train(
     for epoch in range(len(rows), config.epochs):
         t0 = time.perf_counter()
         train_loss = _train_epoch(
-            model, optim, scaler, dataset, config, epoch, device, amp, progress
+            model, optim, scaler, datasets, config, epoch, device, amp, progress
         )
-        test = evaluate(model, dataset, config.batch_size, device, config.max_batches)
+        test = evaluate(model, datasets, config.batch_size, device, config.max_batches)
         row = {
             "epoch": epoch + 1,
             "train_loss": train_loss,
             **test,
             "seconds": time.perf_counter() - t0,
         }
+        row["learning_rate"] = optim.param_groups[0]["lr"]  # at the epoch's last step
         rows.append(row)
         if test["test_loss"] < best:
             best = test["test_loss"]
@@ -110,15 +165,30 @@ def _batches(dataset, split, config, seed, noise, device, history=False):
         )
 
 
+def batches_per_epoch(datasets: Sequence[Path], config: TrainConfig) -> int:
+    """Training batches in one epoch (the loader batches each shard on its own)."""
+    per_shard: dict[tuple, int] = {}
+    for folder in datasets:
+        for r in read_manifest(folder)["rounds"]:
+            if r["split"] == "train":
+                key = (folder, r["shard"])
+                per_shard[key] = per_shard.get(key, 0) + r["samples"]
+    n = sum(math.ceil(v / config.batch_size) for v in per_shard.values())
+    return n if config.max_batches is None else min(n, config.max_batches)
+
+
 def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, progress) -> float:
     model.train()
     total, count = 0.0, 0
     seed, history = config.seed * 1000 + epoch, model.config.history
+    per_epoch = batches_per_epoch(dataset, config)
     batches = _batches(dataset, "train", config, seed, config.position_noise, device, history)
     bar = tqdm(batches, desc=f"epoch {epoch + 1}", disable=not progress, unit="batch")
     for k, (tokens, alive, labels) in enumerate(bar):
         if config.max_batches is not None and k >= config.max_batches:
             break
+        for group in optim.param_groups:
+            group["lr"] = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
         with torch.autocast(device.type, enabled=amp):
             loss = masked_cross_entropy(model(tokens, alive), labels)
         optim.zero_grad()
@@ -215,19 +285,24 @@ def load_model(path: Path, expect: ModelConfig | None = None) -> MovementModel:
 
 
 def _write_metrics(run: Path, rows: list[dict]) -> None:
+    fields = list(dict.fromkeys(k for r in rows for k in r))  # rows of older runs lack some
     with open(run / "metrics.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(f, fieldnames=fields)
         writer.writeheader()
         writer.writerows(rows)
     from matplotlib.figure import Figure  # the object API: no pyplot state, no GUI backend
 
-    fig = Figure(figsize=(6, 4))
-    ax = fig.subplots()
+    fig = Figure(figsize=(9, 3.6))
+    loss, top1 = fig.subplots(1, 2)
     epochs = [r["epoch"] for r in rows]
-    ax.plot(epochs, [r["train_loss"] for r in rows], "o-", label="train")
-    ax.plot(epochs, [r["test_loss"] for r in rows], "o-", label="test")
-    ax.set(xlabel="epoch", ylabel="masked cross-entropy", title="loss")
-    ax.legend()
+    loss.plot(epochs, [r["train_loss"] for r in rows], "o-", label="train")
+    loss.plot(epochs, [r["test_loss"] for r in rows], "o-", label="test")
+    loss.set(xlabel="epoch", ylabel="masked cross-entropy", title="loss")
+    loss.legend()
+    for h, name in (("t", "t"), ("t250", "t + 250 ms")):
+        top1.plot(epochs, [r[f"top1_{h}"] for r in rows], "o-", label=name)
+    top1.set(xlabel="epoch", ylabel="accuracy", title="test top-1")
+    top1.legend()
     fig.tight_layout()
     fig.savefig(run / "loss.png", dpi=100)
 

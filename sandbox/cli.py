@@ -156,49 +156,69 @@ def scenario_check(path: Path = typer.Argument(..., help="Scenario JSON file."))
 
 @app.command("train")
 def train_cmd(
-    dataset: Path = typer.Argument(..., help="Dataset folder."),
+    datasets: list[Path] = typer.Argument(
+        ..., help="Dataset folder(s); several are trained on together (DAgger aggregation)."
+    ),
     out: Path = typer.Option(..., help="Run folder (resumed from last.pt if present)."),
-    layers: int = typer.Option(4, min=1),
-    heads: int = typer.Option(1, min=1),
-    width: int = typer.Option(256, min=8),
-    feed_forward: int = typer.Option(2048, min=8),
+    init: Path = typer.Option(
+        None, help="Start from this checkpoint's weights and architecture (fine-tuning)."
+    ),
+    recipe: str = typer.Option(
+        "cpu",
+        help="Defaults for every option below: 'cpu' (1 layer, feed-forward 256, cosine "
+        "from 1e-3, 5 epochs: the best in ~2 h on 2 cores) or 'spec' (SPEC §5: 4 layers, "
+        "feed-forward 2048, constant 4e-5, 20 epochs).",
+    ),
+    layers: int = typer.Option(None, min=1),
+    heads: int = typer.Option(None, min=1),
+    width: int = typer.Option(None, min=8),
+    feed_forward: int = typer.Option(None, min=8),
     no_attention: bool = typer.Option(False, "--no-attention", help="NOATTN ablation."),
     history: bool = typer.Option(
         False, "--history", help="HISTORY ablation: the state 125 ms earlier as extra input."
     ),
-    epochs: int = typer.Option(20, min=1),
-    batch_size: int = typer.Option(1024, min=1),
-    learning_rate: float = typer.Option(4e-5),
+    epochs: int = typer.Option(None, min=1),
+    batch_size: int = typer.Option(None, min=1),
+    learning_rate: float = typer.Option(None, help="Peak rate (the constant one for 'constant')."),
+    schedule: str = typer.Option(None, help="constant or cosine (warm-up, then decay)."),
+    warmup_steps: int = typer.Option(None, min=0),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
 ) -> None:
-    """Behaviour cloning of the movement model (SPEC §5 defaults): metrics.csv, loss.png,
-    best.pt (lowest test loss) and last.pt in the run folder."""
+    """Behaviour cloning of the movement model: metrics.csv, loss.png, best.pt (lowest test
+    loss) and last.pt in the run folder."""
+    import dataclasses
+
     from model.data.store import DatasetError
-    from model.net import ModelConfig
-    from model.train import CheckpointError, TrainConfig, train
+    from model.train import RECIPES, CheckpointError, train
+
+    if recipe not in RECIPES:
+        fail(f"unknown recipe {recipe!r}; recipes: {', '.join(RECIPES)}")
+    base_model, base_train = RECIPES[recipe]
+
+    def given(**values):
+        return {k: v for k, v in values.items() if v is not None}
 
     try:
-        model = ModelConfig(
-            layers=layers,
-            heads=heads,
-            width=width,
-            feed_forward=feed_forward,
+        model = dataclasses.replace(
+            base_model,
             no_attention=no_attention,
             history=history,
+            **given(layers=layers, heads=heads, width=width, feed_forward=feed_forward),
         )
-        rows = train(
-            dataset,
-            out,
-            model,
-            TrainConfig(
-                learning_rate=learning_rate,
-                batch_size=batch_size,
+        config = dataclasses.replace(
+            base_train,
+            seed=seed,
+            max_batches=max_batches,
+            **given(
                 epochs=epochs,
-                seed=seed,
-                max_batches=max_batches,
+                batch_size=batch_size,
+                learning_rate=learning_rate,
+                schedule=schedule,
+                warmup_steps=warmup_steps,
             ),
         )
+        rows = train(datasets, out, model, config, init=init)
     except (ValueError, DatasetError, CheckpointError) as exc:
         fail(str(exc))
     typer.echo(json.dumps(rows[-1]))
@@ -429,6 +449,46 @@ def data_generate(
     try:
         counts = generate(out, rounds, starts=StartMix.parse(starts), workers=workers, seed=seed)
     except (DatasetError, StartError) as exc:
+        fail(str(exc))
+    typer.echo(json.dumps(counts))
+
+
+@data_app.command("dagger")
+def data_dagger(
+    checkpoint: Path = typer.Option(..., help="The model that drives (e.g. RUN/best.pt)."),
+    rounds: int = typer.Option(..., min=1, help="Rounds to play (ids seed-0 .. seed-N-1)."),
+    out: Path = typer.Option(..., help="Dataset folder (resumed if it exists)."),
+    starts: str = typer.Option("retakes", help="As for `data generate`: SOURCE[:WEIGHT],..."),
+    expert_share: float = typer.Option(
+        0.0, min=0.0, max=1.0, help="Chance per decision that the demonstrator moves instead."
+    ),
+    workers: int = typer.Option(1, min=1, help="Processes."),
+    seed: int = typer.Option(0, help="Run seed: round ids, starts, styles, split."),
+) -> None:
+    """DAgger rounds: the model plays both teams while a shadow demonstrator labels every
+    decision; curated into a dataset to train on beside the behaviour-cloning one."""
+    import functools
+
+    from model.data.store import DatasetError
+    from model.train import CheckpointError, load_model
+    from sandbox.dagger import labelled_round
+    from sandbox.datagen import StartError, StartMix, generate
+
+    try:
+        load_model(checkpoint)  # refuse a bad checkpoint before any round is played
+        play = functools.partial(
+            labelled_round, checkpoint=checkpoint.resolve(), expert_share=expert_share
+        )
+        counts = generate(
+            out,
+            rounds,
+            starts=StartMix.parse(starts),
+            workers=workers,
+            seed=seed,
+            play=play,
+            source=f"DAgger: {checkpoint.name} drives, shadow demonstrator labels",
+        )
+    except (DatasetError, StartError, CheckpointError) as exc:
         fail(str(exc))
     typer.echo(json.dumps(counts))
 

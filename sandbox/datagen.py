@@ -120,41 +120,47 @@ def play_round(round_id: str, start, styles: tuple[str, str]) -> tuple[Simulator
     seed = round_seed(round_id)
     sim = Simulator(world)
     obs = sim.reset(start, seed=seed)
-    options = {
-        f"{team}:demonstrator": {"config": STYLES[style]}
-        for team, style in zip(("CT", "T"), styles, strict=True)
-    }
     agents = AgentSystem(
         world,
         default_source="demonstrator",
         seed=seed,
-        policy_options=options,
+        policy_options=style_options("demonstrator", styles),
         think_every=THINK_EVERY,
     )
     agents.reset(obs)
+    return sim, run_round(sim, agents)
+
+
+def style_options(source: str, styles: tuple[str, str]) -> dict:
+    """AgentSystem policy options giving each team's `source` its demonstrator style."""
+    return {
+        f"{team}:{source}": {"config": STYLES[style]}
+        for team, style in zip(("CT", "T"), styles, strict=True)
+    }
+
+
+def run_round(sim: Simulator, agents: AgentSystem) -> float:
+    """Step a reset round to its end (agents think every THINK_EVERY ticks); wall seconds."""
     t0 = time.perf_counter()
     while sim.result is None:
         sim.step(agents.act(sim.observe()) if agents.thinks_at(sim.tick) else None)
-    return sim, time.perf_counter() - t0
+    return time.perf_counter() - t0
 
 
-def _work(round_id: str, starts: StartMix):
+def demonstrations(round_id: str, start, styles: tuple[str, str]) -> tuple[Samples, dict]:
+    """A demonstrator round's samples (labels from its velocities) and what the manifest
+    keeps of it."""
+    sim, _ = play_round(round_id, start, styles)
+    info = {"ticks": sim.tick, "result": sim.result.reason, "think_every": THINK_EVERY}
+    return curate(sim.trace(), sim.world), info
+
+
+def _work(round_id: str, starts: StartMix, play):
     rng = np.random.default_rng(round_seed(round_id))
     styles = tuple(rng.choice(list(STYLES), size=2))
     label, start = starts.draw(rng)
-    sim, _ = play_round(round_id, start, styles)
-    samples = curate(sim.trace(), sim.world)
-    return (
-        round_id,
-        samples,
-        {
-            "styles": list(styles),
-            "start": label,
-            "ticks": sim.tick,
-            "result": sim.result.reason,
-            "think_every": THINK_EVERY,
-        },
-    )
+    samples, info = play(round_id, start, styles)
+    return round_id, samples, {"styles": list(styles), "start": label, **info}
 
 
 def generate(
@@ -164,14 +170,18 @@ def generate(
     workers: int = 1,
     seed: int = 0,
     progress: bool = True,
+    play=demonstrations,
+    source: str = "demonstrator self-play",
 ) -> dict:
-    """Play and curate `rounds` rounds into the dataset at `out` (resuming if it exists)."""
+    """Play and curate `rounds` rounds into the dataset at `out` (resuming if it exists).
+    play(round_id, start, styles) -> (samples, info) plays one round (a picklable function:
+    demonstrator self-play by default, DAgger rounds in sandbox.dagger)."""
     starts = starts if isinstance(starts, StartMix) else StartMix.parse(starts)
-    writer = DatasetWriter(out, source=f"demonstrator self-play, starts={starts}, seed={seed}")
+    writer = DatasetWriter(out, source=f"{source}, starts={starts}, seed={seed}")
     done = writer.done
     tasks = [f"{seed}-{i}" for i in range(rounds) if f"{seed}-{i}" not in done]
-    work = functools.partial(_work, starts=starts)
-    bar = tqdm(total=len(tasks), disable=not progress, unit="round", desc="self-play")
+    work = functools.partial(_work, starts=starts, play=play)
+    bar = tqdm(total=len(tasks), disable=not progress, unit="round", desc=source)
     try:
         if workers > 1:
             with multiprocessing.get_context("spawn").Pool(workers) as pool:

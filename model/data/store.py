@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +20,7 @@ from model import features as F
 from simulator.files import atomic_write
 
 from .curate import Samples
-from .labels import MISSING
+from .labels import HORIZONS, MISSING
 
 DATASET_SCHEMA = 1
 LABEL_SCHEMA = 1
@@ -133,7 +133,7 @@ def read_manifest(folder: Path) -> dict:
 
 
 def iterate_batches(
-    folder: Path,
+    folders: Path | Sequence[Path],
     split: str,
     batch_size: int,
     seed: int = 0,
@@ -141,27 +141,29 @@ def iterate_batches(
     position_noise: float = 0.0,
     history: bool = False,
 ) -> Iterator[dict[str, np.ndarray]]:
-    """Batches of one split, one shard in memory at a time: tokens (B, 10, N_FEATURES),
-    labels (B, 10, 3) int64 (MISSING masked), alive (B, 10). Shards and the samples within
-    each are shuffled with the seed, so samples mix across the rounds of a shard.
+    """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
+    shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
+    masked), alive (B, 10). Shards (of all the datasets) and the samples within each are
+    shuffled with the seed, so samples mix across the rounds of a shard.
     position_noise: std (world units) of Gaussian noise added to positions before encoding.
     history: tokens (B, 10, 2 × N_FEATURES), each sample followed by the one 125 ms before it
-    in its round (itself for a round's first sample), as the HISTORY ablation reads them."""
+    in its round (itself where there is none), as the HISTORY ablation reads them."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
-    folder = Path(folder)
-    manifest = read_manifest(folder)
-    in_split = np.array([r["split"] == split for r in manifest["rounds"]], dtype=bool)
     rng = np.random.default_rng(seed)
-    order = [s["file"] for s in manifest["shards"]]
-    if shuffle:
-        rng.shuffle(order)
-    for name in order:
+    shards = []
+    for folder in dataset_folders(folders):
+        manifest = read_manifest(folder)
+        in_split = np.array([r["split"] == split for r in manifest["rounds"]], dtype=bool)
+        shards += [(folder / s["file"], in_split) for s in manifest["shards"]]
+    order = rng.permutation(len(shards)) if shuffle else range(len(shards))
+    for k in order:
+        path, in_split = shards[k]
         try:
-            with np.load(folder / name) as shard:
+            with np.load(path) as shard:
                 data = {k: shard[k] for k in ("raw", "labels", "alive", "round", "tick")}
         except (OSError, ValueError, KeyError) as exc:
-            raise DatasetError(f"{folder / name} is unreadable: {exc}") from exc
+            raise DatasetError(f"{path} is unreadable: {exc}") from exc
         keep = np.flatnonzero(in_split[data["round"]])
         previous = _previous_samples(data["round"], data["tick"]) if history else None
         if shuffle:
@@ -179,6 +181,13 @@ def iterate_batches(
             }
 
 
+def dataset_folders(folders: Path | Sequence[Path]) -> list[Path]:
+    """One dataset folder or several, as a list of paths."""
+    if isinstance(folders, str | Path):
+        return [Path(folders)]
+    return [Path(f) for f in folders]
+
+
 def _noisy_tokens(raw: np.ndarray, noise: float, rng: np.random.Generator) -> np.ndarray:
     if noise:
         raw = raw.copy()
@@ -187,11 +196,12 @@ def _noisy_tokens(raw: np.ndarray, noise: float, rng: np.random.Generator) -> np
 
 
 def _previous_samples(rounds: np.ndarray, ticks: np.ndarray) -> np.ndarray:
-    """Index of the sample one 16 Hz step earlier in the same round (a round's samples are
-    contiguous and in tick order within a shard), or the sample itself where there is none."""
+    """Index of the sample 125 ms (two 16 Hz steps) earlier in the same round, as the live
+    agent pairs each query with its previous one, or the sample itself where there is none (a
+    round's samples are contiguous and in tick order within a shard)."""
     idx = np.arange(len(rounds))
-    prev = np.maximum(idx - 1, 0)
-    ok = (rounds[prev] == rounds) & (ticks[prev] < ticks) & (idx > 0)
+    prev = np.maximum(idx - HORIZONS[1], 0)
+    ok = (rounds[prev] == rounds) & (ticks[prev] < ticks) & (idx >= HORIZONS[1])
     return np.where(ok, prev, idx)
 
 

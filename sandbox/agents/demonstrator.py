@@ -39,6 +39,7 @@ HEAR_RANGE = 1200.0
 NEAR_ENEMY = 700.0
 CROUCH_RANGE = 200.0
 REACTIONS = ("retreat", "hold", "push")
+HOLD_DECISIONS = 2  # a shadow T standing still this many decisions holds where it stands
 
 
 @dataclass(frozen=True)
@@ -120,10 +121,7 @@ class Demonstrator:
 
     def _sample_spot(self, view: TeamView, name: str) -> np.ndarray:
         world, obs = self.world, view.obs
-        bomb = int(world.nearest_area(obs.bomb_position + [0, 0, 1])[0])
-        near = (world.geodesic[:, bomb] <= HOLD_RANGE) & world.pvs[bomb] & ~world.stuck
-        near[bomb] = True
-        cand = np.flatnonzero(near)
+        cand = np.flatnonzero(self._hold_areas(obs))
         threat = view.coordinator.possible_anywhere()
         exposure = (
             world.pvs[np.ix_(cand, np.flatnonzero(threat))].mean(axis=1)
@@ -132,6 +130,15 @@ class Demonstrator:
         )
         score = -self.config.cover_weight * 10.0 * exposure + self.rng.normal(0, 0.5, len(cand))
         return world.centres[cand[self._softmax_choice(score)]]
+
+    def _hold_areas(self, obs) -> np.ndarray:
+        """(areas,) bool: where a T may hold: within HOLD_RANGE walking of the bomb and seeing
+        it, off the stuck areas (the bomb's own area always)."""
+        world = self.world
+        bomb = int(world.nearest_area(obs.bomb_position + [0, 0, 1])[0])
+        near = (world.geodesic[:, bomb] <= HOLD_RANGE) & world.pvs[bomb] & ~world.stuck
+        near[bomb] = True
+        return near
 
     def _softmax_choice(self, logits: np.ndarray) -> int:
         p = np.exp(logits - logits.max())
@@ -217,3 +224,46 @@ class Demonstrator:
             for step in (-1, 1):
                 dist[encode((move.direction + step) % 16, move.stature, move.jump)] += noise / 2
         return dist
+
+
+class ShadowDemonstrator(Demonstrator):
+    """The demonstrator labelling another policy's play (DAgger): queried on the views of
+    rounds it does not drive, it says what it would do there. Its CT plans follow the player:
+    walking into a waypoint of another route (the bombsite itself aside) switches the plan to
+    that route from there on, as if it had chosen that route, instead of steering back to the
+    route it sampled at the start (where a player starts counts as entering nothing); its T
+    plans take the spot where the player holds."""
+
+    def _move(self, view: TeamView, name: str) -> int:
+        if view.team == "CT":
+            self._follow_route(view, name)
+        else:
+            self._follow_spot(view, name)
+        return super()._move(view, name)
+
+    def _follow_spot(self, view: TeamView, name: str) -> None:
+        """A T that has stood still for HOLD_DECISIONS decisions where a hold spot could be
+        holds there: that becomes the spot (the demonstrator's spot is hidden as its route)."""
+        st, obs, slot = self.state[name], view.obs, view.slot(name)
+        still = view.moves.get(name, STAND_STILL) == STAND_STILL and view.speed(name) < 10.0
+        st["still"] = st.get("still", 0) + 1 if still else 0
+        if st["still"] >= HOLD_DECISIONS and self._hold_areas(obs)[obs.area[slot]]:
+            st["spot"] = obs.position[slot].copy()
+
+    def _follow_route(self, view: TeamView, name: str) -> None:
+        st, world = self.state[name], self.world
+        area = view.obs.area[view.slot(name)]
+        routes = (*OFFENSE_ROUTES[view.obs.bombsite], *FLANKS[view.obs.bombsite])
+        inside = {
+            (r, k)
+            for r, route in enumerate(routes)
+            for k, spec in enumerate(route[:-1])
+            if area in waypoint_areas(world, spec)
+        }
+        entered = inside - st.get("inside", inside)
+        st["inside"] = inside
+        route, k = st["route"], st["waypoint"]
+        if not entered or area in waypoint_areas(world, route[k]):
+            return
+        r, k = min(entered, key=lambda rk: (routes[rk[0]] != route, rk))
+        st["route"], st["waypoint"] = routes[r], k

@@ -127,6 +127,15 @@ class AgentSystem:
         team, source = key
         return self.policy_options.get(f"{team}:{source}", self.policy_options.get(source, {}))
 
+    def replace_policy(self, source: str, policy) -> None:
+        """Move every player on `source` with this instance instead (after reset; e.g. a
+        wrapper that also records, as DAgger's)."""
+        keys = [key for key in self.policies if key[1] == source]
+        if not keys:
+            raise AgentError(f"no player moves by {source!r}")
+        for key in keys:
+            self.policies[key] = policy
+
     def decides_at(self, tick: int) -> bool:
         """Whether act() at this tick queries the movement sources (every 125 ms)."""
         return self.thinks_at(tick) and tick - self._last_decision >= DECISION_TICKS

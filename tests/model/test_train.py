@@ -98,11 +98,40 @@ def test_history_models_train_on_the_previous_sample(dataset, tmp_path):
     batch = next(iterate_batches(dataset, "train", 64, shuffle=False, history=True))
     tokens = batch["tokens"]
     assert tokens.shape[-1] == 2 * N_FEATURES
-    assert np.array_equal(tokens[0, :, N_FEATURES:], tokens[0, :, :N_FEATURES])  # first sample
-    assert np.array_equal(tokens[1, :, N_FEATURES:], tokens[0, :, :N_FEATURES])  # 125 ms before
+    now, before = tokens[..., :N_FEATURES], tokens[..., N_FEATURES:]
+    assert np.array_equal(before[0], now[0]) and np.array_equal(before[1], now[1])  # none yet
+    assert np.array_equal(before[2], now[0]) and np.array_equal(before[9], now[7])  # 125 ms
     config = ModelConfig(layers=1, width=32, feed_forward=64, history=True)
     rows = train(
         dataset, tmp_path / "h", config, TrainConfig(epochs=1, batch_size=64), progress=False
     )
     assert np.isfinite(rows[0]["test_loss"])
     assert load_model(tmp_path / "h" / "best.pt").config.history
+
+
+def test_cosine_schedule_warms_up_then_decays_to_its_floor():
+    config = TrainConfig(learning_rate=1e-3, schedule="cosine", warmup_steps=10)
+    rates = [config.rate(k, 110) for k in range(111)]
+    assert rates[0] == pytest.approx(1e-4) and rates[9] == pytest.approx(1e-3)
+    assert all(a >= b for a, b in zip(rates[9:], rates[10:], strict=False))  # decays
+    assert rates[60] == pytest.approx(1e-3 * (0.05 + 0.95 * 0.5))  # half way
+    assert rates[110] == pytest.approx(5e-5)
+    assert TrainConfig().rate(500, 1000) == 4e-5  # SPEC: constant
+    with pytest.raises(ValueError, match="schedule 'linear'; allowed: constant, cosine"):
+        TrainConfig(schedule="linear")
+
+
+def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
+    import json
+
+    result = CliRunner().invoke(
+        app,
+        ["train", str(dataset), "--out", str(tmp_path / "r"), "--recipe", "cpu"]
+        + ["--width", "32", "--epochs", "1", "--batch-size", "64"],
+    )
+    assert result.exit_code == 0, result.output
+    run = json.loads((tmp_path / "r" / "run.json").read_text())
+    assert run["model"]["layers"] == 1 and run["model"]["feed_forward"] == 256
+    assert run["model"]["width"] == 32 and run["train"]["schedule"] == "cosine"
+    result = CliRunner().invoke(app, ["train", str(dataset), "--out", "x", "--recipe", "gpu"])
+    assert result.exit_code == 2 and "unknown recipe 'gpu'; recipes: spec, cpu" in result.output

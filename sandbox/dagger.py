@@ -1,0 +1,137 @@
+"""DAgger (Ross et al., 2011) for the movement model: the model drives, the demonstrator labels.
+
+Behaviour cloning only sees the states its teacher visits; in closed loop small errors take
+the model elsewhere, where it never learned what to do. The teacher here is a program, so it
+can be asked. A DAgger round starts like a data-generation round (a StartMix draw, each team's
+demonstrator style drawn from datagen.STYLES) and every player moves by the learned model (or,
+with probability `expert_share` per decision, by the teacher), while a ShadowDemonstrator per
+team, queried at every decision on the same TeamView, says what it would do.
+
+The round's trace is curated as usual, so the tokens are exactly those of behaviour-cloning
+data, and its labels are replaced by the shadow's: at a 16 Hz sample, the label at horizon h
+is the shadow's latest decision at or before t + h × 125 ms, as the demonstrator's own command
+persists between its decisions in self-play. Positions where curation masks a label (dead,
+past the end) stay masked. Rounds go into a dataset of their own; `mlmove train BC DAGGER...`
+trains on the aggregate.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from model.data.curate import Samples, curate
+from model.data.labels import HORIZONS, MISSING, SAMPLE_RATE
+from sandbox.agents import AgentSystem
+from sandbox.agents.demonstrator import ShadowDemonstrator
+from sandbox.agents.learned import LearnedMove
+from sandbox.agents.movement import N_CLASSES, one_hot
+from simulator.layout import PLAYER_SLOTS
+from simulator.map import load_map
+from simulator.sim import Simulator
+
+from .datagen import STYLES, THINK_EVERY, round_seed, run_round
+
+LEARNED = "mlmove"
+
+
+class DaggerMove:
+    """The movement source of a DAgger round: answers with the learned model's distribution
+    (or, at rate expert_share, the shadow's choice) and records the shadow's choice for every
+    player at every decision (`decisions`: tick -> (10,) class, -1 where not asked)."""
+
+    shared_across_teams = True
+
+    def __init__(self, learned, shadows: dict, rng: np.random.Generator, expert_share: float):
+        if not 0.0 <= expert_share <= 1.0:
+            raise ValueError(f"expert_share must lie in 0..1, got {expert_share}")
+        self.learned, self.shadows, self.rng = learned, shadows, rng
+        self.expert_share = expert_share
+        self.decisions: dict[int, np.ndarray] = {}
+
+    def reset(self) -> None:
+        self.learned.reset()
+        for shadow in self.shadows.values():
+            shadow.reset()
+        self.decisions = {}
+
+    def observe(self, obs) -> None:
+        self.learned.observe(obs)
+
+    def query(self, view) -> dict[str, np.ndarray]:
+        student = self.learned.query(view)
+        chosen = self.decisions.setdefault(view.obs.tick, np.full(PLAYER_SLOTS, MISSING))
+        out = {}
+        for name, dist in self.shadows[view.team].query(view).items():
+            p = np.asarray(dist, dtype=np.float64)
+            cls = int(self.rng.choice(N_CLASSES, p=p / p.sum()))  # as self-play samples it
+            chosen[view.slot(name)] = cls
+            expert = self.rng.random() < self.expert_share
+            out[name] = one_hot(cls) if expert else student[name]
+        return out
+
+
+def shadow_labels(samples: Samples, decisions: dict[int, np.ndarray], rate: int) -> np.ndarray:
+    """(S, 10, 3) labels: per sample and horizon the shadow's latest decision at or before
+    that time; MISSING where curation masked the label or the shadow was not asked."""
+    ticks = np.array(sorted(decisions))
+    chosen = np.stack([decisions[t] for t in ticks]) if len(ticks) else None
+    labels = np.full(samples.labels.shape, MISSING, dtype=np.int16)
+    if chosen is None:
+        return labels
+    step = rate // SAMPLE_RATE
+    for h, ahead in enumerate(HORIZONS):
+        at = np.searchsorted(ticks, samples.tick + ahead * step, side="right") - 1
+        found = np.where(at[:, None] >= 0, chosen[np.maximum(at, 0)], MISSING)
+        labels[:, :, h] = found
+    labels[samples.labels == MISSING] = MISSING
+    return labels
+
+
+def play_round(
+    round_id: str, start, styles: tuple[str, str], checkpoint: Path, expert_share: float = 0.0
+) -> tuple[Simulator, DaggerMove]:
+    """One round driven by the learned model with a shadow demonstrator per team."""
+    world = load_map()
+    seed = round_seed(round_id)
+    sim = Simulator(world)
+    obs = sim.reset(start, seed=seed)
+    agents = AgentSystem(
+        world,
+        default_source=LEARNED,
+        seed=seed,
+        policy_options={LEARNED: {"checkpoint": checkpoint}},
+        think_every=THINK_EVERY,
+    )
+    agents.reset(obs)
+    rng = np.random.default_rng(seed).spawn(4)
+    shadows = {
+        team: ShadowDemonstrator(world, r, STYLES[style])
+        for team, style, r in zip(("CT", "T"), styles, rng[:2], strict=True)
+    }
+    learned = LearnedMove(world, rng[2], checkpoint)
+    policy = DaggerMove(learned, shadows, rng[3], expert_share)
+    agents.replace_policy(LEARNED, policy)
+    run_round(sim, agents)
+    return sim, policy
+
+
+def labelled_round(
+    round_id: str, start, styles: tuple[str, str], checkpoint: Path, expert_share: float = 0.0
+) -> tuple[Samples, dict]:
+    """A DAgger round's samples (tokens by curation, labels by the shadow) and its manifest
+    entry (datagen.generate's `play`)."""
+    sim, policy = play_round(round_id, start, styles, checkpoint, expert_share)
+    trace = sim.trace()
+    samples = curate(trace, sim.world)
+    samples.labels = shadow_labels(samples, policy.decisions, trace.meta["tick_rate"])
+    info = {
+        "ticks": sim.tick,
+        "result": sim.result.reason,
+        "think_every": THINK_EVERY,
+        "labels": "shadow demonstrator",
+        "checkpoint": str(checkpoint),
+        "expert_share": expert_share,
+    }
+    return samples, info

@@ -1,0 +1,131 @@
+"""DAgger: the model drives, a shadow demonstrator labels; one iteration end to end on a tiny
+model, and the shadow's plans following the player."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from model.data.curate import Samples, curate
+from model.data.labels import MISSING
+from model.data.store import iterate_batches, read_manifest
+from model.net import ModelConfig, MovementModel
+from model.train import load_model, save_checkpoint
+from sandbox.agents import AgentSystem
+from sandbox.agents.demonstrator import FLANKS, ShadowDemonstrator
+from sandbox.agents.rulemove import OFFENSE_ROUTES
+from sandbox.cli import app
+from sandbox.dagger import play_round, shadow_labels
+from simulator.scenario import RetakesConfig
+from simulator.sim import Simulator
+
+TINY = ModelConfig(layers=1, width=16, feed_forward=16)
+
+
+@pytest.fixture(scope="module")
+def tiny_checkpoint(tmp_path_factory):
+    torch.manual_seed(0)
+    model = MovementModel(TINY)
+    path = tmp_path_factory.mktemp("tiny") / "tiny.pt"
+    save_checkpoint(path, model, torch.optim.Adam(model.parameters()), [])
+    return path
+
+
+def _agreement(samples: Samples, labels: np.ndarray) -> float:
+    """Share of labelled t-labels equal to the velocity labels of what was really done."""
+    both = (labels[..., 0] != MISSING) & (samples.labels[..., 0] != MISSING)
+    return float((labels[..., 0] == samples.labels[..., 0])[both].mean())
+
+
+def test_labels_are_the_shadow_demonstrators_decisions(dust2, tiny_checkpoint):
+    start = RetakesConfig(offense=2, defense=1, bombsite="A")
+    sim, policy = play_round("t-0", start, ("default", "default"), tiny_checkpoint)
+    trace = sim.trace()
+    samples = curate(trace, dust2)
+    labels = shadow_labels(samples, policy.decisions, trace.meta["tick_rate"])
+    ticks = sorted(policy.decisions)
+    assert len(ticks) > 10 and ticks[1] - ticks[0] == 16  # asked at every 125 ms decision
+    for k, tick in enumerate(samples.tick):
+        if tick in policy.decisions:  # on a decision tick, the label is that decision
+            asked = policy.decisions[tick] != MISSING
+            seen = labels[k, :, 0] != MISSING
+            assert np.array_equal(labels[k, seen, 0], policy.decisions[tick][seen])
+            assert (asked | ~seen).all()
+    # the tiny random model moves its own way: the labels are not what it did ...
+    assert _agreement(samples, labels) < 0.4
+    # ... while with the demonstrator moving (expert share 1) they are what it did
+    sim, policy = play_round("t-0", start, ("default", "default"), tiny_checkpoint, 1.0)
+    trace = sim.trace()
+    samples = curate(trace, dust2)
+    assert _agreement(samples, shadow_labels(samples, policy.decisions, 128)) > 0.6
+
+
+def test_horizon_labels_are_the_latest_decision_at_that_time():
+    samples = Samples(
+        raw=np.zeros((4, 10, 16), np.float32),
+        labels=np.zeros((4, 10, 3), np.int16),
+        alive=np.ones((4, 10), bool),
+        tick=np.array([0, 8, 16, 24], np.int32),
+    )
+    samples.labels[3, 2] = MISSING  # masked by curation stays masked
+    decisions = {t: np.full(10, t // 16, np.int64) for t in (0, 16, 32, 48)}
+    decisions[16][4] = MISSING  # not asked (e.g. frozen)
+    labels = shadow_labels(samples, decisions, rate=128)
+    assert labels[:, 0].tolist() == [[0, 1, 2], [0, 1, 2], [1, 2, 3], [1, 2, 3]]
+    assert labels[2, 4].tolist() == [MISSING, 2, 3] and (labels[3, 2] == MISSING).all()
+
+
+def test_a_dagger_iteration_runs_end_to_end(tmp_path, tiny_checkpoint):
+    runner = CliRunner()
+    bc, dagger = tmp_path / "bc", tmp_path / "dagger"
+    result = runner.invoke(app, ["data", "generate", "--rounds", "2", "--out", str(bc)])
+    assert result.exit_code == 0, result.output
+    result = runner.invoke(
+        app,
+        ["data", "dagger", "--checkpoint", str(tiny_checkpoint), "--rounds", "2"]
+        + ["--out", str(dagger), "--expert-share", "0.2", "--seed", "5"],
+    )
+    assert result.exit_code == 0, result.output
+    rounds = read_manifest(dagger)["rounds"]
+    assert [r["id"] for r in rounds] == ["5-0", "5-1"]
+    assert {r["labels"] for r in rounds} == {"shadow demonstrator"}
+    assert {r["expert_share"] for r in rounds} == {0.2}
+    batch = next(iterate_batches(dagger, "train", 4096))
+    assert (batch["labels"] >= 0).sum() > 100
+    # retrain on the aggregate, starting from the driving model
+    result = runner.invoke(
+        app,
+        ["train", str(bc), str(dagger), "--out", str(tmp_path / "run")]
+        + ["--init", str(tiny_checkpoint), "--epochs", "1", "--batch-size", "256"],
+    )
+    assert result.exit_code == 0, result.output
+    run = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert run["datasets"] == [str(bc), str(dagger)] and run["init"] == str(tiny_checkpoint)
+    assert load_model(tmp_path / "run" / "best.pt").config == TINY  # the init's architecture
+    result = runner.invoke(
+        app, ["data", "dagger", "--checkpoint", str(tmp_path / "none.pt")]
+        + ["--rounds", "1", "--out", str(tmp_path / "x")],
+    )  # fmt: skip
+    assert result.exit_code == 2 and "not a loadable checkpoint" in result.output
+
+
+def test_the_shadow_takes_the_route_the_player_walks_into(dust2):
+    sim = Simulator(dust2)
+    spawn = dust2.centres[dust2.areas_of_place("CTSpawn")[0]].tolist()
+    obs = sim.reset({"bombsite": "A", "players": [{"team": "CT", "position": spawn}]}, seed=0)
+    agents = AgentSystem(dust2, default_source="demonstrator", seed=0)
+    agents.reset(obs)
+    shadow = ShadowDemonstrator(dust2, np.random.default_rng(0))
+    agents.replace_policy("demonstrator", shadow)
+    long_route = OFFENSE_ROUTES["A"][0]
+    sim.step(agents.act(sim.observe()))
+    shadow.state["CT0"].update(route=long_route, waypoint=0)  # it planned to go long
+    short = dust2.centres[dust2.areas_of_place("ShortStairs")[0]]
+    sim.set_state(players={"CT0": {"position": short.tolist()}})  # the player went short
+    for _ in range(32):
+        sim.step(agents.act(sim.observe()))
+    route = shadow.state["CT0"]["route"]
+    assert route != long_route and "ShortStairs" in route
+    assert route in (*OFFENSE_ROUTES["A"], *FLANKS["A"])
