@@ -69,6 +69,20 @@ def parse_agent(item: str) -> AgentConfig:
     return AgentConfig(label, source, path)
 
 
+NOISE_FLOOR = AgentConfig("demonstrator", "demonstrator")
+
+
+def with_noise_floor(configs: list[AgentConfig]) -> tuple[list[AgentConfig], AgentConfig]:
+    """The configurations plus the demonstrator with other seeds than the generated
+    reference's (the noise floor: how far the teacher is from itself), unless one is listed."""
+    for c in configs:
+        if c.source == NOISE_FLOOR.source:
+            return configs, c
+    if any(c.label == NOISE_FLOOR.label for c in configs):
+        raise EvalError(f"label {NOISE_FLOOR.label!r} is kept for the noise floor; rename it")
+    return [*configs, NOISE_FLOOR], NOISE_FLOOR
+
+
 def parse_agents(text: str) -> list[AgentConfig]:
     """Comma-separated configurations with distinct labels."""
     configs = [parse_agent(item.strip()) for item in text.split(",") if item.strip()]

@@ -24,7 +24,8 @@ def eval_command(
     reference: Path = typer.Option(
         None,
         help="Folder of reference traces (imported games or any rounds); default: one "
-        "demonstrator round per scenario, generated into OUT/reference.",
+        "demonstrator round per scenario, generated into OUT/reference, and the demonstrator "
+        "with other seeds is played too as the noise floor.",
     ),
     workers: int = typer.Option(2, min=1, help="Worker processes (one core each)."),
     out: Path = typer.Option(..., help="Output folder (resumed if it holds a run)."),
@@ -48,12 +49,15 @@ def eval_command(
     from simulator.trace import TraceError
 
     from . import runner, scores
-    from .agents import parse_agents
+    from .agents import parse_agents, with_noise_floor
     from .executor import local_executor
     from .report import build_report
 
     try:
         configs = parse_agents(agents)
+        floor = None
+        if reference is None:  # the demonstrator is the reference: measure its noise floor
+            configs, floor = with_noise_floor(configs)
         files = runner.scenario_files(scenarios, max_scenarios)
         run = runner.RunConfig(tuple(configs), iterations, seed, max_seconds, think_every)
         given = latency and json.loads(Path(latency).read_text())
@@ -77,6 +81,8 @@ def eval_command(
         )
     except (EvalError, CheckpointError, TraceError, OSError, json.JSONDecodeError) as exc:
         fail(str(exc))
+    if floor is not None:
+        summary["noise_floor"] = scores.noise_floor_ratios(summary, floor.label)
     summary.update(
         scenarios=len(files),
         iterations=iterations,

@@ -107,6 +107,25 @@ def emd_table(metrics: dict) -> str:
     )
 
 
+def fidelity_table(metrics: dict) -> str:
+    """Distances to the reference as multiples of the noise floor (when there is one)."""
+    floor = metrics.get("noise_floor")
+    if not floor:
+        return ""
+    rows = []
+    for label, ratios in floor["ratios"].items():
+        name = f"{label} (noise floor)" if label == floor["label"] else label
+        cells = ["–" if ratios[m] is None else f"{ratios[m]:.2f}×" for m, _ in EMD_METRICS]
+        rows.append([html.escape(name), *cells])
+    return _table(
+        ["configuration", *(title for _, title in EMD_METRICS)],
+        rows,
+        "Fidelity — each distance of Table 7.1 divided by the noise floor's: the "
+        f"{html.escape(floor['label'])} played with other seeds than the reference's, i.e. how "
+        "far the teacher is from itself (1× = as close as that; medians over iterations)",
+    )
+
+
 def teamwork_table(metrics: dict) -> str:
     rows = []
     for label, config in metrics["configurations"].items():
@@ -405,6 +424,7 @@ def build_report(out: Path) -> Path:
         "<h1>MLMove evaluation</h1>",
         header(metrics),
         emd_table(metrics),
+        fidelity_table(metrics),
         teamwork_table(metrics),
         trajectory_table(metrics),
         outcome_table(metrics),

@@ -266,6 +266,29 @@ def summarise(
     }
 
 
+FIDELITY_METRICS = (
+    "occupancy_emd",
+    "kill_location_emd",
+    "lifetime_wasserstein",
+    "shots_per_kill_wasserstein",
+)
+
+
+def noise_floor_ratios(summary: dict, floor: str) -> dict:
+    """Each configuration's distance to the reference ÷ the noise floor's (the demonstrator
+    with other seeds against the demonstrator reference): 1 = as close as the teacher gets
+    to itself. None where either median is undefined or the floor's is 0."""
+    base = summary["configurations"][floor]["summary"]
+    ratios = {}
+    for label, config in summary["configurations"].items():
+        row = {}
+        for name in FIDELITY_METRICS:
+            mine, theirs = config["summary"][name]["median"], base[name]["median"]
+            row[name] = mine / theirs if mine is not None and theirs else None
+        ratios[label] = row
+    return {"label": floor, "ratios": ratios}
+
+
 def _model_info(agent: AgentConfig) -> dict:
     """Checkpoint and architecture of a learned configuration (the report matches ablations
     to the dissertation's by their no_attention / history flags)."""

@@ -70,12 +70,23 @@ def test_eval_plays_scores_reports_and_resumes(tmp_path, scenarios):
     latency.write_text(json.dumps(LATENCY))
     out = tmp_path / "run"
     first = _eval(scenarios, out, latency)
-    assert first["play"]["played"] == 6 and first["play"]["skipped"] == 0  # 2 × (ref + 2)
+    # 2 × (reference + 2 + the demonstrator with other seeds, the noise floor)
+    assert first["play"]["played"] == 8 and first["play"]["skipped"] == 0
     traces = sorted(out.glob("traces/*/0/*.parquet"))
-    assert [p.relative_to(out).parts[1] for p in traces] == ["gamebot"] * 2 + ["rulemove"] * 2
+    labels = [p.relative_to(out).parts[1] for p in traces]
+    assert labels == ["demonstrator"] * 2 + ["gamebot"] * 2 + ["rulemove"] * 2
     assert len(list((out / "reference").glob("*.parquet"))) == 2
     metrics = json.loads((out / "metrics.json").read_text())
-    assert set(metrics["configurations"]) == {"rulemove", "gamebot"}
+    assert set(metrics["configurations"]) == {"rulemove", "gamebot", "demonstrator"}
+    floor = metrics["noise_floor"]
+    assert floor["label"] == "demonstrator"
+    assert floor["ratios"]["demonstrator"]["occupancy_emd"] == pytest.approx(1.0)
+    emds = {
+        k: c["summary"]["occupancy_emd"]["median"] for k, c in metrics["configurations"].items()
+    }
+    ratio = floor["ratios"]["gamebot"]["occupancy_emd"]
+    assert ratio == pytest.approx(emds["gamebot"] / emds["demonstrator"])
+    assert "Fidelity" in (out / "report.html").read_text()
     emd = metrics["configurations"]["rulemove"]["summary"]["occupancy_emd"]
     assert emd["n"] == 1 and emd["median"] > 0
     assert len(metrics["configurations"]["gamebot"]["entries"]["spread_error"]) == 6
@@ -85,7 +96,7 @@ def test_eval_plays_scores_reports_and_resumes(tmp_path, scenarios):
 
     stamps = {p: p.stat().st_mtime_ns for p in traces}
     again = _eval(scenarios, out, latency)
-    assert again["play"]["played"] == 0 and again["play"]["skipped"] == 6
+    assert again["play"]["played"] == 0 and again["play"]["skipped"] == 8
     assert {p: p.stat().st_mtime_ns for p in traces} == stamps
 
 
@@ -181,3 +192,14 @@ def test_a_history_model_rolls_out_too(tmp_path, dust2):
     play_round(RoundTask(REFERENCE_AGENT, None, scenario, 3, out, 6 * 128, 1))
     errors = trajectory_errors(load_traces([out]), LearnedRollout(dust2, tmp_path / "h.pt"), k=2)
     assert errors.shape == (1, 2) and np.isfinite(errors).all()
+
+
+def test_the_noise_floor_is_the_listed_demonstrator_or_an_added_one():
+    from sandbox.eval.agents import NOISE_FLOOR, with_noise_floor
+
+    configs, floor = with_noise_floor(parse_agents("mlmove,gamebot"))
+    assert floor == NOISE_FLOOR and configs[-1] == NOISE_FLOOR and len(configs) == 3
+    configs, floor = with_noise_floor(parse_agents("teacher=demonstrator,gamebot"))
+    assert floor.label == "teacher" and len(configs) == 2
+    with pytest.raises(EvalError, match="'demonstrator' is kept for the noise floor"):
+        with_noise_floor(parse_agents("demonstrator=gamebot"))
