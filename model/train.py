@@ -201,14 +201,17 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
 
 
 @torch.no_grad()
-def evaluate(model, dataset, batch_size, device, max_batches=None) -> dict:
-    """Test loss and top-1 / top-5 accuracy per horizon over labelled players."""
+def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=("test",)):
+    """Loss, top-1 / top-5 accuracy per horizon over labelled players, and the share of
+    "stand still" among the t labels, on the given splits (the test split by default)."""
     model.eval()
     loss_sum = n_batches = 0
     hits = {k: np.zeros(3) for k in (1, 5)}
     labelled = np.zeros(3)
+    still = 0
     config = TrainConfig(batch_size=batch_size)
-    batches = _batches(dataset, "test", config, 0, 0.0, device, model.config.history)
+    history = model.config.history
+    batches = (b for s in splits for b in _batches(dataset, s, config, 0, 0.0, device, history))
     for k, (tokens, alive, labels) in enumerate(batches):
         if max_batches is not None and k >= max_batches:
             break
@@ -217,6 +220,7 @@ def evaluate(model, dataset, batch_size, device, max_batches=None) -> dict:
         n_batches += 1
         top5 = logits.topk(5, dim=-1).indices
         mask = labels >= 0
+        still += (labels[..., 0] == 0).sum().item()
         for h in range(3):
             m = mask[..., h]
             labelled[h] += m.sum().item()
@@ -226,6 +230,7 @@ def evaluate(model, dataset, batch_size, device, max_batches=None) -> dict:
     for k in (1, 5):
         for h, name in enumerate(("t", "t125", "t250")):
             out[f"top{k}_{name}"] = float(hits[k][h] / max(labelled[h], 1))
+    out["stand_still_share"] = float(still / max(labelled[0], 1))
     return out
 
 

@@ -249,6 +249,28 @@ def model_package(
     typer.echo(json.dumps({"out": str(out), "bytes": out.stat().st_size, **row}))
 
 
+@model_app.command("evaluate")
+def model_evaluate(
+    checkpoint: Path = typer.Argument(..., help="A checkpoint (e.g. RUN/best.pt)."),
+    datasets: list[Path] = typer.Argument(..., help="Dataset folder(s) to score it on."),
+    split: str = typer.Option("test", help="test, train or all."),
+    batch_size: int = typer.Option(1024, min=1),
+) -> None:
+    """Open-loop scores of a checkpoint on datasets: masked cross-entropy ("test_loss" on
+    whichever split), top-1 / top-5 per horizon, and the stand-still share of the labels."""
+    from model.data.store import DatasetError
+    from model.train import CheckpointError, evaluate, load_model
+
+    splits = {"test": ("test",), "train": ("train",), "all": ("train", "test")}
+    if split not in splits:
+        fail(f"--split {split!r}; allowed: {', '.join(splits)}")
+    try:
+        scores = evaluate(load_model(checkpoint), datasets, batch_size, splits=splits[split])
+    except (DatasetError, CheckpointError) as exc:
+        fail(str(exc))
+    typer.echo(json.dumps({"checkpoint": str(checkpoint), "split": split, **scores}))
+
+
 @app.command("scenario-test")
 def scenario_test(
     names: list[str] = typer.Argument(None, help="Tests to run (default: all)."),

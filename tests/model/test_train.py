@@ -135,3 +135,28 @@ def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
     assert run["model"]["width"] == 32 and run["train"]["schedule"] == "cosine"
     result = CliRunner().invoke(app, ["train", str(dataset), "--out", "x", "--recipe", "gpu"])
     assert result.exit_code == 2 and "unknown recipe 'gpu'; recipes: spec, cpu" in result.output
+
+
+def test_model_evaluate_scores_a_checkpoint_on_any_split(dataset, tmp_path):
+    import json
+
+    train(dataset, tmp_path / "r", TINY, TrainConfig(epochs=1, batch_size=64), progress=False)
+    ckpt = str(tmp_path / "r" / "best.pt")
+    scores = {}
+    for split in ("test", "all"):
+        result = CliRunner().invoke(
+            app, ["model", "evaluate", ckpt, str(dataset), "--split", split]
+        )
+        assert result.exit_code == 0, result.output
+        scores[split] = json.loads(result.output)
+    # the fixture's labels: the T stands still all along, CT0 runs most of the time
+    assert 0.4 < scores["all"]["stand_still_share"] < 0.8
+    assert scores["test"]["test_loss"] == pytest.approx(load_and_score(ckpt, dataset)["test_loss"])
+    result = CliRunner().invoke(app, ["model", "evaluate", ckpt, str(dataset), "--split", "dev"])
+    assert result.exit_code == 2 and "allowed: test, train, all" in result.output
+
+
+def load_and_score(ckpt, dataset):
+    from model.train import evaluate
+
+    return evaluate(load_model(ckpt), dataset, 1024)
