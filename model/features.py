@@ -3,20 +3,26 @@
 Each of the 10 tokens (CT0-4, T0-4) holds: the NeRF-style position encoding (63), alive,
 team, bombsite one-hot (A, B, none), bomb time left, crosshair angle to the nearest enemy,
 seconds since last shot / hurt / enemy visible (ignoring and considering field of view) /
-might have been seen by an enemy, and strategy. All are pre-scaled; no z-scoring.
+might have been seen by an enemy, strategy, and the offset from the player to the bomb
+(÷ 2000 units). All are pre-scaled; no z-scoring.
+
+The bomb offset is ours, not SPEC §5's: real plants lie anywhere on a site, and without it
+the model could only guess where the bomb is: in closed loop its CTs stalled 100-300 units
+from the bomb with every T dead, and its Ts could not hold around the bomb.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-FEATURE_SCHEMA = 1
+FEATURE_SCHEMA = 2
 BOUNDS_LO = np.array([-2257.0, -1207.0, -204.0])
 BOUNDS_HI = np.array([1832.0, 3157.0, 236.0])
 FREQUENCIES = 10
 ANGLE_SCALE = 30.0  # degrees
 SINCE_SCALE = 5.0  # seconds
 ROUND_TIME = 40.0
+BOMB_SCALE = 2000.0  # units
 SINCE_NAMES = ("shot", "hurt", "enemy_visible_no_fov", "enemy_visible_fov", "maybe_seen")
 FEATURE_NAMES = (
     tuple(f"pos_{c}" for c in "xyz")
@@ -24,6 +30,7 @@ FEATURE_NAMES = (
     + ("alive", "team", "site_a", "site_b", "site_none", "bomb_time_left", "crosshair_angle")
     + tuple(f"since_{n}" for n in SINCE_NAMES)
     + ("strategy",)
+    + tuple(f"bomb_d{c}" for c in "xyz")
 )
 N_FEATURES = len(FEATURE_NAMES)
 
@@ -83,6 +90,7 @@ RAW_NAMES = (
     )
     + tuple(f"since_{n}" for n in SINCE_NAMES)
     + ("strategy",)
+    + tuple(f"bomb_{c}" for c in "xyz")
 )
 N_RAW = len(RAW_NAMES)
 
@@ -96,6 +104,7 @@ def raw_tokens(
     crosshair: np.ndarray,  # (S, 10) degrees
     since: np.ndarray,  # (S, 10, 5) seconds, in SINCE_NAMES order
     strategy: np.ndarray,  # (S,) 1 push, 0 save
+    bomb: np.ndarray,  # (S, 3) bomb position
 ) -> np.ndarray:
     """(S, 10, N_RAW) float32: the compact form datasets store; expand() makes the tokens."""
     s, n = alive.shape
@@ -112,12 +121,16 @@ def raw_tokens(
         np.minimum(crosshair / ANGLE_SCALE, 1.0)[..., None],
         np.minimum(since / SINCE_SCALE, 1.0),
         per_sample(strategy),
+        np.broadcast_to(np.asarray(bomb, dtype=float)[:, None, :], (s, n, 3)),
     ]
     return np.concatenate([np.asarray(p, dtype=np.float32) for p in parts], axis=-1)
 
 
 def expand(raw: np.ndarray) -> np.ndarray:
-    """(..., N_RAW) -> (..., N_FEATURES) float32 model tokens (positions NeRF-encoded)."""
-    return np.concatenate(
-        [encode_positions(raw[..., :3].astype(np.float64)), raw[..., 3:]], axis=-1
-    ).astype(np.float32)
+    """(..., N_RAW) -> (..., N_FEATURES) float32 model tokens (positions NeRF-encoded, the
+    bomb as an offset from the player)."""
+    pos = raw[..., :3].astype(np.float64)
+    offset = (raw[..., -3:] - pos) / BOMB_SCALE
+    return np.concatenate([encode_positions(pos), raw[..., 3:-3], offset], axis=-1).astype(
+        np.float32
+    )

@@ -68,6 +68,7 @@ class LiveFeatures:
             crosshair,
             (now - self.last)[None],
             np.array([strategy]),
+            obs.bomb_position[None],
         )[0]
 
     def tokens(self, obs: Observation, strategy: int = 1) -> np.ndarray:

@@ -17,6 +17,7 @@ from model import features as F
 from simulator import layout as L
 from simulator.constants import EYE_CROUCHED, EYE_STANDING
 from simulator.map import Map
+from simulator.scenario import ScenarioError, snap_to_mesh
 from simulator.sight import enemy_visibility
 from simulator.trace import Trace
 from simulator.weapons import W_SPEED, WEAPON_TABLE
@@ -48,8 +49,11 @@ def curate(trace: Trace, world: Map, strategy: int = 1) -> Samples:
         scenario = meta["scenario"]
         site = {"A": 0, "B": 1}[scenario["bombsite"]]
         time_left = float(scenario.get("time_left", F.ROUND_TIME))
-    except (KeyError, TypeError) as exc:
-        raise CurationError(f"trace metadata lacks the scenario's bombsite/time: {exc!r}") from exc
+        bomb = bomb_position(world, scenario)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CurationError(
+            f"trace metadata lacks the scenario's bombsite/time/bomb position: {exc!r}"
+        ) from exc
     rate = int(meta.get("tick_rate", 128))
     if rate % SAMPLE_RATE:
         raise CurationError(f"trace tick rate {rate} is not a multiple of {SAMPLE_RATE} Hz")
@@ -95,8 +99,23 @@ def curate(trace: Trace, world: Map, strategy: int = 1) -> Samples:
         crosshair,
         since,
         np.full(len(ticks), strategy),
+        np.broadcast_to(bomb, (len(ticks), 3)),
     )
     return Samples(raw, _labels(trace, ticks, alive, rate), alive, ticks.astype(np.int32))
+
+
+def bomb_position(world: Map, scenario: dict) -> np.ndarray:
+    """Where the bomb lies, as the simulator places it: the scenario's position (default the
+    site's plant spot) on its floor; an imported position off our mesh stays as recorded."""
+    given = scenario.get("bomb_position")
+    point = world.plant_position(scenario["bombsite"]) if given is None else given
+    point = np.asarray(point, dtype=np.float64)
+    if point.shape != (3,) or not np.isfinite(point).all():
+        raise ValueError(f"bomb_position {given!r} is not three numbers")
+    try:
+        return snap_to_mesh(world, "bomb_position", point)
+    except ScenarioError:
+        return point
 
 
 def _labels(trace: Trace, ticks: np.ndarray, alive: np.ndarray, rate: int) -> np.ndarray:
@@ -112,7 +131,10 @@ def _labels(trace: Trace, ticks: np.ndarray, alive: np.ndarray, rate: int) -> np
         pi[ticks][:, :, L.ON_GROUND] == 0,
         jumping,
     )
-    labels = horizon_labels(classes, alive)
+    # a defusing player's movement is the behaviour tree's (rooted on the bomb), not the
+    # movement policy's: no label, or the model learns to stand still wherever bombs lie
+    defusing = pi[ticks][:, :, L.DEFUSING] == 1
+    labels = horizon_labels(classes, alive & ~defusing)
     dropped = (labels == MISSING).any(axis=-1)  # a sample needs all three labels
     labels[dropped] = MISSING
     return labels.astype(np.int16)
@@ -135,7 +157,7 @@ def _event_flags(trace: Trace, n_ticks: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _empty() -> Samples:
     return Samples(
-        np.zeros((0, L.PLAYER_SLOTS, F.N_FEATURES), np.float32),
+        np.zeros((0, L.PLAYER_SLOTS, F.N_RAW), np.float32),
         np.zeros((0, L.PLAYER_SLOTS, 3), np.int16),
         np.zeros((0, L.PLAYER_SLOTS), bool),
         np.zeros(0, np.int32),

@@ -96,3 +96,32 @@ def test_foreign_or_broken_datasets_are_rejected(tmp_path):
         read_manifest(tmp_path)
     with pytest.raises(DatasetError, match="split must be"):
         next(iterate_batches(tmp_path, "validation", 8))
+
+
+def test_a_defusing_player_is_not_labelled_and_every_token_knows_the_bomb(dust2):
+    from simulator import layout as L
+    from simulator.sim import Simulator
+    from tests.simulator.helpers import make_scenario, open_ground
+
+    ground = open_ground(dust2)
+    t_spawn = dust2.centres[dust2.areas_of_place("TSpawn")[0]]
+    sim = Simulator(dust2)
+    sim.reset(
+        make_scenario(
+            [{"team": "CT", "position": tuple(ground)}, {"team": "T", "position": tuple(t_spawn)}],
+            bomb_position=tuple(ground + [30.0, 0.0, 0.0]),
+        )
+    )
+    sim.step({"CT0": {"forward": 1.0}})
+    sim.run(63)  # walks for 0.5 s
+    sim.step({"CT0": {"use": True}})
+    sim.run(127)  # then defuses for 1 s
+    trace = sim.trace()
+    s = curate(trace, dust2)
+    start = int(np.argmax(trace.pi[:, 0, L.DEFUSING] == 1))
+    assert 64 <= start <= 80
+    assert (s.labels[s.tick < start - 32, 0] != MISSING).all()  # t + 250 ms before it
+    assert (s.labels[s.tick >= start, 0] == MISSING).all()
+    raw = dict(zip(F.RAW_NAMES, np.moveaxis(s.raw, -1, 0), strict=True))
+    bomb = sim.observe().bomb_position
+    assert np.allclose(np.stack([raw[f"bomb_{c}"] for c in "xyz"], -1), bomb)  # every player

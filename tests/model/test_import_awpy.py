@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from model import features as F
 from model.data.curate import curate
 from model.data.importers import InputFormatError, awpy_to_traces
 from sandbox.agents.movement import encode
@@ -109,7 +110,7 @@ def test_imported_rounds_are_labelled_like_our_own(dust2):
     assert samples.alive[:40, 5].all() and not samples.alive[40:, 5].any()
     assert (samples.labels[:30, 0, 0] == encode(0, 0)).all()  # running +x
     assert (samples.labels[:30, 5, 0] == 0).all()  # standing
-    assert (samples.raw[:, :, -1] == 0).all()  # strategy: save
+    assert (samples.raw[:, :, F.RAW_NAMES.index("strategy")] == 0).all()  # strategy: save
 
 
 def test_cli_writes_traces_and_errors_name_the_problem(tmp_path):

@@ -82,9 +82,14 @@ def test_crosshair_angle_and_clamped_timers():
         np.array([[45.0, 180.0, np.inf]]),
         np.full((1, 3, 5), np.inf),
         np.array([1]),
+        np.array([[1000.0, -500.0, 20.0]]),
     )
     named = dict(zip(F.RAW_NAMES, raw[0, 0], strict=True))
     assert named["crosshair_angle"] == 1.0 and named["since_shot"] == 1.0  # clamped
     assert named["site_b"] == 1.0 and named["bomb_time_left"] == pytest.approx(0.75)
     tokens = F.expand(raw)
-    assert tokens.shape == (1, 3, F.N_FEATURES) == (1, 3, 76)
+    assert tokens.shape == (1, 3, F.N_FEATURES) == (1, 3, 79)
+    offset = dict(zip(F.FEATURE_NAMES, tokens[0, 1], strict=True))  # T0 at (500, 0, 0)
+    assert (offset["bomb_dx"], offset["bomb_dy"], offset["bomb_dz"]) == pytest.approx(
+        (500 / F.BOMB_SCALE, -500 / F.BOMB_SCALE, 20 / F.BOMB_SCALE)
+    )
