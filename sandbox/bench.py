@@ -194,9 +194,8 @@ def _matmul_gflops(size: int = 512, repeats: int = 20, trials: int = 9) -> float
 
 
 def _query_times(fast, players: int, queries: int) -> np.ndarray:
-    from model.features import N_FEATURES
-
-    tokens = np.random.default_rng(0).normal(size=(1, players, N_FEATURES)).astype(np.float32)
+    width = fast.model.config.input_width  # twice the features for HISTORY models
+    tokens = np.random.default_rng(0).normal(size=(1, players, width)).astype(np.float32)
     fast.logits(tokens)  # warm-up outside the timing
     times = np.empty(queries)
     for i in range(queries):
