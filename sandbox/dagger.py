@@ -23,15 +23,13 @@ import numpy as np
 
 from model.data.curate import Samples, curate
 from model.data.labels import HORIZONS, MISSING, SAMPLE_RATE
-from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import ShadowDemonstrator
 from sandbox.agents.learned import LearnedMove
 from sandbox.agents.movement import N_CLASSES, one_hot
 from simulator.layout import PLAYER_SLOTS
-from simulator.map import load_map
 from simulator.sim import Simulator
 
-from .datagen import STYLES, THINK_EVERY, round_seed, run_round
+from .datagen import STYLES, THINK_EVERY, new_round, round_seed, run_round
 
 LEARNED = "mlmove"
 
@@ -93,19 +91,9 @@ def play_round(
     round_id: str, start, styles: tuple[str, str], checkpoint: Path, expert_share: float = 0.0
 ) -> tuple[Simulator, DaggerMove]:
     """One round driven by the learned model with a shadow demonstrator per team."""
-    world = load_map()
-    seed = round_seed(round_id)
-    sim = Simulator(world)
-    obs = sim.reset(start, seed=seed)
-    agents = AgentSystem(
-        world,
-        default_source=LEARNED,
-        seed=seed,
-        policy_options={LEARNED: {"checkpoint": checkpoint}},
-        think_every=THINK_EVERY,
-    )
-    agents.reset(obs)
-    rng = np.random.default_rng(seed).spawn(4)
+    sim, agents = new_round(round_id, start, LEARNED, {LEARNED: {"checkpoint": checkpoint}})
+    world = sim.world
+    rng = np.random.default_rng(round_seed(round_id)).spawn(4)
     shadows = {
         team: ShadowDemonstrator(world, r, STYLES[style])
         for team, style, r in zip(("CT", "T"), styles, rng[:2], strict=True)

@@ -116,19 +116,21 @@ def _is_number(text: str) -> bool:
 
 def play_round(round_id: str, start, styles: tuple[str, str]) -> tuple[Simulator, float]:
     """One demonstrator-vs-demonstrator round; returns the simulator and its wall time."""
+    sim, agents = new_round(round_id, start, "demonstrator", style_options("demonstrator", styles))
+    return sim, run_round(sim, agents)
+
+
+def new_round(round_id: str, start, source: str, options: dict) -> tuple[Simulator, AgentSystem]:
+    """A reset simulator and its agents (every player on `source`), seeded by the round id."""
     world = load_map()
     seed = round_seed(round_id)
     sim = Simulator(world)
     obs = sim.reset(start, seed=seed)
     agents = AgentSystem(
-        world,
-        default_source="demonstrator",
-        seed=seed,
-        policy_options=style_options("demonstrator", styles),
-        think_every=THINK_EVERY,
+        world, default_source=source, seed=seed, policy_options=options, think_every=THINK_EVERY
     )
     agents.reset(obs)
-    return sim, run_round(sim, agents)
+    return sim, agents
 
 
 def style_options(source: str, styles: tuple[str, str]) -> dict:
