@@ -79,7 +79,7 @@ RECIPES = {
     "spec": (ModelConfig(), TrainConfig()),
     "cpu": (
         ModelConfig(layers=1, feed_forward=256),
-        TrainConfig(learning_rate=3e-3, schedule="cosine", warmup_steps=500, epochs=7),
+        TrainConfig(learning_rate=1e-3, schedule="cosine", warmup_steps=500, epochs=6),
     ),
 }
 

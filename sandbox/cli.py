@@ -166,8 +166,8 @@ def train_cmd(
     recipe: str = typer.Option(
         "cpu",
         help="Defaults for every option below: 'cpu' (1 layer, feed-forward 256, cosine "
-        "from 3e-3 after 500 warm-up steps, 7 epochs: the best in ~2 h on 2 cores) or 'spec' "
-        "(SPEC §5: 4 layers, feed-forward 2048, constant 4e-5, 20 epochs).",
+        "from 1e-3 after 500 warm-up steps, 6 epochs: ~2 h on 2 cores) or 'spec' (SPEC §5: "
+        "4 layers, feed-forward 2048, constant 4e-5, 20 epochs).",
     ),
     layers: int = typer.Option(None, min=1),
     heads: int = typer.Option(None, min=1),
