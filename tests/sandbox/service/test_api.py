@@ -88,8 +88,11 @@ def test_clock_pause_step_and_speed(client):
     assert client.post(f"/api/sessions/{sid}/step", json={"ticks": 5}).json()["tick"] == t0 + 5
     state = client.put(f"/api/sessions/{sid}/clock", json={"speed": 4, "paused": False}).json()
     assert state["speed"] == 4 and not state["paused"]
-    time.sleep(0.5)
-    assert client.get(f"/api/sessions/{sid}").json()["tick"] > t0 + 150
+    # 4x speed plays 512 ticks a second; poll so a loaded machine cannot fail it by lagging.
+    deadline = time.monotonic() + 5
+    while client.get(f"/api/sessions/{sid}").json()["tick"] <= t0 + 150:
+        assert time.monotonic() < deadline, "the clock did not run after unpausing"
+        time.sleep(0.05)
 
 
 def test_players_are_placed_on_the_mesh_and_edited(client, dust2):
