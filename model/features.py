@@ -3,26 +3,34 @@
 Each of the 10 tokens (CT0-4, T0-4) holds: the NeRF-style position encoding (63), alive,
 team, bombsite one-hot (A, B, none), bomb time left, crosshair angle to the nearest enemy,
 seconds since last shot / hurt / enemy visible (ignoring and considering field of view) /
-might have been seen by an enemy, strategy, and the offset from the player to the bomb
-(÷ 2000 units). All are pre-scaled; no z-scoring.
+might have been seen by an enemy, strategy, and where the bomb is from the player: the unit
+direction on the ground plane and a log-scaled distance. All are pre-scaled; no z-scoring.
 
-The bomb offset is ours, not SPEC §5's: real plants lie anywhere on a site, and without it
-the model could only guess where the bomb is: in closed loop its CTs stalled 100-300 units
-from the bomb with every T dead, and its Ts could not hold around the bomb.
+The bomb features are ours, not SPEC §5's: real plants lie anywhere on a site, and without
+them the model could only guess where the bomb is (its CTs stalled 100-300 units from the bomb
+with every T dead). Schema 2 gave the offset ÷ 2000 units; then the CTs wandered 60-250 units
+around the bomb and never reached it: the direction of a small offset was a faint signal and
+the movement classes are directions, so schema 3 gives the direction itself and a distance
+that resolves the last few hundred units.
+
+RAW_SCHEMA versions what datasets store (raw values per player), FEATURE_SCHEMA the tokens
+expand() makes from them (what a checkpoint was trained on): a new token encoding needs no
+new data.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-FEATURE_SCHEMA = 2
+RAW_SCHEMA = 2
+FEATURE_SCHEMA = 3
 BOUNDS_LO = np.array([-2257.0, -1207.0, -204.0])
 BOUNDS_HI = np.array([1832.0, 3157.0, 236.0])
 FREQUENCIES = 10
 ANGLE_SCALE = 30.0  # degrees
 SINCE_SCALE = 5.0  # seconds
 ROUND_TIME = 40.0
-BOMB_SCALE = 2000.0  # units
+BOMB_NEAR, BOMB_FAR = 50.0, 4000.0  # units: log1p(d / NEAR) / log1p(FAR / NEAR)
 SINCE_NAMES = ("shot", "hurt", "enemy_visible_no_fov", "enemy_visible_fov", "maybe_seen")
 FEATURE_NAMES = (
     tuple(f"pos_{c}" for c in "xyz")
@@ -30,7 +38,7 @@ FEATURE_NAMES = (
     + ("alive", "team", "site_a", "site_b", "site_none", "bomb_time_left", "crosshair_angle")
     + tuple(f"since_{n}" for n in SINCE_NAMES)
     + ("strategy",)
-    + tuple(f"bomb_d{c}" for c in "xyz")
+    + ("bomb_direction_x", "bomb_direction_y", "bomb_distance")
 )
 N_FEATURES = len(FEATURE_NAMES)
 
@@ -128,9 +136,13 @@ def raw_tokens(
 
 def expand(raw: np.ndarray) -> np.ndarray:
     """(..., N_RAW) -> (..., N_FEATURES) float32 model tokens (positions NeRF-encoded, the
-    bomb as an offset from the player)."""
+    bomb as direction and distance from the player)."""
     pos = raw[..., :3].astype(np.float64)
-    offset = (raw[..., -3:] - pos) / BOMB_SCALE
-    return np.concatenate([encode_positions(pos), raw[..., 3:-3], offset], axis=-1).astype(
-        np.float32
+    offset = raw[..., -3:] - pos
+    ground = np.hypot(offset[..., 0], offset[..., 1])[..., None]
+    direction = offset[..., :2] / np.maximum(ground, 1.0)
+    distance = np.log1p(np.linalg.norm(offset, axis=-1) / BOMB_NEAR) / np.log1p(
+        BOMB_FAR / BOMB_NEAR
     )
+    parts = [encode_positions(pos), raw[..., 3:-3], direction, distance[..., None]]
+    return np.concatenate(parts, axis=-1).astype(np.float32)

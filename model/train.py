@@ -112,7 +112,7 @@ def train(
         model = model_from_checkpoint(state).to(device)
         rows = state["metrics"]
     else:
-        model = (load_model(init) if init else MovementModel(model_config or ModelConfig())).to(
+        model = (warm_start(init) if init else MovementModel(model_config or ModelConfig())).to(
             device
         )
         state, rows = None, []
@@ -270,14 +270,14 @@ def package_checkpoint(src: Path, dst: Path) -> dict:
     return state["metrics"][-1] if state.get("metrics") else {}
 
 
-def _load(path: Path) -> dict:
+def _load(path: Path, check_features: bool = True) -> dict:
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for corrupt or unsafe files
         raise CheckpointError(f"{path} is not a loadable checkpoint: {exc}") from exc
     if not isinstance(state, dict) or state.get("schema") != CHECKPOINT_SCHEMA:
         raise CheckpointError(f"{path} is not an MLMove checkpoint of schema {CHECKPOINT_SCHEMA}")
-    if state.get("feature_schema") != F.FEATURE_SCHEMA:
+    if check_features and state.get("feature_schema") != F.FEATURE_SCHEMA:
         raise CheckpointError(
             f"{path} was trained on feature schema {state.get('feature_schema')}; "
             f"this code makes schema {F.FEATURE_SCHEMA}"
@@ -300,6 +300,18 @@ def model_from_checkpoint(state: dict, expect: ModelConfig | None = None) -> Mov
 def load_model(path: Path, expect: ModelConfig | None = None) -> MovementModel:
     """The model of a checkpoint (weights only), checked against features and config."""
     return model_from_checkpoint(_load(Path(path)), expect)
+
+
+def warm_start(path: Path) -> MovementModel:
+    """A checkpoint's model to fine-tune: an older feature schema is accepted when its tokens
+    are as wide as today's (the weights of the changed features are relearned)."""
+    state = _load(Path(path), check_features=False)
+    if state["config"].get("features") != F.N_FEATURES:
+        raise CheckpointError(
+            f"{path} takes {state['config'].get('features')} features per token; "
+            f"this code makes {F.N_FEATURES}, so it cannot start a run"
+        )
+    return model_from_checkpoint(state)
 
 
 def _write_metrics(run: Path, rows: list[dict]) -> None:

@@ -52,10 +52,9 @@ class DatasetWriter:
         else:
             self.manifest = {
                 "schema": DATASET_SCHEMA,
-                "feature_schema": F.FEATURE_SCHEMA,
+                "raw_schema": F.RAW_SCHEMA,
                 "label_schema": LABEL_SCHEMA,
                 "raw_names": list(F.RAW_NAMES),
-                "feature_names": list(F.FEATURE_NAMES),
                 "source": source,
                 "split": {"seed": split_seed, "test_fraction": test_fraction},
                 "rounds": [],
@@ -124,7 +123,7 @@ def read_manifest(folder: Path) -> dict:
         raise DatasetError(f"{path} is not valid JSON: {exc}") from exc
     for key, want in (
         ("schema", DATASET_SCHEMA),
-        ("feature_schema", F.FEATURE_SCHEMA),
+        ("raw_schema", F.RAW_SCHEMA),
         ("label_schema", LABEL_SCHEMA),
     ):
         if manifest.get(key) != want:

@@ -90,9 +90,9 @@ def test_foreign_or_broken_datasets_are_rejected(tmp_path):
     with pytest.raises(DatasetError, match="no manifest.json"):
         read_manifest(tmp_path)
     (tmp_path / "manifest.json").write_text(
-        json.dumps({"schema": 1, "feature_schema": 99, "label_schema": 1})
+        json.dumps({"schema": 1, "raw_schema": 99, "label_schema": 1})
     )
-    with pytest.raises(DatasetError, match="feature_schema is 99"):
+    with pytest.raises(DatasetError, match="raw_schema is 99"):
         read_manifest(tmp_path)
     with pytest.raises(DatasetError, match="split must be"):
         next(iterate_batches(tmp_path, "validation", 8))

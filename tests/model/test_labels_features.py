@@ -89,7 +89,11 @@ def test_crosshair_angle_and_clamped_timers():
     assert named["site_b"] == 1.0 and named["bomb_time_left"] == pytest.approx(0.75)
     tokens = F.expand(raw)
     assert tokens.shape == (1, 3, F.N_FEATURES) == (1, 3, 79)
-    offset = dict(zip(F.FEATURE_NAMES, tokens[0, 1], strict=True))  # T0 at (500, 0, 0)
-    assert (offset["bomb_dx"], offset["bomb_dy"], offset["bomb_dz"]) == pytest.approx(
-        (500 / F.BOMB_SCALE, -500 / F.BOMB_SCALE, 20 / F.BOMB_SCALE)
+    bomb = dict(zip(F.FEATURE_NAMES, tokens[0, 1], strict=True))  # T0 at (500, 0, 0)
+    assert (bomb["bomb_direction_x"], bomb["bomb_direction_y"]) == pytest.approx(
+        (0.5**0.5, -(0.5**0.5)), abs=1e-6
+    )
+    far = math.log1p(F.BOMB_FAR / F.BOMB_NEAR)
+    assert bomb["bomb_distance"] == pytest.approx(
+        math.log1p(math.dist((500, -500, 20), (0, 0, 0)) / F.BOMB_NEAR) / far, abs=1e-6
     )

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from model.data.curate import curate
 from model.data.store import DatasetWriter
 from model.net import ModelConfig
-from model.train import CheckpointError, TrainConfig, load_model, train
+from model.train import CheckpointError, TrainConfig, load_model, train, warm_start
 from sandbox.cli import app
 
 TINY = ModelConfig(layers=1, width=32, feed_forward=64)
@@ -60,6 +60,11 @@ def test_checkpoints_refuse_mismatches_and_corruption(dataset, tmp_path):
     torch.save(state, tmp_path / "old.pt")
     with pytest.raises(CheckpointError, match="feature schema 99"):
         load_model(tmp_path / "old.pt")
+    assert warm_start(tmp_path / "old.pt").config == TINY  # same token width: may fine-tune
+    state["config"]["features"] = 3
+    torch.save(state, tmp_path / "narrow.pt")
+    with pytest.raises(CheckpointError, match="takes 3 features per token"):
+        warm_start(tmp_path / "narrow.pt")
     (tmp_path / "bad.pt").write_bytes(b"garbage")
     with pytest.raises(CheckpointError, match="not a loadable checkpoint"):
         load_model(tmp_path / "bad.pt")
