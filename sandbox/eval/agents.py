@@ -1,8 +1,9 @@
 """Agent configurations under evaluation: `--agents mlmove,rulemove,noattn=mlmove@ckpt.pt`.
 
-Each item is [LABEL=]SOURCE[@CHECKPOINT]. The label names the configuration in the report
-and its trace folder; by default it is the source, or SOURCE-<checkpoint stem> with a
-checkpoint. A checkpoint (the ablations and size variants of Tables 7.3 and 7.5) is only
+Each item is [LABEL=]SOURCE[@CHECKPOINT][?temperature=T]. The label names the configuration
+in the report and its trace folder; by default it is the source, or SOURCE-<checkpoint stem>
+with a checkpoint. A checkpoint (the ablations and size variants of Tables 7.3 and 7.5) and a
+sampling temperature (how the 97-way distribution is sharpened before sampling) are only
 meaningful for the learned source.
 """
 
@@ -31,22 +32,27 @@ class AgentConfig:
     label: str
     source: str
     checkpoint: Path | None = None
+    temperature: float | None = None
 
     @property
     def spec(self) -> str:
         """The canonical text of this configuration (stored so a resumed run can check it)."""
         where = f"@{self.checkpoint}" if self.checkpoint else ""
-        return f"{self.label}={self.source}{where}"
+        sharpen = f"?temperature={self.temperature:g}" if self.temperature is not None else ""
+        return f"{self.label}={self.source}{where}{sharpen}"
 
     def policy_options(self) -> dict[str, dict]:
         """AgentSystem policy_options for every player on this configuration."""
-        return {self.source: {"checkpoint": self.checkpoint}} if self.checkpoint else {}
+        options = {"checkpoint": self.checkpoint, "temperature": self.temperature}
+        options = {k: v for k, v in options.items() if v is not None}
+        return {self.source: options} if options else {}
 
 
 def parse_agent(item: str) -> AgentConfig:
-    label, sep, rest = item.partition("=")
+    head, _, query = item.partition("?")
+    label, sep, rest = head.partition("=")
     if not sep or "@" in label:  # no label (a checkpoint path may hold an "=")
-        label, rest = "", item
+        label, rest = "", head
     source, _, checkpoint = rest.partition("@")
     source = source.strip()
     if source not in PLAYABLE:
@@ -60,13 +66,33 @@ def parse_agent(item: str) -> AgentConfig:
         path = Path(checkpoint).expanduser().resolve()
         if not path.is_file():
             raise EvalError(f"{item!r}: checkpoint {path} is not a file")
-    label = label.strip() or (f"{source}-{path.stem}" if path else source)
+    temperature = _temperature(item, query) if query else None
+    if temperature is not None and source != LEARNED:
+        raise EvalError(f"{item!r}: only {LEARNED} takes a sampling temperature")
+    default = (f"{source}-{path.stem}" if path else source) + (
+        f"-t{temperature:g}" if temperature is not None else ""
+    )
+    label = label.strip() or default
     if not _LABEL.fullmatch(label) or label in RESERVED:
         raise EvalError(
             f"bad label {label!r} in {item!r}: use letters, digits, '_', '.', '-' "
             f"(none of {', '.join(RESERVED)}), e.g. noattn={LEARNED}@/path/best.pt"
         )
-    return AgentConfig(label, source, path)
+    return AgentConfig(label, source, path, temperature)
+
+
+def _temperature(item: str, query: str) -> float:
+    key, _, value = query.partition("=")
+    try:
+        temperature = float(value) if key.strip() == "temperature" else float("nan")
+    except ValueError:
+        temperature = float("nan")
+    if not 0 < temperature < float("inf"):
+        raise EvalError(
+            f"{item!r}: the only option is ?temperature=T with T a positive number, e.g. "
+            f"{LEARNED}?temperature=0.7"
+        )
+    return temperature
 
 
 NOISE_FLOOR = AgentConfig("demonstrator", "demonstrator")

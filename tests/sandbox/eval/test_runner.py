@@ -10,6 +10,7 @@ import typer
 from typer.testing import CliRunner
 
 from sandbox.agents.learned import DEFAULT_CHECKPOINT
+from sandbox.agents.system import AgentSystem
 from sandbox.eval.agents import EvalError, parse_agents
 from sandbox.eval.cli import eval_command
 from sandbox.eval.executor import ProcessExecutor, SerialExecutor
@@ -24,7 +25,8 @@ from sandbox.eval.runner import (
 )
 from sandbox.eval.scores import load_traces, resample
 from sandbox.eval.trajectory import trajectory_errors
-from simulator.scenario import bundled_scenarios
+from simulator.scenario import bundled_scenarios, parse_scenario
+from simulator.sim import Simulator
 
 from .builders import make_trace
 
@@ -124,9 +126,21 @@ def test_agents_parse_labels_checkpoints_and_errors(tmp_path):
         (f"mlmove@{tmp_path / 'missing.pt'}", "is not a file"),
         ("reference=rulemove", "bad label"),
         ("", "no configuration"),
+        ("rulemove?temperature=0.5", "only mlmove takes a sampling temperature"),
+        ("mlmove?temperature=0", "positive number"),
+        ("mlmove?heat=2", "the only option is"),
     ):
         with pytest.raises(EvalError, match=message):
             parse_agents(text)
+
+
+def test_a_sampling_temperature_reaches_the_learned_policy(dust2):
+    (cold,) = parse_agents("mlmove?temperature=0.5")
+    assert cold.label == "mlmove-t0.5" and cold.spec == "mlmove-t0.5=mlmove?temperature=0.5"
+    obs = Simulator(dust2).reset(parse_scenario(bundled_scenarios()["a_three_way_retake"]))
+    agents = AgentSystem(dust2, default_source="mlmove", policy_options=cold.policy_options())
+    agents.reset(obs)
+    assert {p.model.temperature for p in agents.policies.values()} == {0.5}
 
 
 def test_executors_run_every_task_and_raise_task_errors():
