@@ -1,14 +1,15 @@
 """Agent configurations under evaluation: `--agents mlmove,rulemove,noattn=mlmove@ckpt.pt`.
 
-Each item is [LABEL=]SOURCE[@CHECKPOINT][?temperature=T]. The label names the configuration
-in the report and its trace folder; by default it is the source, or SOURCE-<checkpoint stem>
-with a checkpoint. A checkpoint (the ablations and size variants of Tables 7.3 and 7.5) and a
-sampling temperature (how the 97-way distribution is sharpened before sampling) are only
-meaningful for the learned source.
+Each item is [LABEL=]SOURCE[@CHECKPOINT][?OPTION=VALUE&...]. The label names the
+configuration in the report and its trace folder; by default it is the source, or
+SOURCE-<checkpoint stem> with a checkpoint. A checkpoint (the ablations and size variants of
+Tables 7.3 and 7.5) and the sampling option `temperature` (how the 97-way distribution is
+sharpened before sampling) are only meaningful for the learned source.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,19 +33,20 @@ class AgentConfig:
     label: str
     source: str
     checkpoint: Path | None = None
-    temperature: float | None = None
+    options: tuple[tuple[str, float], ...] = ()  # sampling options, sorted by name
 
     @property
     def spec(self) -> str:
         """The canonical text of this configuration (stored so a resumed run can check it)."""
         where = f"@{self.checkpoint}" if self.checkpoint else ""
-        sharpen = f"?temperature={self.temperature:g}" if self.temperature is not None else ""
-        return f"{self.label}={self.source}{where}{sharpen}"
+        query = "&".join(f"{k}={v:g}" for k, v in self.options)
+        return f"{self.label}={self.source}{where}{'?' + query if query else ''}"
 
     def policy_options(self) -> dict[str, dict]:
         """AgentSystem policy_options for every player on this configuration."""
-        options = {"checkpoint": self.checkpoint, "temperature": self.temperature}
-        options = {k: v for k, v in options.items() if v is not None}
+        options = dict(self.options)
+        if self.checkpoint:
+            options["checkpoint"] = self.checkpoint
         return {self.source: options} if options else {}
 
 
@@ -66,11 +68,11 @@ def parse_agent(item: str) -> AgentConfig:
         path = Path(checkpoint).expanduser().resolve()
         if not path.is_file():
             raise EvalError(f"{item!r}: checkpoint {path} is not a file")
-    temperature = _temperature(item, query) if query else None
-    if temperature is not None and source != LEARNED:
-        raise EvalError(f"{item!r}: only {LEARNED} takes a sampling temperature")
-    default = (f"{source}-{path.stem}" if path else source) + (
-        f"-t{temperature:g}" if temperature is not None else ""
+    options = _sampling_options(item, query) if query else ()
+    if options and source != LEARNED:
+        raise EvalError(f"{item!r}: only {LEARNED} takes sampling options (?{', ?'.join(OPTIONS)})")
+    default = (f"{source}-{path.stem}" if path else source) + "".join(
+        f"-{k[0]}{v:g}" for k, v in options
     )
     label = label.strip() or default
     if not _LABEL.fullmatch(label) or label in RESERVED:
@@ -78,21 +80,30 @@ def parse_agent(item: str) -> AgentConfig:
             f"bad label {label!r} in {item!r}: use letters, digits, '_', '.', '-' "
             f"(none of {', '.join(RESERVED)}), e.g. noattn={LEARNED}@/path/best.pt"
         )
-    return AgentConfig(label, source, path, temperature)
+    return AgentConfig(label, source, path, options)
 
 
-def _temperature(item: str, query: str) -> float:
-    key, _, value = query.partition("=")
-    try:
-        temperature = float(value) if key.strip() == "temperature" else float("nan")
-    except ValueError:
-        temperature = float("nan")
-    if not 0 < temperature < float("inf"):
-        raise EvalError(
-            f"{item!r}: the only option is ?temperature=T with T a positive number, e.g. "
-            f"{LEARNED}?temperature=0.7"
-        )
-    return temperature
+OPTIONS = {  # name: (what is allowed, check)
+    "temperature": ("a positive number", lambda x: x > 0),
+}
+
+
+def _sampling_options(item: str, query: str) -> tuple[tuple[str, float], ...]:
+    options = {}
+    for pair in query.split("&"):
+        key, _, value = pair.partition("=")
+        key = key.strip()
+        if key not in OPTIONS:
+            raise EvalError(f"{item!r}: unknown option {key!r}; allowed: {', '.join(OPTIONS)}")
+        allowed, check = OPTIONS[key]
+        try:
+            number = float(value)
+        except ValueError:
+            number = float("nan")
+        if not (math.isfinite(number) and check(number)):
+            raise EvalError(f"{item!r}: {key} must be {allowed}, got {value!r}")
+        options[key] = number
+    return tuple(sorted(options.items()))
 
 
 NOISE_FLOOR = AgentConfig("demonstrator", "demonstrator")

@@ -126,15 +126,16 @@ def test_agents_parse_labels_checkpoints_and_errors(tmp_path):
         (f"mlmove@{tmp_path / 'missing.pt'}", "is not a file"),
         ("reference=rulemove", "bad label"),
         ("", "no configuration"),
-        ("rulemove?temperature=0.5", "only mlmove takes a sampling temperature"),
-        ("mlmove?temperature=0", "positive number"),
-        ("mlmove?heat=2", "the only option is"),
+        ("rulemove?temperature=0.5", "only mlmove takes sampling options"),
+        ("mlmove?temperature=0", "temperature must be a positive number"),
+        ("mlmove?temperature=1&temperature=x", "temperature must be a positive number"),
+        ("mlmove?heat=2", "unknown option 'heat'; allowed: temperature"),
     ):
         with pytest.raises(EvalError, match=message):
             parse_agents(text)
 
 
-def test_a_sampling_temperature_reaches_the_learned_policy(dust2):
+def test_sampling_options_reach_the_learned_policy(dust2):
     (cold,) = parse_agents("mlmove?temperature=0.5")
     assert cold.label == "mlmove-t0.5" and cold.spec == "mlmove-t0.5=mlmove?temperature=0.5"
     obs = Simulator(dust2).reset(parse_scenario(bundled_scenarios()["a_three_way_retake"]))
