@@ -1,10 +1,10 @@
 """Agent configurations under evaluation: `--agents mlmove,rulemove,noattn=mlmove@ckpt.pt`.
 
-Each item is [LABEL=]SOURCE[@CHECKPOINT][?OPTION=VALUE&...]. The label names the
-configuration in the report and its trace folder; by default it is the source, or
-SOURCE-<checkpoint stem> with a checkpoint. A checkpoint (the ablations and size variants of
-Tables 7.3 and 7.5) and the sampling option `temperature` (how the 97-way distribution is
-sharpened before sampling) are only meaningful for the learned source.
+Each item is [LABEL=]SOURCE[@CHECKPOINT][?temperature=T]. The label names the configuration
+in the report and its trace folder; by default it is the source, or SOURCE-<checkpoint stem>
+with a checkpoint, plus -tT with a temperature. A checkpoint (the ablations and size variants
+of Tables 7.3 and 7.5) and a sampling temperature (how the 97-way distribution is sharpened
+before sampling) are only meaningful for the learned source.
 """
 
 from __future__ import annotations
@@ -33,20 +33,19 @@ class AgentConfig:
     label: str
     source: str
     checkpoint: Path | None = None
-    options: tuple[tuple[str, float], ...] = ()  # sampling options, sorted by name
+    temperature: float | None = None  # None: the learned source's default
 
     @property
     def spec(self) -> str:
         """The canonical text of this configuration (stored so a resumed run can check it)."""
         where = f"@{self.checkpoint}" if self.checkpoint else ""
-        query = "&".join(f"{k}={v:g}" for k, v in self.options)
-        return f"{self.label}={self.source}{where}{'?' + query if query else ''}"
+        sharpen = f"?temperature={self.temperature:g}" if self.temperature is not None else ""
+        return f"{self.label}={self.source}{where}{sharpen}"
 
     def policy_options(self) -> dict[str, dict]:
         """AgentSystem policy_options for every player on this configuration."""
-        options = dict(self.options)
-        if self.checkpoint:
-            options["checkpoint"] = self.checkpoint
+        options = {"checkpoint": self.checkpoint, "temperature": self.temperature}
+        options = {k: v for k, v in options.items() if v is not None}
         return {self.source: options} if options else {}
 
 
@@ -68,42 +67,30 @@ def parse_agent(item: str) -> AgentConfig:
         path = Path(checkpoint).expanduser().resolve()
         if not path.is_file():
             raise EvalError(f"{item!r}: checkpoint {path} is not a file")
-    options = _sampling_options(item, query) if query else ()
-    if options and source != LEARNED:
-        raise EvalError(f"{item!r}: only {LEARNED} takes sampling options (?{', ?'.join(OPTIONS)})")
-    default = (f"{source}-{path.stem}" if path else source) + "".join(
-        f"-{k[0]}{v:g}" for k, v in options
-    )
-    label = label.strip() or default
+    temperature = _temperature(item, query) if query else None
+    if temperature is not None and source != LEARNED:
+        raise EvalError(f"{item!r}: only {LEARNED} takes sampling options (?temperature=T)")
+    default = f"{source}-{path.stem}" if path else source
+    label = label.strip() or default + (f"-t{temperature:g}" if temperature is not None else "")
     if not _LABEL.fullmatch(label) or label in RESERVED:
         raise EvalError(
             f"bad label {label!r} in {item!r}: use letters, digits, '_', '.', '-' "
             f"(none of {', '.join(RESERVED)}), e.g. noattn={LEARNED}@/path/best.pt"
         )
-    return AgentConfig(label, source, path, options)
+    return AgentConfig(label, source, path, temperature)
 
 
-OPTIONS = {  # name: (what is allowed, check)
-    "temperature": ("a positive number", lambda x: x > 0),
-}
-
-
-def _sampling_options(item: str, query: str) -> tuple[tuple[str, float], ...]:
-    options = {}
-    for pair in query.split("&"):
-        key, _, value = pair.partition("=")
-        key = key.strip()
-        if key not in OPTIONS:
-            raise EvalError(f"{item!r}: unknown option {key!r}; allowed: {', '.join(OPTIONS)}")
-        allowed, check = OPTIONS[key]
-        try:
-            number = float(value)
-        except ValueError:
-            number = float("nan")
-        if not (math.isfinite(number) and check(number)):
-            raise EvalError(f"{item!r}: {key} must be {allowed}, got {value!r}")
-        options[key] = number
-    return tuple(sorted(options.items()))
+def _temperature(item: str, query: str) -> float:
+    key, _, value = query.partition("=")
+    if key.strip() != "temperature":
+        raise EvalError(f"{item!r}: unknown option {key.strip()!r}; allowed: temperature")
+    try:
+        temperature = float(value)
+    except ValueError:
+        temperature = float("nan")
+    if not (math.isfinite(temperature) and temperature > 0):
+        raise EvalError(f"{item!r}: temperature must be a positive number, got {value!r}")
+    return temperature
 
 
 NOISE_FLOOR = AgentConfig("demonstrator", "demonstrator")

@@ -17,8 +17,8 @@ def eval_command(
     scenarios: Path = typer.Option(..., help="Folder of scenario files (*.json)."),
     agents: str = typer.Option(
         "mlmove,rulemove,gamebot",
-        help="Comma-separated [LABEL=]SOURCE[@CHECKPOINT][?OPTION=VALUE&...]; sources "
-        "mlmove, rulemove, gamebot, demonstrator; mlmove's option: temperature; "
+        help="Comma-separated [LABEL=]SOURCE[@CHECKPOINT][?temperature=T]; sources "
+        "mlmove, rulemove, gamebot, demonstrator (only mlmove takes a temperature); "
         "e.g. mlmove,noattn=mlmove@runs/noattn/best.pt,mlmove?temperature=0.7.",
     ),
     iterations: int = typer.Option(5, min=1, help="Rounds per scenario and configuration."),
