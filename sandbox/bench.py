@@ -255,3 +255,74 @@ def _timed_queries(model, gflops: float, queries: int) -> dict:
             "ratio_to_bound": stats["median_ms"] / bound_ms,
         }
     return out
+
+
+def _digest(*parts) -> str:
+    import hashlib
+    import json
+
+    h = hashlib.sha256()
+    for part in parts:
+        data = part.tobytes() if isinstance(part, np.ndarray) else json.dumps(part, sort_keys=True)
+        h.update(data if isinstance(data, bytes) else data.encode())
+    return h.hexdigest()[:16]
+
+
+def bench_traces(rounds: int = 2, max_seconds: float = 15.0) -> dict:
+    """Behaviour fingerprint: sha256 of the full trace (states, commands, events, result) of
+    `rounds` seeded 5 v 5 rounds per movement source, cut at `max_seconds`, and of the
+    samples curated from each. Equal hashes before and after a refactor = same behaviour."""
+    from model.data.curate import curate
+    from sandbox.datagen import new_round
+    from sandbox.eval.agents import PLAYABLE
+    from simulator.constants import TICK_RATE
+
+    numba.set_num_threads(1)
+    world = load_map()
+    out: dict[str, dict[str, str]] = {}
+    for source in PLAYABLE:
+        for r in range(rounds):
+            sim, agents = new_round(f"hash-{r}", _retake_5v5(world, r), source, {})
+            while sim.result is None and sim.tick < max_seconds * TICK_RATE:
+                sim.step(agents.act(sim.observe()) if agents.thinks_at(sim.tick) else None)
+            trace = sim.trace()
+            s = curate(trace, world)
+            out.setdefault(source, {})[f"round{r}"] = _digest(
+                trace.pf, trace.pi, trace.cf, trace.cb, trace.events, trace.result, trace.meta
+            )
+            out[source][f"round{r}_samples"] = _digest(s.raw, s.labels, s.alive, s.tick)
+    out["eval_runner"] = _eval_runner_hashes(world, max_seconds)
+    return {"hashes": out, "rounds": rounds, "max_seconds": max_seconds}
+
+
+def _eval_runner_hashes(world, max_seconds: float) -> dict[str, str]:
+    """The evaluation's lockstep path (batched model queries) on the bundled scenarios."""
+    import tempfile
+    from pathlib import Path
+
+    from sandbox.eval.agents import PLAYABLE, AgentConfig
+    from sandbox.eval.runner import RoundTask, play_group
+    from simulator.constants import TICK_RATE
+    from simulator.scenario import bundled_scenarios
+    from simulator.trace import Trace
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tasks = [
+            RoundTask(
+                AgentConfig(source, source),
+                0,
+                path,
+                7,
+                Path(tmp, f"{source}-{name}.parquet"),
+                int(max_seconds * TICK_RATE),
+                1,
+            )
+            for source in PLAYABLE
+            for name, path in bundled_scenarios().items()
+        ]
+        play_group(tasks)
+        traces = {t.out.stem: Trace.load(t.out) for t in tasks}
+    return {
+        name: _digest(t.pf, t.pi, t.cf, t.cb, t.events, t.result, t.meta)
+        for name, t in traces.items()
+    }

@@ -422,6 +422,19 @@ def bench_data_cmd(
     _print(bench_data(rounds=rounds), as_json)
 
 
+@bench_app.command("traces")
+def bench_traces_cmd(
+    rounds: int = typer.Option(2, min=1, help="Seeded 5 v 5 rounds per movement source."),
+    max_seconds: float = typer.Option(15.0, min=1.0, help="Game seconds per round at most."),
+    as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+) -> None:
+    """Behaviour fingerprint: hashes of full seeded traces and their curated samples per
+    movement source (equal before and after a refactor means unchanged behaviour)."""
+    from sandbox.bench import bench_traces
+
+    _print(bench_traces(rounds=rounds, max_seconds=max_seconds), as_json)
+
+
 @bench_app.command("serve")
 def bench_serve_cmd(
     seconds: float = typer.Option(60.0, min=1.0, help="Measured window."),
