@@ -9,7 +9,6 @@ feature schema; loading into a mismatched model is refused with a message saying
 from __future__ import annotations
 
 import csv
-import json
 import math
 import time
 from collections.abc import Sequence
@@ -23,7 +22,7 @@ from tqdm import tqdm
 from model import features as F
 from model.data.store import dataset_folders, iterate_batches, read_manifest
 from model.net import ModelConfig, MovementModel, masked_cross_entropy
-from simulator.files import atomic_write
+from simulator.files import atomic_write, write_json
 
 CHECKPOINT_SCHEMA = 1
 
@@ -121,7 +120,7 @@ def train(
     )
     if state is not None:
         optim.load_state_dict(state["optimizer"])
-    _write_json(
+    write_json(
         run / "run.json",
         {
             "model": model.config.to_dict(),
@@ -335,7 +334,3 @@ def _write_metrics(run: Path, rows: list[dict]) -> None:
     top1.legend()
     fig.tight_layout()
     fig.savefig(run / "loss.png", dpi=100)
-
-
-def _write_json(path: Path, value: dict) -> None:
-    path.write_text(json.dumps(value, indent=1))

@@ -5,7 +5,6 @@ Positions are drawn on the radar image: density of round starts and of every sam
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +13,7 @@ from PIL import Image
 
 from model.data.labels import MISSING
 from model.data.store import read_manifest
+from simulator.files import write_json
 from simulator.map import load_map
 from simulator.map._render import world_to_radar
 
@@ -86,7 +86,7 @@ def write_stats(folder: Path, out: Path) -> dict:
         "jump_fraction": float(stats["classes"][49:].sum() / max(stats["classes"].sum(), 1)),
         "classes": stats["classes"].tolist(),
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    write_json(out / "summary.json", summary)
     return summary
 
 

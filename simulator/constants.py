@@ -4,6 +4,12 @@ TICK_RATE = 128
 DT = 1.0 / TICK_RATE
 DECISION_TICKS = 16  # agents decide every 125 ms
 
+# Players: 10 slots, CT0-CT4 then T0-T4; team index 0 = offense (CT), 1 = defense (T)
+PLAYER_SLOTS = 10
+SLOT_NAMES = tuple([f"CT{i}" for i in range(5)] + [f"T{i}" for i in range(5)])
+TEAM_NAMES = ("CT", "T")
+SITE_NAMES = ("A", "B")
+
 # Source movement (sv_* defaults)
 ACCELERATE = 5.5
 AIR_ACCELERATE = 12.0

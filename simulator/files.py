@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from collections.abc import Callable
@@ -23,3 +24,9 @@ def atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def write_json(path: Path, value, indent: int = 1) -> None:
+    """JSON to `path`, atomically (see atomic_write)."""
+    text = json.dumps(value, indent=indent).encode()
+    atomic_write(path, lambda f: f.write(text))

@@ -5,9 +5,7 @@ A batch of B games holds, per player slot (10 slots: CT0-CT4 then T0-T4):
 Commands: cf (B, 10, NCF) float64 and cb (B, 10) int64 button bits.
 """
 
-PLAYER_SLOTS = 10
-SLOT_NAMES = tuple([f"CT{i}" for i in range(5)] + [f"T{i}" for i in range(5)])
-TEAM_NAMES = ("CT", "T")  # team index 0 = offense (CT), 1 = defense (T)
+from .constants import PLAYER_SLOTS, SITE_NAMES, SLOT_NAMES, TEAM_NAMES  # noqa: F401
 
 # pf: player floats
 (
@@ -59,7 +57,6 @@ NCF = 4
 # cb: button bits
 B_WALK, B_CROUCH, B_JUMP, B_FIRE, B_RELOAD, B_USE = 1, 2, 4, 8, 16, 32
 
-SITE_NAMES = ("A", "B")
 # round end reasons
 REASON_NONE, REASON_EXPLODED, REASON_DEFUSED, REASON_ELIMINATED = range(4)
 REASON_NAMES = ("", "bomb_exploded", "bomb_defused", "offense_eliminated")

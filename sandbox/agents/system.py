@@ -57,7 +57,7 @@ class AgentSystem:
     policy_options: keyword arguments for a source's constructor, keyed by source name or by
     "TEAM:source" (e.g. {"T:demonstrator": {"config": DemonstratorConfig(...)}}).
     think_every: run perception and the trees every k ticks (1 = every tick, the default);
-    data generation uses 2 (agents at 64 Hz) for speed."""
+    data generation uses 4 (agents at 32 Hz) for speed."""
 
     def __init__(
         self,

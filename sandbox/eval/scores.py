@@ -48,7 +48,7 @@ BASELINE_ORDER = ("ground_truth", "stand_still", "starting_command", "nearest_ne
 # --- traces ---------------------------------------------------------------------------------
 def resample(trace: Trace, rate: int = METRIC_RATE) -> Trace:
     """Every (native rate / rate)-th tick; event and end ticks map to the sample at or before
-    them. Commands are dropped (no metric reads them). Traces at or below `rate` stay."""
+    them. Traces at or below `rate` stay."""
     native = int(trace.meta.get("tick_rate", 128))
     if native <= rate:
         return trace
@@ -58,13 +58,12 @@ def resample(trace: Trace, rate: int = METRIC_RATE) -> Trace:
     result = None if trace.result is None else {**trace.result}
     if result is not None:
         result["end_tick"] = int(result["end_tick"]) // f
-    pf, pi = trace.pf[::f].astype(np.float32), trace.pi[::f].astype(np.int32)
     return Trace(
         meta={**trace.meta, "tick_rate": rate},
-        pf=pf,
-        pi=pi,
-        cf=np.zeros((*pf.shape[:2], 0)),
-        cb=np.zeros(pf.shape[:2], np.int8),
+        pf=trace.pf[::f].astype(np.float32),
+        pi=trace.pi[::f].astype(np.int32),
+        cf=trace.cf[::f],
+        cb=trace.cb[::f],
         events=[{**e, "tick": int(e["tick"]) // f} for e in trace.events],
         result=result,
     )

@@ -7,7 +7,6 @@ adjustment for the number of pairs), written as results.json and ratings.png.
 from __future__ import annotations
 
 import itertools
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -16,7 +15,7 @@ import trueskill
 from matplotlib.figure import Figure
 from scipy import stats
 
-from simulator.files import atomic_write
+from simulator.files import atomic_write, write_json
 
 from .store import RESPONSES_FILE, ResponseStore, Study, StudyError
 
@@ -102,7 +101,7 @@ def write_results(study_dir: Path, out: Path) -> dict:
         raise StudyError(f"no responses in {study_dir} yet ({RESPONSES_FILE} is missing)")
     results = analyse(study, ResponseStore(path).all())
     out = Path(out)
-    atomic_write(out / "results.json", lambda f: f.write(json.dumps(results, indent=1).encode()))
+    write_json(out / "results.json", results)
     fig = _figure(results)
     atomic_write(out / "ratings.png", lambda f: fig.savefig(f, format="png", dpi=120))
     return results

@@ -45,3 +45,31 @@ def test_imported_rounds_without_any_label_are_refused(tmp_path):
         app, ["data", "curate", str(tmp_path / "none"), "--out", str(tmp_path / "ds")]
     )
     assert result.exit_code == 2 and "no traces" in result.output
+
+
+def test_curation_holds_one_trace_in_memory_at_a_time(dust2, tmp_path, monkeypatch):
+    import gc
+    import weakref
+
+    import model.data.build as build
+    from simulator.trace import Trace
+
+    for i in range(3):
+        scripted_round(dust2, 2, ticks=200).trace().save(tmp_path / "traces" / f"r{i}.parquet")
+    loaded, most = [], []
+    real_load, real_curate = Trace.load, build.curate
+
+    def load(path):
+        trace = real_load(path)
+        loaded.append(weakref.ref(trace))
+        return trace
+
+    def curate(trace, world, strategy):
+        gc.collect()
+        most.append(sum(ref() is not None for ref in loaded))
+        return real_curate(trace, world, strategy)
+
+    monkeypatch.setattr(build.Trace, "load", staticmethod(load))
+    monkeypatch.setattr(build, "curate", curate)
+    counts = build.build_dataset(tmp_path / "traces", tmp_path / "ds", dust2, {})
+    assert counts["rounds"] == 3 and max(most) == 1

@@ -1,5 +1,6 @@
 """Curation of traces into samples, the sharded dataset, its split and its loader."""
 
+import copy
 import json
 
 import numpy as np
@@ -10,6 +11,7 @@ from model.data.curate import CurationError, curate
 from model.data.labels import MISSING
 from model.data.store import DatasetError, DatasetWriter, iterate_batches, read_manifest, split_of
 from sandbox.agents.movement import encode
+from simulator import layout as L
 
 
 def test_samples_at_16_hz_while_a_ct_lives(dust2, scripted):
@@ -84,6 +86,18 @@ def test_writer_loader_round_trip_and_resume(dust2, scripted, tmp_path, monkeypa
     test_rounds = {r["id"] for r in manifest["rounds"] if r["split"] == "test"}
     train_rounds = {r["id"] for r in manifest["rounds"] if r["split"] == "train"}
     assert not test_rounds & train_rounds
+
+
+def test_a_round_with_no_living_ct_writes_beside_normal_rounds(dust2, scripted, tmp_path):
+    dead = copy.deepcopy(scripted)
+    dead.pi[:, 0, L.ALIVE] = 0  # the only CT is dead from the start: no samples
+    empty = curate(dead, dust2)
+    assert len(empty) == 0 and empty.raw.shape[1:] == (10, F.N_RAW)
+    writer = DatasetWriter(tmp_path / "ds", source="test")
+    writer.add("dead", empty, {})
+    writer.add("normal", curate(scripted, dust2), {})
+    writer.close()
+    assert read_manifest(tmp_path / "ds")["counts"]["samples"] == len(curate(scripted, dust2))
 
 
 def test_foreign_or_broken_datasets_are_rejected(tmp_path):

@@ -27,6 +27,7 @@ from sandbox.eval.scores import load_traces, resample
 from sandbox.eval.trajectory import trajectory_errors
 from simulator.scenario import bundled_scenarios, parse_scenario
 from simulator.sim import Simulator
+from simulator.trace import Trace
 
 from .builders import make_trace
 
@@ -166,6 +167,12 @@ def test_resample_keeps_every_eighth_tick_and_maps_event_ticks():
     assert slow.n_ticks == 5 and slow.meta["tick_rate"] == 16
     assert slow.events[0]["tick"] == 2 and slow.result["end_tick"] == 3
     assert resample(slow, 16) is slow
+
+
+def test_a_resampled_trace_saves_and_loads(tmp_path):
+    trace = make_trace(np.zeros((33, 10, 3)), np.ones((33, 10)))
+    resample(trace, 16).save(tmp_path / "slow.parquet")
+    assert Trace.load(tmp_path / "slow.parquet").n_ticks == 5
 
 
 def test_the_learned_model_rolls_out_from_a_logged_round(tmp_path, dust2):
