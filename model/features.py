@@ -146,3 +146,10 @@ def expand(raw: np.ndarray) -> np.ndarray:
     )
     parts = [encode_positions(pos), raw[..., 3:-3], direction, distance[..., None]]
     return np.concatenate(parts, axis=-1).astype(np.float32)
+
+
+def with_history(tokens: np.ndarray, before: np.ndarray | None) -> np.ndarray:
+    """A HISTORY model's input: each token followed by the same player's token 125 ms earlier
+    (the current one again where there is none). Training, live play and rollouts all pair
+    their tokens here."""
+    return np.concatenate([tokens, tokens if before is None else before], axis=-1)

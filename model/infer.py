@@ -15,7 +15,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from .net import HORIZONS_MS, N_CLASSES, MovementModel
+from .movement import N_CLASSES
+from .net import HORIZONS_MS, MovementModel
 
 
 class _AliveOnly(nn.Module):
@@ -111,7 +112,7 @@ def _softmax(logits: np.ndarray) -> np.ndarray:
 
 class FastPolicyModel:
     """ONNX Runtime on one thread; query(tokens (10, F), alive (10,)) → probabilities
-    (10, 3, 97), zeros for dead players. The session is made on construction, so the first
+    (10, 3, N_CLASSES), zeros for dead players. The session is made on construction, so the first
     query in a game costs no export."""
 
     def __init__(self, model: MovementModel, temperature: float = 1.0):
@@ -130,13 +131,14 @@ class FastPolicyModel:
         return ort.InferenceSession(graph, options, providers=["CPUExecutionProvider"])
 
     def logits(self, tokens: np.ndarray) -> np.ndarray:
-        """(1, k, F) living players' tokens → (1, k, 3, 97) logits."""
+        """(1, k, F) living players' tokens → (1, k, 3, N_CLASSES) logits."""
         return self.session.run(None, {"tokens": np.ascontiguousarray(tokens, np.float32)})[0]
 
     def query_many(self, tokens: np.ndarray, alive: np.ndarray) -> np.ndarray:
-        """Several games at once: tokens (G, 10, F), alive (G, 10) → (G, 10, 3, 97), zeros for
-        dead players. One call of the full model with dead players masked as keys (exact: no
-        token attends across games or to the dead), for workers that run games in lockstep."""
+        """Several games at once: tokens (G, 10, F), alive (G, 10) → (G, 10, 3, N_CLASSES),
+        zeros for dead players. One call of the full model with dead players masked as keys
+        (exact: no token attends across games or to the dead), for workers that run games in
+        lockstep."""
         if self._batched is None:
             self._batched = self._new_session(export_onnx_batched(self.model))
         feed = {"tokens": np.ascontiguousarray(tokens, np.float32), "alive": alive.astype(bool)}
@@ -144,7 +146,7 @@ class FastPolicyModel:
         return np.where(alive[..., None, None], probs, 0.0)
 
     def query(self, tokens: np.ndarray, alive: np.ndarray) -> np.ndarray:
-        out = np.zeros((len(alive), 3, 97), dtype=np.float32)
+        out = np.zeros((len(alive), 3, N_CLASSES), dtype=np.float32)
         live = np.flatnonzero(alive)
         if len(live):
             out[live] = _softmax(self.logits(tokens[None, live])[0] / self.temperature)
@@ -158,5 +160,5 @@ def model_flops(config, players: int) -> int:
     embed = 2 * players * (f * d + 2 * d * d)
     attention = 2 * tokens * 4 * d * d + 2 * 2 * tokens * tokens * d
     feed_forward = 2 * 2 * tokens * d * ff
-    head = 2 * tokens * d * 97
+    head = 2 * tokens * d * N_CLASSES
     return embed + config.layers * (attention + feed_forward) + head

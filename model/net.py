@@ -4,8 +4,8 @@ for t, t + 125 ms and t + 250 ms.
 tokens (B, 10, F) → 3-layer LeakyReLU embedding to `width` → each player's embedding
 replicated over the 3 horizons plus a sinusoidal encoding of their timestamps (30 tokens) →
 transformer encoder with dead players masked as keys (every token still attends to itself) →
-97 logits per token. No per-player position embedding, so the model is equivariant to
-reordering players.
+N_CLASSES logits per token (model.movement). No per-player position embedding, so the model
+is equivariant to reordering players.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ import torch
 from torch import nn
 
 from model.features import N_FEATURES
+from model.movement import N_CLASSES
 
-N_CLASSES = 97
 HORIZONS_MS = (0.0, 125.0, 250.0)
 
 
@@ -79,7 +79,7 @@ class MovementModel(nn.Module):
     def forward(
         self, tokens: torch.Tensor, alive: torch.Tensor, temperature: float = 1.0
     ) -> torch.Tensor:
-        """tokens (B, P, F or 2F with history), alive (B, P) bool → logits (B, P, 3, 97)."""
+        """tokens (B, P, F or 2F with history), alive (B, P) bool → logits (B, P, 3, N_CLASSES)."""
         b, p, _ = tokens.shape
         h = len(HORIZONS_MS)
         x = self.embed(tokens)[:, :, None, :] + self.times[None, None]  # (B, P, 3, W)

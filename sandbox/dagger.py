@@ -23,10 +23,11 @@ import numpy as np
 
 from model.data.curate import Samples, curate
 from model.data.labels import HORIZONS, MISSING, SAMPLE_RATE
+from model.movement import N_CLASSES, one_hot
 from sandbox.agents.demonstrator import ShadowDemonstrator
 from sandbox.agents.learned import LearnedMove
-from sandbox.agents.movement import N_CLASSES, one_hot
-from simulator.layout import PLAYER_SLOTS
+from sandbox.agents.source import MovementSource
+from simulator.constants import PLAYER_SLOTS
 from simulator.sim import Simulator
 
 from .datagen import STYLES, THINK_EVERY, new_round, round_seed, run_round
@@ -34,7 +35,7 @@ from .datagen import STYLES, THINK_EVERY, new_round, round_seed, run_round
 LEARNED = "mlmove"
 
 
-class DaggerMove:
+class DaggerMove(MovementSource):
     """The movement source of a DAgger round: answers with the learned model's distribution
     (or, at rate expert_share, the shadow's choice) and records the shadow's choice for every
     player at every decision (`decisions`: tick -> (10,) class, -1 where not asked)."""
@@ -44,7 +45,8 @@ class DaggerMove:
     def __init__(self, learned, shadows: dict, rng: np.random.Generator, expert_share: float):
         if not 0.0 <= expert_share <= 1.0:
             raise ValueError(f"expert_share must lie in 0..1, got {expert_share}")
-        self.learned, self.shadows, self.rng = learned, shadows, rng
+        super().__init__(learned.world, rng)
+        self.learned, self.shadows = learned, shadows
         self.expert_share = expert_share
         self.decisions: dict[int, np.ndarray] = {}
 
@@ -56,6 +58,9 @@ class DaggerMove:
 
     def observe(self, obs) -> None:
         self.learned.observe(obs)
+
+    def model_distribution(self, slot: int) -> np.ndarray:
+        return self.learned.model_distribution(slot)
 
     def query(self, view) -> dict[str, np.ndarray]:
         student = self.learned.query(view)
@@ -99,10 +104,10 @@ def play_round(
         for team, style, r in zip(("CT", "T"), styles, rng[:2], strict=True)
     }
     learned = LearnedMove(world, rng[2], checkpoint)
-    policy = DaggerMove(learned, shadows, rng[3], expert_share)
-    agents.replace_policy(LEARNED, policy)
+    mover = DaggerMove(learned, shadows, rng[3], expert_share)
+    agents.replace_source(LEARNED, mover)
     run_round(sim, agents)
-    return sim, policy
+    return sim, mover
 
 
 def labelled_round(
@@ -110,10 +115,10 @@ def labelled_round(
 ) -> tuple[Samples, dict]:
     """A DAgger round's samples (tokens by curation, labels by the shadow) and its manifest
     entry (datagen.generate's `play`)."""
-    sim, policy = play_round(round_id, start, styles, checkpoint, expert_share)
+    sim, mover = play_round(round_id, start, styles, checkpoint, expert_share)
     trace = sim.trace()
     samples = curate(trace, sim.world)
-    samples.labels = shadow_labels(samples, policy.decisions, trace.meta["tick_rate"])
+    samples.labels = shadow_labels(samples, mover.decisions, trace.meta["tick_rate"])
     info = {
         "ticks": sim.tick,
         "result": sim.result.reason,

@@ -127,14 +127,14 @@ def new_round(round_id: str, start, source: str, options: dict) -> tuple[Simulat
     sim = Simulator(world)
     obs = sim.reset(start, seed=seed)
     agents = AgentSystem(
-        world, default_source=source, seed=seed, policy_options=options, think_every=THINK_EVERY
+        world, default_source=source, seed=seed, source_options=options, think_every=THINK_EVERY
     )
     agents.reset(obs)
     return sim, agents
 
 
 def style_options(source: str, styles: tuple[str, str]) -> dict:
-    """AgentSystem policy options giving each team's `source` its demonstrator style."""
+    """AgentSystem source options giving each team's `source` its demonstrator style."""
     return {
         f"{team}:{source}": {"config": STYLES[style]}
         for team, style in zip(("CT", "T"), styles, strict=True)

@@ -13,6 +13,7 @@ from PIL import Image
 
 from model.data.labels import MISSING
 from model.data.store import read_manifest
+from model.movement import N_CLASSES, decode
 from simulator.files import write_json
 from simulator.map import load_map
 from simulator.map._render import world_to_radar
@@ -27,7 +28,7 @@ def collect(folder: Path) -> dict:
     starts = {"CT": [], "T": []}
     everywhere = {"CT": [], "T": []}
     alive_at_start = {"CT": [], "T": []}
-    classes = np.zeros(97, dtype=np.int64)
+    classes = np.zeros(N_CLASSES, dtype=np.int64)
     for shard in manifest["shards"]:
         with np.load(folder / shard["file"]) as data:
             raw, alive, labels, tick = data["raw"], data["alive"], data["labels"], data["tick"]
@@ -39,7 +40,7 @@ def collect(folder: Path) -> dict:
             everywhere[team].append(raw[::4][here[::4]][:, :2])
             alive_at_start[team].append(here[first].sum(axis=1))
         lab = labels[labels != MISSING]
-        classes += np.bincount(lab, minlength=97)
+        classes += np.bincount(lab, minlength=N_CLASSES)
     cat = {
         k: {t: np.concatenate(v[t]) if v[t] else np.zeros((0, 2)) for t in v}
         for k, v in (("starts", starts), ("everywhere", everywhere))
@@ -130,8 +131,9 @@ def _hist(path: Path, values: np.ndarray, xlabel: str) -> None:
 def _classes(path: Path, classes: np.ndarray) -> None:
     fig = Figure(figsize=(12, 4))
     ax = fig.subplots()
-    colours = ["k"] + [("tab:blue", "tab:green", "tab:red")[(c - 1) % 3] for c in range(1, 97)]
-    ax.bar(np.arange(97), classes / max(classes.sum(), 1), color=colours)
+    stature_colours = ("tab:blue", "tab:green", "tab:red")  # run, walk, crouch
+    colours = ["k"] + [stature_colours[decode(c).stature] for c in range(1, N_CLASSES)]
+    ax.bar(np.arange(N_CLASSES), classes / max(classes.sum(), 1), color=colours)
     ax.set_yscale("log")
     ax.set(
         xlabel="movement class (0 still; then 16 directions × run/walk/crouch; 49+ jumping)",

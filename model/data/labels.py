@@ -1,7 +1,7 @@
 """Movement labels inferred from recorded positions and velocities (SPEC.md §4).
 
-Logs record no keys, so our traces and real games are labelled the same way: the 97-class
-command at each 16 Hz sample from the velocity at that sample, and the labels 125 ms and
+Logs record no keys, so our traces and real games are labelled the same way: the movement
+class at each 16 Hz sample from the velocity at that sample, and the labels 125 ms and
 250 ms later are those of the later samples.
 """
 
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from model.movement import CROUCH, RUN, STAND_STILL, WALK, direction_bin, encode
 from simulator.constants import CROUCH_FACTOR, WALK_FACTOR
 
 SAMPLE_RATE = 16  # Hz: samples are taken every tick_rate / 16 ticks
@@ -31,14 +32,12 @@ def movement_classes(
     """Classes for arrays of samples (any leading shape; velocity has a last axis of 3)."""
     vx, vy = velocity[..., 0], velocity[..., 1]
     speed = np.hypot(vx, vy)
-    stature = np.where(crouching, 2, np.where(walking, 1, 0))
+    stature = np.where(crouching, CROUCH, np.where(walking, WALK, RUN))
     factor = np.choose(stature, [1.0, WALK_FACTOR, CROUCH_FACTOR])
     threshold = np.where(airborne, AIRBORNE_MOVING, MOVING_FRACTION * max_speed * factor)
     moving = speed >= threshold
-    angle = np.degrees(np.arctan2(vy, vx)) % 360.0
-    direction = ((angle + 11.25) / 22.5).astype(np.int64) % 16
-    cls = 1 + jumping.astype(np.int64) * 48 + direction * 3 + stature
-    return np.where(moving, cls, 0)
+    cls = encode(direction_bin(vx, vy), stature, jumping)
+    return np.where(moving, cls, STAND_STILL)
 
 
 def jumps_ahead(vz: np.ndarray, tick_rate: int) -> np.ndarray:

@@ -172,7 +172,7 @@ def iterate_batches(
             tokens = _noisy_tokens(data["raw"][idx], position_noise, rng)
             if previous is not None:
                 before = _noisy_tokens(data["raw"][previous[idx]], position_noise, rng)
-                tokens = np.concatenate([tokens, before], axis=-1)
+                tokens = F.with_history(tokens, before)
             yield {
                 "tokens": tokens,
                 "labels": data["labels"][idx].astype(np.int64),

@@ -1,4 +1,4 @@
-"""The scripted demonstrator: a stochastic, seeded movement policy for generating diverse
+"""The scripted demonstrator: a stochastic, seeded movement source for generating diverse
 training demonstrations when no human data is available.
 
 Offense players sample a route (the RuleMove routes plus flanks) by a softmax over route
@@ -16,12 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from model.movement import CROUCH, N_CLASSES, RUN, STAND_STILL, WALK, decode, direction_bin, encode
 from simulator.map import Map
 
 from .coordinator import planar_distances
-from .movement import CROUCH, RUN, STAND_STILL, WALK, decode, direction_bin, encode
 from .routing import PathFollower, move_toward, waypoint_areas
 from .rulemove import OFFENSE_ROUTES
+from .source import MovementSource
 from .view import TeamView
 
 FLANKS = {
@@ -70,11 +71,11 @@ class DemonstratorConfig:
             raise ValueError("DemonstratorConfig: route_temperature > 0, reaction weights >= 0")
 
 
-class Demonstrator:
+class Demonstrator(MovementSource):
     def __init__(
         self, world: Map, rng: np.random.Generator, config: DemonstratorConfig | None = None
     ):
-        self.world, self.rng = world, rng
+        super().__init__(world, rng)
         self.config = config or DemonstratorConfig()
         self.reset()
 
@@ -216,7 +217,7 @@ class Demonstrator:
         return bool(planar_distances(xy, pos[None, :2]).min() <= NEAR_ENEMY)
 
     def _distribution(self, cls: int) -> np.ndarray:
-        dist = np.zeros(97)
+        dist = np.zeros(N_CLASSES)
         move = decode(cls)
         noise = self.config.direction_noise if move.moving else 0.0
         dist[cls] = 1.0 - noise
@@ -227,7 +228,7 @@ class Demonstrator:
 
 
 class ShadowDemonstrator(Demonstrator):
-    """The demonstrator labelling another policy's play (DAgger): queried on the views of
+    """The demonstrator labelling another source's play (DAgger): queried on the views of
     rounds it does not drive, it says what it would do there. Its CT plans follow the player:
     walking into a waypoint of another route (the bombsite itself aside) switches the plan to
     that route from there on, as if it had chosen that route, instead of steering back to the

@@ -6,18 +6,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from model.movement import STAND_STILL, decode, one_hot
 from simulator.map import Map
 
-from .movement import STAND_STILL, decode, one_hot
 from .routing import PathFollower, move_toward
+from .source import MovementSource
 from .view import TeamView
 
 HIDE_MIN, HIDE_MAX = 150.0, 700.0  # walking distance from the bomb of T hiding spots
 
 
-class GameBot:
+class GameBot(MovementSource):
     def __init__(self, world: Map, rng: np.random.Generator):
-        self.world, self.rng = world, rng
+        super().__init__(world, rng)
         self.reset()
 
     def reset(self) -> None:

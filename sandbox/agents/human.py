@@ -8,13 +8,15 @@ import numpy as np
 
 from simulator.api import Command
 
+from .source import MovementSource
 from .view import TeamView
 
 
-class Human:
-    controls_everything = True  # the behaviour tree does not run for these players
+class HumanMove(MovementSource):
+    drives_keys = True  # the behaviour tree does not run for these players
 
     def __init__(self, world=None, rng=None):
+        super().__init__(world, rng)
         self.commands: dict[str, Command] = {}
 
     def reset(self) -> None:
@@ -22,6 +24,9 @@ class Human:
 
     def set_command(self, name: str, command: Command) -> None:
         self.commands[name] = command
+
+    def command(self, name: str) -> Command | None:
+        return self.commands.get(name)
 
     def query(self, view: TeamView) -> dict[str, np.ndarray]:
         return {}

@@ -2,7 +2,7 @@
 
 One instance serves both teams of a game when their options agree: at each 125 ms decision
 it makes one query for all living players (ONNX Runtime, one thread), answers each team from
-it, and keeps every player's 97-way distribution for the viewer.
+it, and keeps every player's distribution over the movement classes for the viewer.
 """
 
 from __future__ import annotations
@@ -12,12 +12,16 @@ from pathlib import Path
 
 import numpy as np
 
+from model.data.labels import HORIZONS
+from model.features import with_history
 from model.infer import FastPolicyModel
 from model.live import LiveFeatures
+from model.movement import N_CLASSES, one_hot
 from simulator.api import Observation
+from simulator.constants import PLAYER_SLOTS
 from simulator.map import Map
 
-from .movement import one_hot
+from .source import MovementSource
 from .view import TeamView
 
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "model" / "checkpoints" / "default.pt"
@@ -30,8 +34,8 @@ def _policy_model(checkpoint: str, temperature: float) -> FastPolicyModel:
     return FastPolicyModel(load_model(Path(checkpoint)), temperature)
 
 
-class LearnedMove:
-    """query(view) → each of the view's players' distribution over the 97 classes at t.
+class LearnedMove(MovementSource):
+    """query(view) → each of the view's players' distribution over the movement classes at t.
     argmax: answer the most likely class (one-hot) instead of the distribution to sample."""
 
     shared_across_teams = True
@@ -46,18 +50,22 @@ class LearnedMove:
     ):
         if temperature <= 0:
             raise ValueError(f"temperature must be positive, got {temperature}")
+        super().__init__(world, rng)
         self.model = _policy_model(str(checkpoint), float(temperature))
-        self.world, self.argmax = world, argmax
+        self.argmax = argmax
         self.reset()
 
     def reset(self) -> None:
         self.features = LiveFeatures(self.world)
         self._previous: np.ndarray | None = None  # last query's tokens (HISTORY models)
-        self.distribution = np.zeros((10, 3, 97), dtype=np.float32)  # last query, all players
+        self.distribution = np.zeros((PLAYER_SLOTS, len(HORIZONS), N_CLASSES), np.float32)
         self._queried_at = -1
 
     def observe(self, obs: Observation) -> None:
         self.features.observe(obs)
+
+    def model_distribution(self, slot: int) -> np.ndarray:
+        return self.distribution[slot]
 
     def query(self, view: TeamView) -> dict[str, np.ndarray]:
         obs = view.obs
@@ -72,7 +80,7 @@ class LearnedMove:
         return out
 
     def prefill(self, tick: int, distribution: np.ndarray) -> None:
-        """Take this tick's (10, 3, 97) distribution from a query batched across games (call
+        """Take this tick's (10, 3, N_CLASSES) distribution from a query batched across games (call
         observe and tokens first); the decision at this tick then makes no query of its own."""
         self.distribution, self._queried_at = distribution, tick
 
@@ -81,6 +89,5 @@ class LearnedMove:
         tokens = self.features.tokens(obs)
         if not self.model.model.config.history:
             return tokens
-        before = tokens if self._previous is None else self._previous
-        self._previous = tokens
-        return np.concatenate([tokens, before], axis=-1)  # as the HISTORY loader pairs them
+        before, self._previous = self._previous, tokens
+        return with_history(tokens, before)

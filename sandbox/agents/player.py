@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from model.movement import STAND_STILL, decode, keys_for
 from simulator.api import Command, Observation
 from simulator.constants import (
     DT,
@@ -21,7 +22,6 @@ from simulator.map import Map
 from . import aim as A
 from .bt import Action, Blackboard, Condition, Selector, Sequence, Status
 from .coordinator import TeamCoordinator
-from .movement import STAND_STILL, decode, keys_for
 
 OWN_MEMORY = 2.5  # s
 TEAM_MEMORY = 1.0  # s

@@ -6,9 +6,8 @@ import math
 
 import numpy as np
 
+from model.movement import CROUCH, RUN, STAND_STILL, direction_bin, encode
 from simulator.map import Map
-
-from .movement import CROUCH, RUN, STAND_STILL, direction_bin, encode
 
 ARRIVE = 24.0  # units from a target point that count as there
 STUCK_SPEED = 10.0  # u/s: commanded to move but this slow -> an obstacle: jump + crouch

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from model.movement import STAND_STILL, decode, one_hot
 from simulator.map import Map
 
-from .movement import STAND_STILL, decode, one_hot
 from .routing import PathFollower, move_toward, waypoint_areas
+from .source import MovementSource
 from .view import TeamView
 
 # offense: waypoint lists to the bomb; defense: (hold spots, chokepoints farther out)
@@ -40,11 +41,11 @@ BAIT_SPACING = 300.0  # a bait stays this much farther from the bomb than its pu
 LURK_GO = 1200.0  # a lurker moves once a pusher elsewhere is this close to the bomb
 
 
-class RuleMove:
+class RuleMove(MovementSource):
     """One instance per team. Roles and routes are chosen at the first query of a round."""
 
     def __init__(self, world: Map, rng: np.random.Generator):
-        self.world, self.rng = world, rng
+        super().__init__(world, rng)
         self.reset()
 
     def reset(self) -> None:

@@ -8,6 +8,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from model.movement import N_CLASSES, STAND_STILL
 from simulator.api import Command, Observation
 from simulator.constants import DECISION_TICKS, TICK_RATE
 from simulator.layout import SLOT_NAMES
@@ -16,12 +17,12 @@ from simulator.map import Map
 from .coordinator import TeamCoordinator, TeamState
 from .demonstrator import Demonstrator
 from .gamebot import GameBot
-from .human import Human
+from .human import HumanMove
 from .idle import Idle
-from .movement import N_CLASSES, STAND_STILL
 from .perception import enemy_sight
 from .player import PlayerContext, build_tree, new_blackboard
 from .rulemove import RuleMove
+from .source import MovementSource, SourceFactory
 from .view import TeamView
 
 
@@ -31,12 +32,12 @@ def _learned(world: Map, rng: np.random.Generator, **options):
     return LearnedMove(world, rng, **options)
 
 
-SOURCES = {
+SOURCES: dict[str, SourceFactory] = {
     "mlmove": _learned,
     "rulemove": RuleMove,
     "gamebot": GameBot,
     "demonstrator": Demonstrator,
-    "human": Human,
+    "human": HumanMove,
     "idle": Idle,
 }
 HEARD_FOR = 1.0  # s an enemy shot stays "heard"
@@ -46,15 +47,15 @@ class AgentError(ValueError):
     """Unknown movement source or player name; the message lists what is allowed."""
 
 
-def register_source(name: str, factory) -> None:
+def register_source(name: str, factory: SourceFactory) -> None:
     """Make a movement source available by name (the learned model registers itself)."""
     SOURCES[name] = factory
 
 
 class AgentSystem:
     """sources: player name -> movement source name (default "rulemove" for every player).
-    Each (team, source) pair gets one policy instance, so a team can mix sources.
-    policy_options: keyword arguments for a source's constructor, keyed by source name or by
+    Each (team, source) pair gets one MovementSource instance, so a team can mix sources.
+    source_options: keyword arguments for a source's constructor, keyed by source name or by
     "TEAM:source" (e.g. {"T:demonstrator": {"config": DemonstratorConfig(...)}}).
     think_every: run perception and the trees every k ticks (1 = every tick, the default);
     data generation uses 4 (agents at 32 Hz) for speed."""
@@ -65,7 +66,7 @@ class AgentSystem:
         sources: Mapping[str, str] | None = None,
         seed: int = 0,
         default_source: str = "rulemove",
-        policy_options: Mapping[str, dict] | None = None,
+        source_options: Mapping[str, dict] | None = None,
         think_every: int = 1,
     ):
         if think_every not in (1, 2, 4, 8, 16):
@@ -76,7 +77,7 @@ class AgentSystem:
         self.world = world
         self.sources = dict(sources or {})
         self.default_source = default_source
-        self.policy_options = dict(policy_options or {})
+        self.source_options = dict(source_options or {})
         for name in [*self.sources.values(), default_source]:
             if name not in SOURCES:
                 raise AgentError(
@@ -95,14 +96,14 @@ class AgentSystem:
         rng = np.random.default_rng(self.seed)
         self.rng = rng
         self.coordinators = {t: TeamCoordinator(self.world, t, obs) for t in ("CT", "T")}
-        self.policies: dict[tuple[str, str], object] = {}
+        self.instances: dict[tuple[str, str], MovementSource] = {}
         self.assignment: dict[str, tuple[str, str]] = {}
         for s, name in enumerate(obs.names):
             if obs.present[s]:
                 source = self.sources.get(name, self.default_source)
                 key = (obs.team[s], source)
-                if key not in self.policies:
-                    self.policies[key] = self._make_policy(key, rng)
+                if key not in self.instances:
+                    self.instances[key] = self._make_source(key, rng)
                 self.assignment[name] = key
         self.blackboards = {
             n: new_blackboard(obs, obs.slot(n), self.think_every) for n in self.assignment
@@ -112,29 +113,33 @@ class AgentSystem:
         self.frozen: set[str] = set()
         self._last_decision = -DECISION_TICKS
 
-    def _make_policy(self, key: tuple[str, str], rng: np.random.Generator):
-        """A new policy instance, or the other team's one for sources that serve both teams
-        with one query (the learned model) when both teams give the same options."""
+    def _make_source(self, key: tuple[str, str], rng: np.random.Generator) -> MovementSource:
+        """A new instance, or the other team's one for sources that serve both teams with one
+        query (the learned model) when both teams give the same options."""
         team, source = key
         options = self._options(key)
         other = ("T" if team == "CT" else "CT", source)
-        shared = self.policies.get(other)
-        if getattr(shared, "shared_across_teams", False) and options == self._options(other):
+        shared = self.instances.get(other)
+        if shared is not None and shared.shared_across_teams and options == self._options(other):
             return shared
         return SOURCES[source](self.world, rng.spawn(1)[0], **options)
 
     def _options(self, key: tuple[str, str]) -> dict:
         team, source = key
-        return self.policy_options.get(f"{team}:{source}", self.policy_options.get(source, {}))
+        return self.source_options.get(f"{team}:{source}", self.source_options.get(source, {}))
 
-    def replace_policy(self, source: str, policy) -> None:
+    def replace_source(self, source: str, instance: MovementSource) -> None:
         """Move every player on `source` with this instance instead (after reset; e.g. a
         wrapper that also records, as DAgger's)."""
-        keys = [key for key in self.policies if key[1] == source]
+        keys = [key for key in self.instances if key[1] == source]
         if not keys:
             raise AgentError(f"no player moves by {source!r}")
         for key in keys:
-            self.policies[key] = policy
+            self.instances[key] = instance
+
+    def distinct_instances(self) -> list[MovementSource]:
+        """Each MovementSource instance once (a shared one serves two keys)."""
+        return list({id(s): s for s in self.instances.values()}.values())
 
     def decides_at(self, tick: int) -> bool:
         """Whether act() at this tick queries the movement sources (every 125 ms)."""
@@ -145,10 +150,10 @@ class AgentSystem:
         return tick % self.think_every == 0
 
     def set_human_command(self, name: str, command: Command) -> None:
-        policy = self.policies.get(self.assignment.get(name, ("", "")))
-        if not isinstance(policy, Human):
+        source = self.instances.get(self.assignment.get(name, ("", "")))
+        if not isinstance(source, HumanMove):
             raise AgentError(f"{name!r} is not a human player")
-        policy.set_command(name, command)
+        source.set_command(name, command)
 
     # --- per tick ---------------------------------------------------------------------------
     def act(self, obs: Observation) -> dict[str, Command]:
@@ -158,9 +163,8 @@ class AgentSystem:
         if not self.thinks_at(obs.tick):
             return {}
         now = obs.tick / TICK_RATE
-        for policy in {id(p): p for p in self.policies.values()}.values():
-            if hasattr(policy, "observe"):
-                policy.observe(obs)
+        for source in self.distinct_instances():
+            source.observe(obs)
         seen = enemy_sight(self.world, obs)
         self._listen(obs, now)
         for c in self.coordinators.values():
@@ -172,10 +176,11 @@ class AgentSystem:
             slot = obs.slot(name)
             if not obs.alive[slot] or name in self.frozen:
                 continue
-            team, policy = key[0], self.policies[key]
-            if isinstance(policy, Human):
-                if name in policy.commands:
-                    commands[name] = policy.commands[name]
+            team, source = key[0], self.instances[key]
+            if source.drives_keys:
+                command = source.command(name)
+                if command is not None:
+                    commands[name] = command
                 continue
             visible = np.flatnonzero(seen[slot]).tolist()  # seen pairs are living enemies
             ctx = PlayerContext(
@@ -199,7 +204,7 @@ class AgentSystem:
         for c in self.coordinators.values():
             c.update(obs, seen, now)
         moves = {n: bb["move"] for n, bb in self.blackboards.items()}
-        for (team, source), policy in self.policies.items():
+        for (team, source), instance in self.instances.items():
             players = [
                 n
                 for n, key in self.assignment.items()
@@ -218,7 +223,7 @@ class AgentSystem:
                 list(self.heard[team]),
                 moves,
             )
-            for name, dist in policy.query(view).items():
+            for name, dist in instance.query(view).items():
                 bb = self.blackboards[name]
                 bb["move"], bb["fresh_move"] = self._sample(dist), True
 
@@ -246,12 +251,11 @@ class AgentSystem:
         return None if target is None or target[2] is None else tuple(target[2])
 
     def movement_distribution(self, name: str) -> np.ndarray | None:
-        """(3, 97) the learned model's last distribution for a player (t, +125, +250 ms), or
+        """(3, N_CLASSES) the learned model's last distribution for a player (t, +125, +250 ms), or
         None when the player's movement does not come from a model."""
         self._blackboard(name)
-        policy = self.policies[self.assignment[name]]
-        dist = getattr(policy, "distribution", None)
-        return None if dist is None else dist[SLOT_NAMES.index(name)].copy()
+        dist = self.instances[self.assignment[name]].model_distribution(SLOT_NAMES.index(name))
+        return None if dist is None else dist.copy()
 
     def team_state(self, team: str) -> TeamState:
         if team not in self.coordinators:

@@ -1,4 +1,4 @@
-"""What a movement policy sees: one team's view of the game at a decision."""
+"""What a movement source sees: one team's view of the game at a decision."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ class TeamView:
     team: str
     obs: Observation
     coordinator: TeamCoordinator
-    players: list[str]  # the players this policy moves
+    players: list[str]  # the players this source moves
     now: float
     seen: np.ndarray  # (10, 10) enemy in view
     heard: list[tuple[np.ndarray, float]]  # (position, time) of recent enemy shots

@@ -3,8 +3,8 @@
 Each item is [LABEL=]SOURCE[@CHECKPOINT][?temperature=T]. The label names the configuration
 in the report and its trace folder; by default it is the source, or SOURCE-<checkpoint stem>
 with a checkpoint, plus -tT with a temperature. A checkpoint (the ablations and size variants
-of Tables 7.3 and 7.5) and a sampling temperature (how the 97-way distribution is sharpened
-before sampling) are only meaningful for the learned source.
+of Tables 7.3 and 7.5) and a sampling temperature (how the distribution over movement
+classes is sharpened before sampling) are only meaningful for the learned source.
 """
 
 from __future__ import annotations
@@ -42,8 +42,8 @@ class AgentConfig:
         sharpen = f"?temperature={self.temperature:g}" if self.temperature is not None else ""
         return f"{self.label}={self.source}{where}{sharpen}"
 
-    def policy_options(self) -> dict[str, dict]:
-        """AgentSystem policy_options for every player on this configuration."""
+    def source_options(self) -> dict[str, dict]:
+        """AgentSystem source_options for every player on this configuration."""
         options = {"checkpoint": self.checkpoint, "temperature": self.temperature}
         options = {k: v for k, v in options.items() if v is not None}
         return {self.source: options} if options else {}

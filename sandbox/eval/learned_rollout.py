@@ -16,7 +16,7 @@ import numpy as np
 from model import features as F
 from model.data.curate import Samples, curate
 from model.infer import FastPolicyModel
-from sandbox.agents.movement import N_CLASSES, STAND_STILL
+from model.movement import N_CLASSES, STAND_STILL
 from simulator import layout as L
 from simulator.map import Map
 
@@ -61,6 +61,6 @@ class LearnedRollout:
             return tokens
         key = (id(state.round), state.start, state.step)
         previous = self._previous
-        before = previous[1] if previous and previous[0] == (*key[:2], key[2] - 1) else tokens
+        before = previous[1] if previous and previous[0] == (*key[:2], key[2] - 1) else None
         self._previous = (key, tokens)
-        return np.concatenate([tokens, before], axis=-1)
+        return F.with_history(tokens, before)

@@ -32,6 +32,7 @@ import numpy as np
 from tqdm import tqdm
 
 from sandbox.agents import AgentSystem
+from sandbox.agents.learned import LearnedMove
 from sandbox.datagen import round_seed
 from simulator.constants import TICK_RATE
 from simulator.files import atomic_write
@@ -194,7 +195,7 @@ class _Game:
             world,
             default_source=task.agent.source,
             seed=task.seed,
-            policy_options=task.agent.policy_options(),
+            source_options=task.agent.source_options(),
             think_every=task.think_every,
         )
         self.agents.reset(obs)
@@ -204,10 +205,8 @@ class _Game:
     def running(self) -> bool:
         return self.sim.result is None and self.sim.tick < self.limit
 
-    def learned(self) -> list:
-        return list(
-            {id(p): p for p in self.agents.policies.values() if hasattr(p, "prefill")}.values()
-        )
+    def learned(self) -> list[LearnedMove]:
+        return [s for s in self.agents.distinct_instances() if isinstance(s, LearnedMove)]
 
     def save(self, wall: float) -> RoundInfo:
         task, sim = self.task, self.sim
@@ -232,15 +231,15 @@ def _batched_queries(games: list[_Game], observations: dict) -> None:
         obs = observations[id(g)]
         if not g.agents.decides_at(obs.tick):
             continue
-        for policy in g.learned():
-            policy.observe(obs)  # idempotent: act() observes the same events again
-            by_model.setdefault(id(policy.model), []).append((policy, obs))
+        for source in g.learned():
+            source.observe(obs)  # idempotent: act() observes the same events again
+            by_model.setdefault(id(source.model), []).append((source, obs))
     for pending in by_model.values():
         model = pending[0][0].model
         tokens = np.stack([p.tokens(obs) for p, obs in pending])
         alive = np.stack([obs.alive & obs.present for _, obs in pending])
-        for (policy, obs), dist in zip(pending, model.query_many(tokens, alive), strict=True):
-            policy.prefill(obs.tick, dist)
+        for (source, obs), dist in zip(pending, model.query_many(tokens, alive), strict=True):
+            source.prefill(obs.tick, dist)
 
 
 def play(tasks: Sequence[RoundTask], executor: Executor, progress: bool = True) -> dict:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from model.data.labels import jumps_ahead, movement_classes
-from sandbox.agents.movement import N_CLASSES, STAND_STILL, decode
+from model.movement import N_CLASSES, STAND_STILL, decode
 from simulator import layout as L
 from simulator.constants import CROUCH_FACTOR, WALK_FACTOR
 from simulator.trace import Trace

@@ -10,7 +10,7 @@ from model import features as F
 from model.data.curate import CurationError, curate
 from model.data.labels import MISSING
 from model.data.store import DatasetError, DatasetWriter, iterate_batches, read_manifest, split_of
-from sandbox.agents.movement import encode
+from model.movement import encode
 from simulator import layout as L
 
 

@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 from model import features as F
 from model.data.curate import curate
 from model.data.importers import InputFormatError, awpy_to_traces
-from sandbox.agents.movement import encode
+from model.movement import encode
 from sandbox.cli import app
 from simulator.trace import Trace
 

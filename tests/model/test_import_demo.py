@@ -11,7 +11,7 @@ import pytest
 
 from model.data.curate import curate
 from model.data.importers import DEMO_PROPS, InputFormatError, demo_to_traces
-from sandbox.agents.movement import encode
+from model.movement import encode
 
 
 def tick_table():

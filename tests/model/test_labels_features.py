@@ -7,7 +7,7 @@ import pytest
 
 from model import features as F
 from model.data.labels import MISSING, horizon_labels, jumps_ahead, movement_classes
-from sandbox.agents.movement import decode, encode
+from model.movement import decode, encode
 
 
 def classify(vx, vy, walking=False, crouching=False, airborne=False, jumping=False, vmax=225.0):

@@ -4,6 +4,7 @@ import pytest
 import torch
 
 from model.features import N_FEATURES
+from model.movement import N_CLASSES
 from model.net import ModelConfig, MovementModel, masked_cross_entropy
 
 torch.manual_seed(0)
@@ -25,7 +26,7 @@ def test_outputs_are_distributions_per_player_and_horizon():
     model = small()
     tokens, alive = batch()
     probs = torch.softmax(model(tokens, alive), dim=-1)
-    assert probs.shape == (3, 10, 3, 97)
+    assert probs.shape == (3, 10, 3, N_CLASSES)
     assert torch.allclose(probs.sum(-1), torch.ones(3, 10, 3), atol=1e-5)
     cooler = torch.softmax(model(tokens, alive, temperature=0.5), dim=-1)
     assert (cooler.max(-1).values >= probs.max(-1).values - 1e-6).all()  # sharper
@@ -66,7 +67,7 @@ def test_no_attention_ablation_isolates_players():
 def test_history_doubles_the_input_and_sizes_follow_the_config():
     model = small(history=True)
     tokens, alive = batch()
-    assert model(torch.cat([tokens, tokens], -1), alive).shape == (3, 10, 3, 97)
+    assert model(torch.cat([tokens, tokens], -1), alive).shape == (3, 10, 3, N_CLASSES)
     default = MovementModel()
     params = sum(p.numel() for p in default.parameters())
     assert 5.0e6 < params < 5.8e6  # the dissertation's 5.4 M
@@ -75,8 +76,8 @@ def test_history_doubles_the_input_and_sizes_follow_the_config():
 
 
 def test_masked_loss_ignores_missing_labels():
-    logits = torch.zeros(2, 10, 3, 97)
+    logits = torch.zeros(2, 10, 3, N_CLASSES)
     labels = torch.full((2, 10, 3), -1)
     labels[0, 0] = torch.tensor([1, 2, 3])
     loss = masked_cross_entropy(logits, labels)
-    assert loss.item() == pytest.approx(torch.log(torch.tensor(97.0)).item(), rel=1e-5)
+    assert loss.item() == pytest.approx(torch.log(torch.tensor(float(N_CLASSES))).item(), rel=1e-5)

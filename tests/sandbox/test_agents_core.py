@@ -5,9 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from sandbox.agents import aim as A
-from sandbox.agents.bt import Action, Blackboard, Condition, Parallel, Selector, Sequence, Status
-from sandbox.agents.movement import (
+from model.movement import (
     CROUCH,
     N_CLASSES,
     STAND_STILL,
@@ -17,6 +15,8 @@ from sandbox.agents.movement import (
     encode,
     keys_for,
 )
+from sandbox.agents import aim as A
+from sandbox.agents.bt import Action, Blackboard, Condition, Parallel, Selector, Sequence, Status
 from simulator.constants import DT
 from simulator.physics import wish_velocity
 
@@ -96,7 +96,17 @@ def test_movement_class_encoding_round_trips():
     assert direction_bin(math.cos(math.radians(11.0)), math.sin(math.radians(11.0))) == 0
     assert direction_bin(math.cos(math.radians(12.0)), math.sin(math.radians(12.0))) == 1
     with pytest.raises(ValueError, match="out of range"):
-        decode(97)
+        decode(N_CLASSES)
+
+
+def test_encoding_works_on_arrays_as_labelling_uses_it():
+    directions, statures = np.arange(16), np.arange(16) % 3
+    classes = encode(directions, statures, directions % 2 == 1)
+    assert classes.tolist() == [
+        encode(int(d), int(s), bool(d % 2)) for d, s in zip(directions, statures)
+    ]
+    angles = np.radians(22.5 * directions)
+    assert direction_bin(np.cos(angles), np.sin(angles)).tolist() == directions.tolist()
 
 
 @pytest.mark.parametrize("yaw", [0.0, 37.0, 90.0, 181.5, -123.0, 359.0])

@@ -133,6 +133,33 @@ def test_teams_mix_sources_and_humans_pass_through(dust2):
         agents.set_human_command("CT1", Command())
 
 
+def test_a_registered_source_moves_its_players(dust2):
+    """A new movement source needs only the MovementSource interface and a name."""
+    from model.movement import encode, one_hot
+    from sandbox.agents import SOURCES, register_source
+    from sandbox.agents.source import MovementSource
+
+    class North(MovementSource):
+        def query(self, view):
+            return {name: one_hot(encode(4)) for name in view.players}
+
+    register_source("north", North)
+    try:
+        sim = Simulator(dust2)
+        obs = sim.reset(RetakesConfig(), seed=3)
+        agents = AgentSystem(dust2, {"CT0": "north"}, seed=3)
+        agents.reset(obs)
+        start = obs.position[0].copy()
+        for _ in range(64):
+            sim.step(agents.act(sim.observe()))
+        assert agents.inspect("CT0")["source"] == "north"
+        assert agents.inspect("CT0")["move"] == encode(4)
+        dx, dy = sim.observe().position[0, :2] - start[:2]
+        assert dy > 10 and abs(dx) < dy / 3  # it went north
+    finally:
+        del SOURCES["north"]
+
+
 def test_bad_sources_and_names_are_clear_errors(dust2):
     with pytest.raises(AgentError, match="unknown movement source 'smart'; available: "):
         AgentSystem(dust2, {"CT0": "smart"})

@@ -118,7 +118,7 @@ def test_the_shadow_takes_the_route_the_player_walks_into(dust2):
     agents = AgentSystem(dust2, default_source="demonstrator", seed=0)
     agents.reset(obs)
     shadow = ShadowDemonstrator(dust2, np.random.default_rng(0))
-    agents.replace_policy("demonstrator", shadow)
+    agents.replace_source("demonstrator", shadow)
     long_route = OFFENSE_ROUTES["A"][0]
     sim.step(agents.act(sim.observe()))
     shadow.state["CT0"].update(route=long_route, waypoint=0)  # it planned to go long

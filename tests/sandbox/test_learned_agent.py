@@ -5,6 +5,7 @@ import pytest
 
 from model.data.curate import curate
 from model.live import LiveFeatures
+from model.movement import N_CLASSES
 from sandbox.agents import AgentSystem
 from sandbox.agents.learned import DEFAULT_CHECKPOINT
 from simulator.scenario import RetakesConfig
@@ -40,7 +41,7 @@ def test_a_full_round_with_mlmove_on_both_teams(dust2):
     assert DEFAULT_CHECKPOINT.exists(), "the bundled checkpoint ships with the project"
     agents = AgentSystem(dust2, default_source="mlmove", seed=5)
     sim, _ = play(dust2, 5, agents)
-    ct, t = agents.policies[("CT", "mlmove")], agents.policies[("T", "mlmove")]
+    ct, t = agents.instances[("CT", "mlmove")], agents.instances[("T", "mlmove")]
     assert ct is t  # one instance, one query per decision for both teams
     start = sim.observe().position.copy()
     moved = 0.0
@@ -49,7 +50,7 @@ def test_a_full_round_with_mlmove_on_both_teams(dust2):
         moved = max(moved, np.linalg.norm(sim.observe().position - start, axis=1).max())
         if sim.tick == 16 * 20:
             dist = agents.movement_distribution("CT0")
-            assert dist.shape == (3, 97) and np.allclose(dist.sum(-1), 1.0, atol=1e-4)
+            assert dist.shape == (3, N_CLASSES) and np.allclose(dist.sum(-1), 1.0, atol=1e-4)
     assert sim.result.reason in {"bomb_exploded", "bomb_defused", "offense_eliminated"}
     assert moved > 300.0  # the model moves players
     assert agents.inspect("T0")["source"] == "mlmove"
@@ -59,10 +60,10 @@ def test_mlmove_options_and_errors(dust2):
     agents = AgentSystem(
         dust2,
         default_source="mlmove",
-        policy_options={"CT:mlmove": {"argmax": True}, "T:mlmove": {"temperature": 0.5}},
+        source_options={"CT:mlmove": {"argmax": True}, "T:mlmove": {"temperature": 0.5}},
     )
     play(dust2, 1, agents)
-    assert agents.policies[("CT", "mlmove")] is not agents.policies[("T", "mlmove")]
+    assert agents.instances[("CT", "mlmove")] is not agents.instances[("T", "mlmove")]
     rulemove = AgentSystem(dust2, default_source="rulemove")
     play(dust2, 1, rulemove)
     assert rulemove.movement_distribution("CT0") is None
@@ -71,7 +72,7 @@ def test_mlmove_options_and_errors(dust2):
             dust2,
             1,
             AgentSystem(
-                dust2, policy_options={"mlmove": {"temperature": 0}}, default_source="mlmove"
+                dust2, source_options={"mlmove": {"temperature": 0}}, default_source="mlmove"
             ),
         )
 
@@ -85,9 +86,9 @@ def test_mlmove_plays_with_any_checkpoint_config(dust2, tmp_path):
     optim = __import__("torch").optim.Adam(model.parameters())
     save_checkpoint(tmp_path / "h.pt", model, optim, [])
     agents = AgentSystem(
-        dust2, default_source="mlmove", policy_options={"mlmove": {"checkpoint": tmp_path / "h.pt"}}
+        dust2, default_source="mlmove", source_options={"mlmove": {"checkpoint": tmp_path / "h.pt"}}
     )
     sim, _ = play(dust2, 2, agents)
     for _ in range(16 * 4):
         sim.step(agents.act(sim.observe()))
-    assert agents.movement_distribution("CT0").shape == (3, 97)
+    assert agents.movement_distribution("CT0").shape == (3, N_CLASSES)

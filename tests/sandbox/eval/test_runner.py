@@ -118,8 +118,8 @@ def test_agents_parse_labels_checkpoints_and_errors(tmp_path):
     ckpt.write_bytes(b"")
     configs = parse_agents(f"mlmove, rulemove, mlmove@{ckpt}, abl=mlmove@{ckpt}")
     assert [c.label for c in configs] == ["mlmove", "rulemove", "mlmove-noattn", "abl"]
-    assert configs[2].policy_options() == {"mlmove": {"checkpoint": ckpt}}
-    assert configs[1].policy_options() == {}
+    assert configs[2].source_options() == {"mlmove": {"checkpoint": ckpt}}
+    assert configs[1].source_options() == {}
     for text, message in (
         ("rulemove,humans", "allowed: .*gamebot"),
         ("rulemove,rulemove", "repeat"),
@@ -140,9 +140,9 @@ def test_sampling_options_reach_the_learned_policy(dust2):
     (cold,) = parse_agents("mlmove?temperature=0.5")
     assert cold.label == "mlmove-t0.5" and cold.spec == "mlmove-t0.5=mlmove?temperature=0.5"
     obs = Simulator(dust2).reset(parse_scenario(bundled_scenarios()["a_three_way_retake"]))
-    agents = AgentSystem(dust2, default_source="mlmove", policy_options=cold.policy_options())
+    agents = AgentSystem(dust2, default_source="mlmove", source_options=cold.source_options())
     agents.reset(obs)
-    assert {p.model.temperature for p in agents.policies.values()} == {0.5}
+    assert {p.model.temperature for p in agents.instances.values()} == {0.5}
 
 
 def test_executors_run_every_task_and_raise_task_errors():

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from sandbox.agents.movement import N_CLASSES, RUN, WALK, encode
+from model.movement import N_CLASSES, RUN, WALK, encode
 from sandbox.eval import METRICS, MetricOptions
 from sandbox.eval.trajectory import (
     STEP_SECONDS,

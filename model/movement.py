@@ -1,17 +1,23 @@
-"""The 97 movement classes (SPEC.md §4) and the MovementPolicy interface."""
+"""The movement vocabulary (SPEC.md §4): N_CLASSES commands, each standing still or moving in
+one of 16 world directions at a stature (run, walk, crouch), with or without a jump.
+
+Class 0 stands still; class 1 + 48·jump + 3·direction + stature moves. Labels, the network,
+the agents, the viewer and the data statistics all read it from here.
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 
-N_CLASSES = 97
 N_DIRECTIONS = 16
-RUN, WALK, CROUCH = 0, 1, 2
+N_STATURES = 3
+RUN, WALK, CROUCH = range(N_STATURES)
 STAND_STILL = 0
+N_CLASSES = 1 + 2 * N_DIRECTIONS * N_STATURES
+_PER_JUMP = N_DIRECTIONS * N_STATURES
 
 
 @dataclass(frozen=True)
@@ -26,15 +32,18 @@ class MoveClass:
         return math.radians(22.5 * self.direction)
 
 
-def encode(direction: int, stature: int = RUN, jump: bool = False) -> int:
-    return 1 + int(jump) * 48 + direction * 3 + stature
+def encode(direction, stature=RUN, jump=False):
+    """The class of a moving command; numbers give an int, arrays an array of classes."""
+    cls = 1 + np.asarray(jump, np.int64) * _PER_JUMP + np.asarray(direction) * N_STATURES
+    cls = cls + np.asarray(stature)
+    return int(cls) if cls.ndim == 0 else cls
 
 
 def _decode(cls: int) -> MoveClass:
     if cls == STAND_STILL:
         return MoveClass(False)
-    jump, rest = divmod(cls - 1, 48)
-    direction, stature = divmod(rest, 3)
+    jump, rest = divmod(cls - 1, _PER_JUMP)
+    direction, stature = divmod(rest, N_STATURES)
     return MoveClass(True, direction, stature, bool(jump))
 
 
@@ -47,9 +56,11 @@ def decode(cls: int) -> MoveClass:
     return _DECODED[cls]
 
 
-def direction_bin(dx: float, dy: float) -> int:
-    """SPEC §4's bin of a world-frame direction."""
-    return int(((math.degrees(math.atan2(dy, dx)) % 360.0) + 11.25) / 22.5) % N_DIRECTIONS
+def direction_bin(dx, dy):
+    """SPEC §4's direction bin of world-frame directions (numbers or arrays)."""
+    angle = np.degrees(np.arctan2(dy, dx)) % 360.0
+    bins = ((angle + 11.25) / 22.5).astype(np.int64) % N_DIRECTIONS
+    return int(bins) if bins.ndim == 0 else bins
 
 
 def keys_for(cls: int, yaw_deg: float) -> tuple[float, float, bool, bool, bool]:
@@ -63,16 +74,9 @@ def keys_for(cls: int, yaw_deg: float) -> tuple[float, float, bool, bool, bool]:
     return (math.cos(rel), -math.sin(rel), move.stature == WALK, move.stature == CROUCH, move.jump)
 
 
+ONE_HOT = np.eye(N_CLASSES)
+
+
 def one_hot(cls: int) -> np.ndarray:
-    dist = np.zeros(N_CLASSES)
-    dist[cls] = 1.0
-    return dist
-
-
-class MovementPolicy(Protocol):
-    """A movement source: given one team's view of the game, a 97-way distribution for each
-    of its players it controls; queried every 125 ms (16 ticks)."""
-
-    def query(self, view) -> dict[str, np.ndarray]: ...
-
-    def reset(self) -> None: ...
+    """A distribution that is certain of one class (a fresh array the caller may change)."""
+    return ONE_HOT[cls].copy()
