@@ -11,8 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from simulator.api import Observation
-from simulator.constants import EYE_CROUCHED, EYE_STANDING, TICK_RATE
-from simulator.layout import PLAYER_SLOTS, SLOT_NAMES
+from simulator.constants import EYE_CROUCHED, EYE_STANDING, PLAYER_SLOTS, SLOT_NAMES, TICK_RATE
 from simulator.map import Map
 from simulator.sight import enemy_visibility
 

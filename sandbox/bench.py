@@ -53,18 +53,17 @@ def _retake_5v5(world, seed: int):
     return random_retake(world, RetakesConfig(offense=5, defense=5), np.random.default_rng(seed))
 
 
-def _fixed_commands(cf: np.ndarray, cb: np.ndarray) -> None:
+def _fixed_commands(games) -> None:
     """Everyone runs forward-right while turning slowly and holding fire."""
-    from simulator import layout as L
+    from simulator.api import Command
 
-    cf[..., L.FORWARD], cf[..., L.SIDE], cf[..., L.DYAW] = 1.0, 0.5, 0.3
-    cb[...] = L.B_FIRE
+    command = Command(forward=1.0, side=0.5, yaw_delta=0.3, fire=True)
+    games.set_command(slice(None), slice(None), command)
 
 
 def bench_sim(seed: int = 0, batch: int = 64) -> dict[str, float]:
     """A 10-player round through the Agent API (recording a trace), then `batch` games stepped
     together by one kernel call per tick; one thread, fixed commands, 40 s rounds."""
-    from simulator import layout as L
     from simulator.constants import ROUND_TIME, TICK_RATE
     from simulator.games import Games
     from simulator.sim import Simulator
@@ -75,7 +74,7 @@ def bench_sim(seed: int = 0, batch: int = 64) -> dict[str, float]:
     sim.reset(_retake_5v5(world, seed), seed=seed)
     sim.run(16)  # compile outside the timing
     sim.reset(_retake_5v5(world, seed), seed=seed)
-    _fixed_commands(sim.games.cf, sim.games.cb)
+    _fixed_commands(sim.games)
     t0 = time.perf_counter()
     sim.run(int(ROUND_TIME * TICK_RATE))
     single = time.perf_counter() - t0
@@ -84,13 +83,13 @@ def bench_sim(seed: int = 0, batch: int = 64) -> dict[str, float]:
     games = Games(world, batch, np.random.default_rng(seed))
     for b in range(batch):
         games.load(b, _retake_5v5(world, seed + b))
-    _fixed_commands(games.cf, games.cb)
+    _fixed_commands(games)
     player_ticks, t0 = 0, time.perf_counter()
     for _ in range(int(ROUND_TIME * TICK_RATE)):
-        running = games.gi[:, L.OVER] == 0
+        running = games.running
         if not running.any():
             break
-        player_ticks += int(games.pi[running, :, L.ALIVE].sum())
+        player_ticks += int(games.alive[running].sum())
         games.step()
     batch_s = time.perf_counter() - t0
     return {

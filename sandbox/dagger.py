@@ -118,7 +118,7 @@ def labelled_round(
     sim, mover = play_round(round_id, start, styles, checkpoint, expert_share)
     trace = sim.trace()
     samples = curate(trace, sim.world)
-    samples.labels = shadow_labels(samples, mover.decisions, trace.meta["tick_rate"])
+    samples.labels = shadow_labels(samples, mover.decisions, trace.tick_rate)
     info = {
         "ticks": sim.tick,
         "result": sim.result.reason,

@@ -7,7 +7,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from . import layout as L
+from . import _layout as L
 from .constants import TICK_RATE
 from .weapons import WEAPON_NAMES
 

@@ -9,17 +9,7 @@ import numpy as np
 
 from simulator.map._sight import ray_clear
 
-from .constants import (
-    DT,
-    EYE_CROUCHED,
-    EYE_STANDING,
-    HALF_WIDTH,
-    HEAD_RADIUS,
-    NECK_LENGTH,
-    TORSO_TOP_CROUCHED,
-    TORSO_TOP_STANDING,
-)
-from .layout import (
+from ._layout import (
     ALIVE,
     AMMO,
     ARMOR,
@@ -48,6 +38,16 @@ from .layout import (
     X,
     Y,
     Z,
+)
+from .constants import (
+    DT,
+    EYE_CROUCHED,
+    EYE_STANDING,
+    HALF_WIDTH,
+    HEAD_RADIUS,
+    NECK_LENGTH,
+    TORSO_TOP_CROUCHED,
+    TORSO_TOP_STANDING,
 )
 from .weapons import (
     W_AIR,

@@ -6,7 +6,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from . import layout as L
+from . import _layout as L
 from .api import Command, Observation
 from .constants import DECISION_TICKS, ROUND_TIME
 from .scenario import RetakesConfig, Scenario

@@ -6,7 +6,8 @@ import numpy as np
 
 from simulator.map import Map
 
-from . import layout as L
+from . import _layout as L
+from .api import Command
 from .constants import TICK_RATE
 from .kernel import step_games
 from .scenario import Scenario, check_on_mesh
@@ -80,6 +81,26 @@ class Games:
             self._sight,
         )
         return self._events[:n].copy()
+
+    def set_command(self, game, slot, command: Command) -> None:
+        """The command the players at [game, slot] (indices or slices) hold from now on."""
+        self.cf[game, slot] = (
+            command.forward,
+            command.side,
+            command.yaw_delta,
+            command.pitch_delta,
+        )
+        self.cb[game, slot] = command.buttons
+
+    @property
+    def running(self) -> np.ndarray:
+        """(B,) bool: the games not yet over."""
+        return self.gi[:, L.OVER] == 0
+
+    @property
+    def alive(self) -> np.ndarray:
+        """(B, 10) bool."""
+        return self.pi[:, :, L.ALIVE] == 1
 
     def arrays(self) -> tuple[np.ndarray, ...]:
         return self.pf, self.pi, self.gf, self.gi, self.cf, self.cb

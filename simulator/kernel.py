@@ -6,9 +6,7 @@ import math
 
 import numba
 
-from .combat import fire, recover
-from .constants import DEFUSE_RANGE, DEFUSE_TIME_KIT, DEFUSE_TIME_NO_KIT, DT
-from .layout import (
+from ._layout import (
     ALIVE,
     B_JUMP,
     B_USE,
@@ -38,6 +36,8 @@ from .layout import (
     Y,
     Z,
 )
+from .combat import fire, recover
+from .constants import DEFUSE_RANGE, DEFUSE_TIME_KIT, DEFUSE_TIME_NO_KIT, DT
 from .physics import move_player
 
 

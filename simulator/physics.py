@@ -9,24 +9,7 @@ import numpy as np
 
 from simulator.map._locate import locate_point
 
-from .constants import (
-    ACCELERATE,
-    AIR_ACCELERATE,
-    AIR_WISH_CAP,
-    CROUCH_FACTOR,
-    DT,
-    DUCK_TIME,
-    FRICTION,
-    GRAVITY,
-    HALF_WIDTH,
-    HEIGHT_CROUCHED,
-    HEIGHT_STANDING,
-    JUMP_SPEED,
-    STEP_HEIGHT,
-    STOP_SPEED,
-    WALK_FACTOR,
-)
-from .layout import (
+from ._layout import (
     ALIVE,
     AREA,
     B_CROUCH,
@@ -49,6 +32,23 @@ from .layout import (
     X,
     Y,
     Z,
+)
+from .constants import (
+    ACCELERATE,
+    AIR_ACCELERATE,
+    AIR_WISH_CAP,
+    CROUCH_FACTOR,
+    DT,
+    DUCK_TIME,
+    FRICTION,
+    GRAVITY,
+    HALF_WIDTH,
+    HEIGHT_CROUCHED,
+    HEIGHT_STANDING,
+    JUMP_SPEED,
+    STEP_HEIGHT,
+    STOP_SPEED,
+    WALK_FACTOR,
 )
 from .weapons import W_SPEED
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from simulator.map import Map, load_map
 
-from . import layout as L
+from . import _layout as L
 from .api import Command, CommandError, Event, Observation, RoundResult
 from .constants import MAX_HEALTH, ROUND_TIME, TICK_RATE
 from .games import Games
@@ -148,8 +148,7 @@ class Simulator:
                 continue
             parsed[_SLOT[name]] = Command.parse(name, value)
         for slot, cmd in parsed.items():  # all parsed before any is applied
-            g.cf[0, slot] = (cmd.forward, cmd.side, cmd.yaw_delta, cmd.pitch_delta)
-            g.cb[0, slot] = cmd.buttons
+            g.set_command(0, slot, cmd)
 
     def _command_problem(self, name: str) -> str | None:
         pi = self.games.pi[0]

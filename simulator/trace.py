@@ -10,60 +10,51 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from . import layout as L
+from . import _layout as L
+from .api import Observation
+from .constants import ROUND_TIME, TICK_RATE
 from .files import atomic_write
+from .map import Map
+from .scenario import ScenarioError, snap_to_mesh
 
 TRACE_SCHEMA = 1
 _META_KEY = b"mlmove.trace"
 
-# column name -> (array, index) of the packed layout; one row per (tick, slot)
-PLAYER_FLOATS = (
-    "x",
-    "y",
-    "z",
-    "vx",
-    "vy",
-    "vz",
-    "yaw",
-    "pitch",
-    "health",
-    "armor",
-    "duck",
-    "punch_pitch",
-    "punch_yaw",
-    "fire_inaccuracy",
-    "next_fire",
-    "reload_left",
-    "defuse_left",
-)
-PLAYER_INTS = (
-    "present",
-    "alive",
-    "team",
-    "helmet",
-    "kit",
-    "weapon",
-    "ammo",
-    "on_ground",
-    "walking",
-    "defusing",
-    "area",
-    "prev_buttons",
-    "spray",
-)
-COMMAND_FLOATS = ("forward", "side", "yaw_delta", "pitch_delta")
+PLAYER_FLOATS, PLAYER_INTS, COMMAND_FLOATS = L.PLAYER_FLOATS, L.PLAYER_INTS, L.COMMAND_FLOATS
 COMMAND_INTS = ("buttons",)
-assert len(PLAYER_FLOATS) == L.NPF and len(PLAYER_INTS) == L.NPI and len(COMMAND_FLOATS) == L.NCF
 
 
 class TraceError(ValueError):
     """A file that is not a complete trace of this schema."""
 
 
+@dataclass(frozen=True)
+class RoundStart:
+    """What every trace records of its round's start (imported games record no players)."""
+
+    bombsite: str
+    time_left: float  # seconds to the explosion at the first tick
+    bomb_position: np.ndarray | None  # None: not recorded (the site's plant position)
+
+    def bomb(self, world: Map) -> np.ndarray:
+        """The bomb as the simulator places it: the recorded position on its floor (one off
+        our mesh stays as recorded), else the site's plant position."""
+        given = self.bomb_position
+        point = world.plant_position(self.bombsite) if given is None else given
+        try:
+            return snap_to_mesh(world, "bomb_position", point)
+        except ScenarioError:
+            return np.asarray(point, dtype=np.float64)
+
+
 @dataclass
 class Trace:
-    """states: (T, 10, NPF) floats and (T, 10, NPI) ints at ticks 0..T-1; commands[t] is what
-    was applied from tick t to t+1 (the last row repeats the held command)."""
+    """A recorded round, per tick and player slot (10 slots, SLOT_NAMES): the named player
+    columns (PLAYER_FLOATS, PLAYER_INTS; read them with the properties or column()), the
+    commands (commands[t] was applied from tick t to t+1, the last row repeats the held one),
+    events and result. `meta` holds the tick rate, the start (read it as `start`) and where the
+    round came from. The arrays are the simulator's packed layout; outside the simulator use
+    the names."""
 
     meta: dict
     pf: np.ndarray
@@ -78,8 +69,73 @@ class Trace:
         return self.pf.shape[0]
 
     @property
+    def tick_rate(self) -> int:
+        """Ticks per second; imported games may be recorded at a lower rate than ours."""
+        return int(self.meta.get("tick_rate", TICK_RATE))
+
+    @property
     def positions(self) -> np.ndarray:
+        """(T, 10, 3) feet positions."""
         return self.pf[:, :, L.X : L.Z + 1]
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """(T, 10, 3)."""
+        return self.pf[:, :, L.VX : L.VZ + 1]
+
+    @property
+    def alive(self) -> np.ndarray:
+        """(T, 10) bool: a player in the round and alive."""
+        return (self.pi[:, :, L.ALIVE] == 1) & (self.pi[:, :, L.PRESENT] == 1)
+
+    @property
+    def present(self) -> np.ndarray:
+        """(10,) bool: the slots with a player (fixed for the round)."""
+        return self.pi[0, :, L.PRESENT] == 1
+
+    @property
+    def teams(self) -> np.ndarray:
+        """(10,) team index of each slot, 0 = CT (offense), 1 = T (fixed for the round)."""
+        return self.pi[0, :, L.TEAM]
+
+    @property
+    def start(self) -> RoundStart:
+        try:
+            start = self.meta["scenario"]
+            bomb = start.get("bomb_position")
+            bomb = None if bomb is None or None in bomb else np.asarray(bomb, dtype=np.float64)
+            if bomb is not None and not (bomb.shape == (3,) and np.isfinite(bomb).all()):
+                raise ValueError(f"bomb_position {start['bomb_position']!r} is not three numbers")
+            return RoundStart(
+                str(start["bombsite"]), float(start.get("time_left", ROUND_TIME)), bomb
+            )
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise TraceError(
+                f"trace metadata lacks the round start (bombsite, time left, bomb): {exc!r}"
+            ) from exc
+
+    def at_ticks(self, at: np.ndarray, rate: int) -> Trace:
+        """The round at fractional ticks `at`, as a `rate` Hz trace (no events or result):
+        floats linearly interpolated (yaw the short way round), ints and commands from the
+        tick before."""
+        last = self.n_ticks - 1
+        i = np.minimum(np.floor(at).astype(np.int64), last)
+        j = np.minimum(i + 1, last)
+        w = (at - i)[:, None, None]
+        pf = self.pf.copy()
+        pf[:, :, L.YAW] = np.unwrap(pf[:, :, L.YAW], period=360.0, axis=0)
+        pf = pf[i] * (1.0 - w) + pf[j] * w
+        return Trace({**self.meta, "tick_rate": rate}, pf, self.pi[i], self.cf[i], self.cb[i])
+
+    def observation(self, row: int, world: Map) -> Observation:
+        """The game at one row as the simulator shows it (no events), to draw recorded
+        rounds."""
+        start = self.start
+        gi = np.zeros(L.NGI, dtype=np.int64)
+        gi[L.TICK] = round(row * TICK_RATE / self.tick_rate)
+        gi[L.SITE] = L.SITE_NAMES.index(start.bombsite)
+        gi[L.EXPLODE_TICK] = round(start.time_left * TICK_RATE)
+        return Observation.from_arrays(self.pf[row], self.pi[row], start.bomb(world), gi, (), None)
 
     def column(self, name: str) -> np.ndarray:
         """(T, 10) values of one named column."""

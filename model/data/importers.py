@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from simulator import layout as L
+from simulator.constants import PLAYER_SLOTS, SLOT_NAMES
 from simulator.trace import PLAYER_FLOATS, Trace
 from simulator.weapons import DEFAULT_WEAPON, WEAPON_NAMES
 
@@ -60,7 +60,7 @@ def _round_trace(rnd: dict, plant: dict, frames: list[dict], rate: int, source: 
     }
     ticks = np.array([f["tick"] for f in frames], dtype=float)
     t_out = np.arange(ticks[0], ticks[-1] + 1e-9, rate / TRACE_RATE)
-    raw = {k: np.zeros((len(frames), L.PLAYER_SLOTS)) for k in _FIELDS}
+    raw = {k: np.zeros((len(frames), PLAYER_SLOTS)) for k in _FIELDS}
     for k, frame in enumerate(frames):
         for side in SIDES:
             for player in (frame.get(side) or {}).get("players") or []:
@@ -68,11 +68,11 @@ def _round_trace(rnd: dict, plant: dict, frames: list[dict], rate: int, source: 
                 if slot is not None:
                     _read_player(raw, k, slot, player, SIDES[side])
     columns = _resample(raw, ticks, t_out)
-    present = np.zeros(L.PLAYER_SLOTS, bool)
+    present = np.zeros(PLAYER_SLOTS, bool)
     present[list(slots.values())] = True
     shape = columns["alive"].shape
     columns["present"] = np.broadcast_to(present, shape).astype(np.int64)
-    columns["team"] = np.broadcast_to(np.arange(L.PLAYER_SLOTS) >= 5, shape).astype(np.int64)
+    columns["team"] = np.broadcast_to(np.arange(PLAYER_SLOTS) >= 5, shape).astype(np.int64)
 
     def to_tick(tick: float) -> int:
         return int(round((tick - ticks[0]) * TRACE_RATE / rate))
@@ -169,8 +169,8 @@ def _events(rnd: dict, slots: dict, to_tick, n: int) -> list[dict]:
                 {
                     "kind": kind,
                     "tick": t,
-                    "source": L.SLOT_NAMES[slots[source]],
-                    "target": L.SLOT_NAMES[slots[target]] if target in slots else None,
+                    "source": SLOT_NAMES[slots[source]],
+                    "target": SLOT_NAMES[slots[target]] if target in slots else None,
                     "damage": float(damage),
                     "headshot": bool(headshot),
                     "health_after": 0.0,

@@ -11,6 +11,8 @@ import numpy as np
 
 from model.movement import CROUCH, RUN, STAND_STILL, WALK, direction_bin, encode
 from simulator.constants import CROUCH_FACTOR, WALK_FACTOR
+from simulator.trace import Trace
+from simulator.weapons import W_SPEED, WEAPON_TABLE
 
 SAMPLE_RATE = 16  # Hz: samples are taken every tick_rate / 16 ticks
 HORIZONS = (0, 2, 4)  # samples ahead: t, t + 125 ms, t + 250 ms
@@ -38,6 +40,23 @@ def movement_classes(
     moving = speed >= threshold
     cls = encode(direction_bin(vx, vy), stature, jumping)
     return np.where(moving, cls, STAND_STILL)
+
+
+def max_speeds(trace: Trace) -> np.ndarray:
+    """(T, P) running speed of each player's held weapon."""
+    return WEAPON_TABLE[trace.column("weapon"), W_SPEED]
+
+
+def trace_classes(trace: Trace) -> np.ndarray:
+    """(T, P) the movement class of every player at every tick, from the recorded motion."""
+    return movement_classes(
+        trace.velocities,
+        max_speeds(trace),
+        trace.column("walking") == 1,
+        trace.column("duck") >= 0.5,
+        trace.column("on_ground") == 0,
+        jumps_ahead(trace.column("vz"), trace.tick_rate),
+    )
 
 
 def jumps_ahead(vz: np.ndarray, tick_rate: int) -> np.ndarray:

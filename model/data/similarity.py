@@ -99,8 +99,8 @@ def propagate_labels(unlabeled: dict[str, Round], labeled: dict[str, tuple[Round
 
 def round_from_trace(trace) -> Round:
     """A trace's players as 16 Hz trajectories per team, held in place after death."""
-    step = max(int(trace.meta.get("tick_rate", 128)) // 16, 1)
-    alive = trace.column("alive")[::step] == 1
-    present, team = trace.column("present")[0] == 1, trace.column("team")[0]
+    step = max(trace.tick_rate // 16, 1)
+    alive = trace.alive[::step]
+    present, team = trace.present, trace.teams
     held = hold_after_death(trace.positions[::step], alive)
     return {"CT": held[:, present & (team == 0)], "T": held[:, present & (team == 1)]}

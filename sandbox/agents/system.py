@@ -10,8 +10,7 @@ import numpy as np
 
 from model.movement import N_CLASSES, STAND_STILL
 from simulator.api import Command, Observation
-from simulator.constants import DECISION_TICKS, TICK_RATE
-from simulator.layout import SLOT_NAMES
+from simulator.constants import DECISION_TICKS, SLOT_NAMES, TICK_RATE
 from simulator.map import Map
 
 from .coordinator import TeamCoordinator, TeamState

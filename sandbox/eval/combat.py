@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from simulator.constants import ROUND_TIME
+from simulator.constants import PLAYER_SLOTS, ROUND_TIME
 from simulator.trace import Trace
 
 from . import rounds
@@ -12,17 +12,17 @@ from . import rounds
 
 def lifetimes(trace: Trace, cap: float = ROUND_TIME) -> np.ndarray:
     """Seconds each player who starts alive stays alive (survivors: the whole trace), capped."""
-    on = rounds.alive(trace)
+    on = trace.alive
     starts = on[0]
     dead = ~on[:, starts]
     died = dead.any(axis=0)
     last = np.where(died, dead.argmax(axis=0), trace.n_ticks - 1)
-    return np.minimum(last / rounds.tick_rate(trace), cap)
+    return np.minimum(last / trace.tick_rate, cap)
 
 
 def shots_per_kill(trace: Trace) -> np.ndarray:
     """Shots fired / kills made, for each player with at least one kill."""
-    killed = np.bincount(rounds.kills(trace)[:, 1], minlength=len(trace.pi[0]))
+    killed = np.bincount(rounds.kills(trace)[:, 1], minlength=PLAYER_SLOTS)
     fired = rounds.shots(trace)
     return fired[killed > 0] / killed[killed > 0]
 
@@ -30,7 +30,7 @@ def shots_per_kill(trace: Trace) -> np.ndarray:
 def round_length(trace: Trace) -> float:
     """Seconds from the trace start to the round's end (the last tick if it did not end)."""
     end = trace.result["end_tick"] if trace.result else trace.n_ticks - 1
-    return end / rounds.tick_rate(trace)
+    return end / trace.tick_rate
 
 
 def ct_won(trace: Trace) -> float:

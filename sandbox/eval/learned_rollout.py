@@ -17,7 +17,7 @@ from model import features as F
 from model.data.curate import Samples, curate
 from model.infer import FastPolicyModel
 from model.movement import N_CLASSES, STAND_STILL
-from simulator import layout as L
+from simulator.constants import PLAYER_SLOTS
 from simulator.map import Map
 
 from .trajectory import LoggedRound, RolloutState
@@ -44,13 +44,13 @@ class LearnedRollout:
         samples = self._samples(state.round)
         k = len(state.positions)
         at = np.searchsorted(samples.tick, state.tick, side="right") - 1
-        out = np.zeros((k, L.PLAYER_SLOTS, N_CLASSES))
+        out = np.zeros((k, PLAYER_SLOTS, N_CLASSES))
         if at < 0:  # no curated sample yet (a team empty from the start): stand still
             out[..., STAND_STILL] = 1.0
             return out
         raw = np.repeat(samples.raw[at][None], k, axis=0)
         raw[..., :3] = state.positions
-        alive = np.broadcast_to(state.alive, (k, L.PLAYER_SLOTS))
+        alive = np.broadcast_to(state.alive, (k, PLAYER_SLOTS))
         out[:] = self.model.query_many(self._tokens(state, F.expand(raw)), alive)[:, :, 0]
         return out
 

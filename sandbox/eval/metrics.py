@@ -98,7 +98,7 @@ def mistake_rounds(
 ) -> MetricResult:
     """Rounds with at least one A and one B positioning mistake; valid where some round is
     played at that site."""
-    sites = {rounds.bombsite(t) for t in traces}
+    sites = {t.start.bombsite for t in traces}
     valid = [m.site in sites for m in teamwork.MISTAKES]
     return MetricResult(teamwork.mistake_rounds(traces, options.world), np.array(valid))
 

@@ -11,7 +11,6 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.spatial.distance import cdist
 
-from simulator import layout as L
 from simulator.map import Map
 from simulator.trace import Trace
 
@@ -48,11 +47,11 @@ def occupancy(traces: Sequence[Trace], world: Map) -> np.ndarray:
     duration, so traces recorded at different rates pool fairly)."""
     out = np.zeros((2, GRID * GRID))
     for trace in traces:
-        on = rounds.alive(trace)
-        team = np.broadcast_to(rounds.teams(trace), on.shape)[on]
+        on = trace.alive
+        team = np.broadcast_to(trace.teams, on.shape)[on]
         cells = radar_cells(world, trace.positions[on][:, :2])
         flat = team * GRID * GRID + cells
-        dt = np.full(len(flat), 1.0 / rounds.tick_rate(trace))
+        dt = np.full(len(flat), 1.0 / trace.tick_rate)
         out += np.bincount(flat, dt, minlength=2 * GRID * GRID).reshape(2, -1)
     return out
 
@@ -63,8 +62,8 @@ def kill_locations(traces: Sequence[Trace], world: Map) -> np.ndarray:
     for trace in traces:
         k = rounds.kills(trace)
         tick = np.minimum(k[:, 0], trace.n_ticks - 1)
-        team = rounds.teams(trace)[k[:, 1]]
-        cells = radar_cells(world, trace.pf[tick, k[:, 1], L.X : L.Y + 1])
+        team = trace.teams[k[:, 1]]
+        cells = radar_cells(world, trace.positions[tick, k[:, 1], :2])
         np.add.at(out, (team, cells), 1.0)
     return out
 

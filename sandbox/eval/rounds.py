@@ -4,30 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from simulator import layout as L
+from simulator.constants import PLAYER_SLOTS, SLOT_NAMES
 from simulator.map import Map
 from simulator.trace import Trace
 
 OFFENSE, DEFENSE = 0, 1  # team indices: CT retakes the site, T defends it
-
-
-def tick_rate(trace: Trace) -> int:
-    """Ticks per second; imported games may be recorded at a lower rate than the simulator."""
-    return int(trace.meta.get("tick_rate", 128))
-
-
-def bombsite(trace: Trace) -> str:
-    return str(trace.meta["scenario"]["bombsite"])
-
-
-def alive(trace: Trace) -> np.ndarray:
-    """(T, 10) bool: present and alive."""
-    return (trace.pi[:, :, L.ALIVE] == 1) & (trace.pi[:, :, L.PRESENT] == 1)
-
-
-def teams(trace: Trace) -> np.ndarray:
-    """(10,) team index of each slot (fixed for the round)."""
-    return trace.pi[0, :, L.TEAM]
 
 
 def places(trace: Trace, world: Map) -> np.ndarray:
@@ -39,7 +20,7 @@ def places(trace: Trace, world: Map) -> np.ndarray:
 
 def slot(name: str | None) -> int:
     """Slot index of a player name, -1 for none or a non-player source (the bomb, the world)."""
-    return L.SLOT_NAMES.index(name) if name in L.SLOT_NAMES else -1
+    return SLOT_NAMES.index(name) if name in SLOT_NAMES else -1
 
 
 def kills(trace: Trace) -> np.ndarray:
@@ -54,10 +35,10 @@ def kills(trace: Trace) -> np.ndarray:
 def shots(trace: Trace) -> np.ndarray:
     """(10,) shots fired per slot."""
     fired = [slot(e.get("source")) for e in trace.events if e["kind"] == "shoot"]
-    return np.bincount([s for s in fired if s >= 0], minlength=L.PLAYER_SLOTS)
+    return np.bincount([s for s in fired if s >= 0], minlength=PLAYER_SLOTS)
 
 
 def team_alive(trace: Trace) -> np.ndarray:
     """(T, 2) alive players of the offense and the defense at each tick."""
-    on, team = alive(trace), teams(trace)
+    on, team = trace.alive, trace.teams
     return np.stack([on[:, team == t].sum(axis=1) for t in (OFFENSE, DEFENSE)], axis=1)

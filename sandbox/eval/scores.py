@@ -24,7 +24,7 @@ from simulator.files import atomic_write
 from simulator.map import load_map
 from simulator.trace import Trace, TraceError
 
-from . import combat, occupancy, rounds, trajectory
+from . import combat, occupancy, trajectory
 from .agents import LEARNED, REFERENCE, AgentConfig, EvalError
 from .executor import Executor
 from .registry import (
@@ -49,7 +49,7 @@ BASELINE_ORDER = ("ground_truth", "stand_still", "starting_command", "nearest_ne
 def resample(trace: Trace, rate: int = METRIC_RATE) -> Trace:
     """Every (native rate / rate)-th tick; event and end ticks map to the sample at or before
     them. Traces at or below `rate` stay."""
-    native = int(trace.meta.get("tick_rate", 128))
+    native = trace.tick_rate
     if native <= rate:
         return trace
     if native % rate:
@@ -166,8 +166,8 @@ def score_rollouts(task: RolloutTask) -> tuple[str, np.ndarray]:
         traces = [reference[i] for i in fold]
         if name == "nearest_neighbour":
             rest = [t for i, t in enumerate(reference) if i not in fold and _has_window(t)]
-            sites = {rounds.bombsite(t) for t in rest}
-            traces = [t for t in traces if rounds.bombsite(t) in sites]
+            sites = {t.start.bombsite for t in rest}
+            traces = [t for t in traces if t.start.bombsite in sites]
             policy = trajectory.NearestNeighbour(rest) if traces else None
         if traces:
             out.append(trajectory.trajectory_errors(traces, policy, seed=task.seed))
@@ -176,7 +176,7 @@ def score_rollouts(task: RolloutTask) -> tuple[str, np.ndarray]:
 
 def _has_window(trace: Trace) -> bool:
     """Whether a trace is long enough for one rollout window."""
-    steps = WINDOW_STEPS * rounds.tick_rate(trace) * trajectory.STEP_SECONDS
+    steps = WINDOW_STEPS * trace.tick_rate * trajectory.STEP_SECONDS
     return trace.n_ticks > steps
 
 

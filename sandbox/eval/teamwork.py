@@ -62,9 +62,9 @@ MISTAKES = (
 def place_counts(trace: Trace, world: Map) -> np.ndarray:
     """(T, 2, n_places) alive players of each team in each place at each tick."""
     place = rounds.places(trace, world)
-    on = rounds.alive(trace) & (place >= 0)
+    on = trace.alive & (place >= 0)
     onehot = (place[..., None] == np.arange(len(world.places))) & on[..., None]
-    team = rounds.teams(trace)
+    team = trace.teams
     return np.stack([onehot[:, team == t].sum(axis=1) for t in (OFFENSE, DEFENSE)], axis=1)
 
 
@@ -83,7 +83,7 @@ def configuration_rounds(
     for trace in traces:
         counts = place_counts(trace, world)
         team_alive = rounds.team_alive(trace)
-        site = rounds.bombsite(trace)
+        site = trace.start.bombsite
         for i, c in enumerate(configurations):
             if c.site != site:
                 continue
@@ -98,7 +98,7 @@ def mistake_rounds(traces: Sequence[Trace], world: Map) -> np.ndarray:
     for trace in traces:
         counts = place_counts(trace, world)
         defense_alive = rounds.team_alive(trace)[:, DEFENSE]
-        site = rounds.bombsite(trace)
+        site = trace.start.bombsite
         for i, m in enumerate(MISTAKES):
             if m.site != site:
                 continue

@@ -14,14 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from model.data.labels import jumps_ahead, movement_classes
+from model.data.labels import max_speeds, trace_classes
 from model.movement import N_CLASSES, STAND_STILL, decode
-from simulator import layout as L
-from simulator.constants import CROUCH_FACTOR, WALK_FACTOR
+from simulator.constants import CROUCH_FACTOR, PLAYER_SLOTS, WALK_FACTOR
 from simulator.trace import Trace
-from simulator.weapons import W_SPEED, WEAPON_TABLE
-
-from . import rounds
 
 STEP_SECONDS = 0.125  # one model query
 WINDOW_STEPS = 40  # 5 s windows
@@ -57,21 +53,12 @@ class LoggedRound:
 
     @classmethod
     def from_trace(cls, trace: Trace) -> LoggedRound:
-        rate = rounds.tick_rate(trace)
-        step_ticks = rate * STEP_SECONDS
+        step_ticks = trace.tick_rate * STEP_SECONDS
         if step_ticks != int(step_ticks):
-            raise ValueError(f"a {rate} Hz trace has no tick every {STEP_SECONDS * 1000} ms")
-        pf, pi = trace.pf, trace.pi
-        max_speed = WEAPON_TABLE[pi[:, :, L.WEAPON], W_SPEED]
-        commands = movement_classes(
-            pf[:, :, L.VX : L.VZ + 1],
-            max_speed,
-            pi[:, :, L.WALKING] == 1,
-            pf[:, :, L.DUCK] >= 0.5,
-            pi[:, :, L.ON_GROUND] == 0,
-            jumps_ahead(pf[:, :, L.VZ], rate),
-        )
-        return cls(trace, rounds.alive(trace), max_speed, commands, int(step_ticks))
+            raise ValueError(
+                f"a {trace.tick_rate} Hz trace has no tick every {STEP_SECONDS * 1000} ms"
+            )
+        return cls(trace, trace.alive, max_speeds(trace), trace_classes(trace), int(step_ticks))
 
     def ticks(self, start: int, steps: int = WINDOW_STEPS) -> np.ndarray:
         """(steps + 1,) log ticks of a window's steps."""
@@ -125,7 +112,7 @@ def rollout(
     path = [positions]
     for step in range(steps):
         state = RolloutState(logged, start, step, positions)
-        probs = np.broadcast_to(policy(state), (k, L.PLAYER_SLOTS, N_CLASSES))
+        probs = np.broadcast_to(policy(state), (k, PLAYER_SLOTS, N_CLASSES))
         velocity = CLASS_VELOCITY[sample(probs, rng)] * logged.max_speed[state.tick, :, None]
         positions = positions.copy()
         positions[..., :2] += velocity * STEP_SECONDS * state.alive[:, None]
@@ -147,7 +134,7 @@ def window_errors(logged: LoggedRound, start: int, paths: np.ndarray) -> tuple[f
     dist = np.linalg.norm(paths[:, 1:, :, :2] - truth[None, 1:, :, :2], axis=-1)
     ade = (dist * counted).sum(axis=1)[:, players] / counted.sum(axis=0)[players]
     last = len(counted) - 1 - counted[::-1].argmax(axis=0)
-    fde = dist[:, last, np.arange(L.PLAYER_SLOTS)][:, players]
+    fde = dist[:, last, np.arange(PLAYER_SLOTS)][:, players]
     return float(ade.mean(axis=1).min()), float(fde.mean(axis=1).min())
 
 
@@ -178,7 +165,7 @@ def ground_truth(state: RolloutState) -> np.ndarray:
 
 
 def stand_still(state: RolloutState) -> np.ndarray:
-    return np.broadcast_to(_ONE_HOT[STAND_STILL], (L.PLAYER_SLOTS, N_CLASSES))
+    return np.broadcast_to(_ONE_HOT[STAND_STILL], (PLAYER_SLOTS, N_CLASSES))
 
 
 def starting_command(state: RolloutState) -> np.ndarray:
@@ -203,7 +190,7 @@ class NearestNeighbour:
             windows = starts[:, None] + logged.step_ticks * np.arange(steps)
             xy.append(trace.positions[starts, :, :2])
             alive.append(logged.alive[starts])
-            site.append(np.full(len(starts), rounds.bombsite(trace)))
+            site.append(np.full(len(starts), trace.start.bombsite))
             commands.append(logged.commands[windows].astype(np.int8))
         if not xy:
             raise ValueError("the nearest-neighbour baseline needs reference traces")
@@ -213,9 +200,9 @@ class NearestNeighbour:
 
     def neighbours(self, logged: LoggedRound, start: int, k: int) -> np.ndarray:
         """(k,) indices of the nearest reference windows (repeated when there are fewer)."""
-        candidates = np.flatnonzero(self._site == rounds.bombsite(logged.trace))
+        candidates = np.flatnonzero(self._site == logged.trace.start.bombsite)
         if len(candidates) == 0:
-            raise ValueError(f"no reference window at bombsite {rounds.bombsite(logged.trace)}")
+            raise ValueError(f"no reference window at bombsite {logged.trace.start.bombsite}")
         xy, on = logged.trace.positions[start, :, :2], logged.alive[start]
         ref_on = self._alive[candidates]
         gap = np.linalg.norm(self._xy[candidates] - xy, axis=-1)

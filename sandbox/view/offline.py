@@ -9,9 +9,7 @@ import io
 import numpy as np
 
 from sandbox.agents import AgentSystem
-from simulator import layout as L
-from simulator.api import Observation
-from simulator.constants import TICK_RATE
+from simulator.constants import SLOT_NAMES, TICK_RATE
 from simulator.map import Map
 from simulator.sim import Simulator
 from simulator.trace import Trace
@@ -40,19 +38,14 @@ def replay_trace(world: Map, trace: Trace, max_seconds: float | None = None) -> 
     every other clip (same scene, 32 frames per second, no overlays) so that a study
     participant cannot tell a human's replay from an agent's by its look. Traces at other rates than
     the simulator's (imported games are 16 Hz) are interpolated to the frame times."""
-    rate = trace.meta.get("tick_rate", TICK_RATE)
+    rate = trace.tick_rate
     end = (trace.n_ticks - 1) / rate
     if max_seconds is not None:
         end = min(end, max_seconds - 1e-9)  # play_round stops before tick max_seconds·rate
     frame_ticks = np.arange(0, int(end * TICK_RATE) + 1, FRAME_TICKS)
-    pf, pi = _resample(trace, frame_ticks * rate / TICK_RATE)
-    start = trace.meta["scenario"]
-    gf = _bomb_position(world, start)
-    gi = np.zeros(L.NGI, dtype=np.int64)
-    gi[L.SITE] = L.SITE_NAMES.index(start["bombsite"])
-    gi[L.EXPLODE_TICK] = round(start["time_left"] * TICK_RATE)
+    frames = trace.at_ticks(frame_ticks * rate / TICK_RATE, TICK_RATE // FRAME_TICKS)
     kills = [
-        (e["tick"], trace.positions[e["tick"], L.SLOT_NAMES.index(e["source"])])
+        (e["tick"], trace.positions[e["tick"], SLOT_NAMES.index(e["source"])])
         for e in trace.events
         if e["kind"] == "elimination"
     ]
@@ -63,8 +56,7 @@ def replay_trace(world: Map, trace: Trace, max_seconds: float | None = None) -> 
             scene.overlay_team.value = "none"
             serializer = server.get_scene_serializer()
             for k, tick in enumerate(frame_ticks):
-                gi[L.TICK] = tick
-                obs = Observation.from_arrays(pf[k], pi[k], gf, gi, (), None)
+                obs = frames.observation(k, world)
                 seen = [at for t, at in kills if t * TICK_RATE <= tick * rate]
                 status = f"**{obs.seconds_to_explosion:4.1f} s** to explosion"
                 scene.update(Frame(obs, {}, {}, {}, {}, {}, seen, status))
@@ -72,23 +64,3 @@ def replay_trace(world: Map, trace: Trace, max_seconds: float | None = None) -> 
             return serializer.serialize()
         finally:
             server.stop()
-
-
-def _resample(trace: Trace, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Player floats linearly interpolated at fractional trace ticks `at` (yaw the short way
-    round), ints from the tick before."""
-    last = trace.n_ticks - 1
-    i = np.minimum(np.floor(at).astype(np.int64), last)
-    j = np.minimum(i + 1, last)
-    w = (at - i)[:, None, None]
-    pf = trace.pf.copy()
-    pf[:, :, L.YAW] = np.unwrap(pf[:, :, L.YAW], period=360.0, axis=0)
-    return pf[i] * (1.0 - w) + pf[j] * w, trace.pi[i]
-
-
-def _bomb_position(world: Map, start: dict) -> np.ndarray:
-    """The scenario's bomb, or the site's plant position where the trace does not say."""
-    bomb = start.get("bomb_position")
-    if bomb is None or None in bomb:
-        return world.plant_position(start["bombsite"])
-    return np.asarray(bomb, dtype=np.float64)

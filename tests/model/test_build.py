@@ -19,7 +19,7 @@ def test_curate_labels_imported_rounds_and_keeps_simulator_rounds_push(dust2, tm
     (real,) = awpy_to_traces(match())
     real.save(traces / "real-a.parquet")
     nearby = copy.deepcopy(real)
-    nearby.pf[:, :, 1] += 30.0  # the same round, 30 units to the side
+    nearby.column("y")[:] += 30.0  # the same round, 30 units to the side
     nearby.save(traces / "real-b.parquet")
     scripted_round(dust2, 2, ticks=600).trace().save(traces / "ours.parquet")
     labels = tmp_path / "labels.json"

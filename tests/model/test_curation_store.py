@@ -11,7 +11,6 @@ from model.data.curate import CurationError, curate
 from model.data.labels import MISSING
 from model.data.store import DatasetError, DatasetWriter, iterate_batches, read_manifest, split_of
 from model.movement import encode
-from simulator import layout as L
 
 
 def test_samples_at_16_hz_while_a_ct_lives(dust2, scripted):
@@ -90,7 +89,7 @@ def test_writer_loader_round_trip_and_resume(dust2, scripted, tmp_path, monkeypa
 
 def test_a_round_with_no_living_ct_writes_beside_normal_rounds(dust2, scripted, tmp_path):
     dead = copy.deepcopy(scripted)
-    dead.pi[:, 0, L.ALIVE] = 0  # the only CT is dead from the start: no samples
+    dead.column("alive")[:, 0] = 0  # the only CT is dead from the start: no samples
     empty = curate(dead, dust2)
     assert len(empty) == 0 and empty.raw.shape[1:] == (10, F.N_RAW)
     writer = DatasetWriter(tmp_path / "ds", source="test")
@@ -113,7 +112,6 @@ def test_foreign_or_broken_datasets_are_rejected(tmp_path):
 
 
 def test_a_defusing_player_is_not_labelled_and_every_token_knows_the_bomb(dust2):
-    from simulator import layout as L
     from simulator.sim import Simulator
     from tests.simulator.helpers import make_scenario, open_ground
 
@@ -132,7 +130,7 @@ def test_a_defusing_player_is_not_labelled_and_every_token_knows_the_bomb(dust2)
     sim.run(127)  # then defuses for 1 s
     trace = sim.trace()
     s = curate(trace, dust2)
-    start = int(np.argmax(trace.pi[:, 0, L.DEFUSING] == 1))
+    start = int(np.argmax(trace.column("defusing")[:, 0] == 1))
     assert 64 <= start <= 80
     assert (s.labels[s.tick < start - 32, 0] != MISSING).all()  # t + 250 ms before it
     assert (s.labels[s.tick >= start, 0] == MISSING).all()

@@ -103,7 +103,7 @@ def test_encoding_works_on_arrays_as_labelling_uses_it():
     directions, statures = np.arange(16), np.arange(16) % 3
     classes = encode(directions, statures, directions % 2 == 1)
     assert classes.tolist() == [
-        encode(int(d), int(s), bool(d % 2)) for d, s in zip(directions, statures)
+        encode(int(d), int(s), bool(d % 2)) for d, s in zip(directions, statures, strict=True)
     ]
     angles = np.radians(22.5 * directions)
     assert direction_bin(np.cos(angles), np.sin(angles)).tolist() == directions.tolist()

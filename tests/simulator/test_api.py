@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-from simulator import layout as L
+from simulator import _layout as L
 from simulator.api import Command, CommandError
 from simulator.scenario import RetakesConfig, ScenarioError, parse_scenario
 from simulator.sim import Simulator

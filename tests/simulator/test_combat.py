@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from simulator import layout as L
+from simulator import _layout as L
 from simulator.combat import _armor_damage, head_centre, inaccuracy
 from simulator.sim import Simulator
 from simulator.weapons import WEAPON_TABLE

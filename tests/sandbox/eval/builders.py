@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from simulator import layout as L
+from simulator.constants import PLAYER_SLOTS, SLOT_NAMES
 from simulator.trace import Trace
 from simulator.weapons import WEAPON_NAMES
 
@@ -37,11 +37,11 @@ def make_trace(
         "x": positions[..., 0],
         "y": positions[..., 1],
         "z": positions[..., 2],
-        "present": np.broadcast_to(alive[0], (t, L.PLAYER_SLOTS)),
+        "present": np.broadcast_to(alive[0], (t, PLAYER_SLOTS)),
         "alive": alive,
-        "team": np.broadcast_to(np.repeat([0, 1], 5), (t, L.PLAYER_SLOTS)),
-        "on_ground": np.ones((t, L.PLAYER_SLOTS), np.int64),
-        "weapon": np.full((t, L.PLAYER_SLOTS), WEAPON_NAMES.index(weapon)),
+        "team": np.broadcast_to(np.repeat([0, 1], 5), (t, PLAYER_SLOTS)),
+        "on_ground": np.ones((t, PLAYER_SLOTS), np.int64),
+        "weapon": np.full((t, PLAYER_SLOTS), WEAPON_NAMES.index(weapon)),
     }
     if velocity is not None:
         columns.update(vx=velocity[..., 0], vy=velocity[..., 1])
@@ -53,10 +53,10 @@ def make_trace(
 def at_places(world, ticks: list[dict[str, str]], site: str = "A") -> Trace:
     """One tick per dict of slot name -> place; the slots named at a tick are alive there,
     the others dead (a slot is present when named at the first tick)."""
-    positions = np.zeros((len(ticks), L.PLAYER_SLOTS, 3))
-    alive = np.zeros((len(ticks), L.PLAYER_SLOTS), dtype=np.int64)
+    positions = np.zeros((len(ticks), PLAYER_SLOTS, 3))
+    alive = np.zeros((len(ticks), PLAYER_SLOTS), dtype=np.int64)
     for t, named in enumerate(ticks):
         for name, place in named.items():
-            s = L.SLOT_NAMES.index(name)
+            s = SLOT_NAMES.index(name)
             positions[t, s], alive[t, s] = place_point(world, place), 1
     return make_trace(positions, alive, site)
