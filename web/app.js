@@ -3,7 +3,6 @@
 // so viser's camera keys do not fire) and streams the held state at 60 Hz.
 "use strict";
 
-const CONTROLLERS = ["mlmove", "rulemove", "gamebot", "demonstrator", "idle"];
 const KEYMAP = { KeyW: "w", KeyA: "a", KeyS: "s", KeyD: "d", ShiftLeft: "shift", ShiftRight: "shift",
   ControlLeft: "ctrl", ControlRight: "ctrl", Space: "space", KeyE: "e", KeyR: "r" };
 const SENSITIVITY = 0.15; // degrees per pixel of mouse movement
@@ -11,6 +10,7 @@ const $ = (id) => document.getElementById(id);
 
 let sessionId = new URLSearchParams(location.hash.slice(1)).get("session") || localStorage.getItem("session");
 let state = null;
+let sources = []; // movement sources a player can be given (GET /api/sources; "human" is Play)
 const control = { name: null, worker: null, keys: new Set(), fire: false }; // the held state; a worker streams it
 
 async function api(method, path, body) {
@@ -29,13 +29,13 @@ async function api(method, path, body) {
   return data;
 }
 
-function controllerOptions(value) {
-  return CONTROLLERS.map((c) => `<option${c === value ? " selected" : ""}>${c}</option>`).join("");
+function sourceOptions(value) {
+  return sources.map((s) => `<option${s === value ? " selected" : ""}>${s}</option>`).join("");
 }
 
 async function newSession() {
   const start = $("start").value;
-  const body = { default_controller: $("default-controller").value, seed: Math.floor(Math.random() * 1e6) };
+  const body = { default_source: $("default-source").value, seed: Math.floor(Math.random() * 1e6) };
   if (start === "random") {
     body.random = { offense: +$("offense").value, defense: +$("defense").value, bombsite: $("site").value || null };
   } else if (start === "current" && sessionId) {
@@ -77,10 +77,10 @@ async function refresh() {
 
 function drawPlayers() {
   const rows = state.players.map((p) => {
-    const human = p.controller === "human";
+    const human = p.source === "human";
     return `<tr class="${p.team} ${p.alive ? "" : "dead"} ${control.name === p.name ? "controlling" : ""}">
       <td>${p.name}</td><td>${Math.round(p.health)}</td><td>${p.place || ""}</td>
-      <td>${human ? "human" : `<select data-player="${p.name}" class="controller">${controllerOptions(p.controller)}</select>`}</td>
+      <td>${human ? "human" : `<select data-player="${p.name}" class="source">${sourceOptions(p.source)}</select>`}</td>
       <td><button data-take="${p.name}">${control.name === p.name ? "Release" : "Play"}</button></td>
       <td><button data-remove="${p.name}" title="remove">✕</button></td></tr>`;
   });
@@ -91,7 +91,7 @@ function drawPlayers() {
 
 $("players").addEventListener("change", async (event) => {
   const name = event.target.dataset.player;
-  if (name) await api("PUT", `/api/sessions/${sessionId}/players/${name}/controller`, { controller: event.target.value });
+  if (name) await api("PUT", `/api/sessions/${sessionId}/players/${name}/source`, { source: event.target.value });
   event.target.blur();
   refresh();
 });
@@ -204,7 +204,8 @@ async function listClips() {
 }
 
 async function init() {
-  $("default-controller").innerHTML = controllerOptions("mlmove");
+  sources = (await api("GET", "/api/sources")).filter((s) => s !== "human");
+  $("default-source").innerHTML = sourceOptions("mlmove");
   const scenarios = await api("GET", "/api/scenarios");
   $("start").innerHTML += `<option value="current">current state</option>` +
     scenarios.map((s) => `<option>${s}</option>`).join("");

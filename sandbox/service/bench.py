@@ -92,7 +92,7 @@ def bench_serve(seconds: float = 60.0, warmup: float = 5.0, presses: int = 300) 
         created = _post(
             base,
             "/api/sessions",
-            {"random": {"offense": 5, "defense": 5}, "default_controller": "mlmove"},
+            {"random": {"offense": 5, "defense": 5}, "default_source": "mlmove"},
         )
         session = app.state.manager.get(created["id"])
         result = asyncio.run(_measure(base, session, seconds, warmup, presses))

@@ -3,7 +3,7 @@
     CLIPS/<id>/trace.parquet   the round's trace (simulator format; feeds datasets and metrics)
     CLIPS/<id>/clip.viser      viser's scene recording (~30 Hz)
     CLIPS/<id>/clip.html       a standalone page that plays the recording offline
-    CLIPS/<id>/meta.json       session, ticks, controllers, scenario, sizes
+    CLIPS/<id>/meta.json       session, ticks, movement sources, scenario, sizes
 
 The folder is written under a temporary name and renamed into place, so a clip is either
 complete or absent.

@@ -6,10 +6,14 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-Controller = Literal["mlmove", "rulemove", "gamebot", "demonstrator", "human", "idle"]
-Team = Literal["CT", "T"]
-Site = Literal["A", "B"]
-PlayerName = Literal["CT0", "CT1", "CT2", "CT3", "CT4", "T0", "T1", "T2", "T3", "T4"]
+from simulator.constants import SITE_NAMES, SLOT_NAMES, TEAM_NAMES
+
+from .sources import Source
+
+# Literal[tuple] spells out the tuple's values, so the names have one definition.
+Team = Literal[TEAM_NAMES]
+Site = Literal[SITE_NAMES]
+PlayerName = Literal[SLOT_NAMES]
 
 
 class _Strict(BaseModel):
@@ -30,8 +34,10 @@ class CreateSession(_Strict):
     setup: dict | None = Field(None, description="a scenario object (the scenario file format)")
     random: RandomMode | None = None
     from_session: str | None = Field(None, description="id of a session you hold")
-    controllers: dict[PlayerName, Controller] = Field(default_factory=dict)
-    default_controller: Controller = "mlmove"
+    sources: dict[PlayerName, Source] = Field(
+        default_factory=dict, description="movement source per player"
+    )
+    default_source: Source = Field("mlmove", description="for players not in sources")
     seed: int = Field(0, ge=0, le=2**31 - 1)
     auto_restart: bool = Field(True, description="start a new round 3 s after one ends")
 
@@ -45,8 +51,8 @@ class CreateSession(_Strict):
         return self
 
 
-class SetController(_Strict):
-    controller: Controller
+class SetSource(_Strict):
+    source: Source = Field(..., description="human: control it through the control websocket")
 
 
 class MovePlayer(_Strict):

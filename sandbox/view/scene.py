@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import viser
 
-from sandbox.agents.movement import decode
+from model.movement import decode
 from simulator.api import Observation
-from simulator.layout import SLOT_NAMES
+from simulator.constants import SLOT_NAMES
 from simulator.map import Map
 
 from .shapes import BOX_FACES, BOX_VERTICES, box_diagonals, cross, ray_segments
@@ -46,7 +46,7 @@ class Frame:
     danger: dict[str, int]  # player -> danger area index (-1 none)
     aim: dict[str, tuple | None]  # player -> aim point (world) or None
     movement: dict[str, np.ndarray | None]  # player -> (97,) model distribution at t
-    controllers: dict[str, str]
+    sources: dict[str, str]  # player -> movement source
     kills: list[np.ndarray] = field(default_factory=list)  # world positions of kills
     status: str = ""
 
@@ -237,11 +237,11 @@ class SessionScene:
         self.movement.points = np.array(segs)
 
 
-def build_frame(obs: Observation, agents, controllers: dict, kills: list, status: str) -> Frame:
+def build_frame(obs: Observation, agents, sources: dict, kills: list, status: str) -> Frame:
     """What the agents know and intend, gathered for one update of the scene."""
     teams = {t: agents.team_state(t) for t in ("CT", "T")}
     danger, aim, movement = {}, {}, {}
-    for name in controllers:
+    for name in sources:
         slot = obs.slot(name)
         danger[name] = teams[obs.team[slot]].danger.get(slot, -1)
         aim[name] = agents.aim_point(name)
@@ -253,7 +253,7 @@ def build_frame(obs: Observation, agents, controllers: dict, kills: list, status
         danger=danger,
         aim=aim,
         movement=movement,
-        controllers=dict(controllers),
+        sources=dict(sources),
         kills=list(kills),
         status=status,
     )

@@ -97,11 +97,15 @@ def test_watch_drag_play_and_record(service, browser, dust2):
             {"team": "T", "position": t_spawn.tolist()},
         ],
     }
-    body = {"setup": setup, "default_controller": "idle", "auto_restart": False}
+    body = {"setup": setup, "default_source": "idle", "auto_restart": False}
     sid = call(service, "POST", "/api/sessions", body)["id"]
     call(service, "PUT", f"/api/sessions/{sid}/clock", {"paused": True})
     browser.goto(f"{service}/#session={sid}", settle=12)
     assert browser.js("localStorage.getItem('session')") == sid
+    options = browser.js(
+        "[...document.querySelectorAll('#default-source option')].map(o => o.value)"
+    )
+    assert options == [s for s in call(service, "GET", "/api/sources") if s != "human"]
     shot = browser.screenshot(SHOTS / "page.png")
     viewer = np.asarray(Image.open(shot).convert("RGB"))[:, 400:]
     assert len(np.unique(viewer.reshape(-1, 3), axis=0)) > 200  # the map is drawn
@@ -123,7 +127,7 @@ def test_watch_drag_play_and_record(service, browser, dust2):
     # take control of CT0 and hold W
     call(service, "PUT", f"/api/sessions/{sid}/clock", {"paused": False})
     browser.js("document.querySelector('[data-take=CT0]').click()")
-    wait_for(lambda: ct0(service, sid)["controller"] == "human")
+    wait_for(lambda: ct0(service, sid)["source"] == "human")
     before = np.array(ct0(service, sid)["position"])
     browser.key("keyDown", "KeyW", "w")
     time.sleep(1.0)

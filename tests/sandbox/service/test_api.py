@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
+from sandbox.agents import SOURCES, register_source
 from sandbox.service.app import ServiceConfig, create_app
 from simulator.trace import Trace
 from tests.simulator.helpers import open_ground
 
-OPEN = {"default_controller": "rulemove", "auto_restart": False}
+OPEN = {"default_source": "rulemove", "auto_restart": False}
 
 
 @pytest.fixture()
@@ -66,7 +67,7 @@ def test_limits_and_bad_requests_are_clear_4xx(client):
     new_session(client)
     r = client.post("/api/sessions", json=OPEN)
     assert r.status_code == 429 and "at most 2 sessions" in r.json()["detail"]
-    r = client.put(f"/api/sessions/{sid}/players/CT0/controller", json={"controller": "smart"})
+    r = client.put(f"/api/sessions/{sid}/players/CT0/source", json={"source": "smart"})
     assert r.status_code == 422 and "mlmove" in r.text
     r = client.put(f"/api/sessions/{sid}/clock", json={"speed": 20})
     assert r.status_code == 422
@@ -78,6 +79,32 @@ def test_limits_and_bad_requests_are_clear_4xx(client):
     assert r.status_code == 422 and "at most one of" in r.text
     before = client.get(f"/api/sessions/{sid}").json()
     assert before["speed"] == 1.0 and len(before["players"]) == 7  # undisturbed
+
+
+@pytest.fixture()
+def still():
+    """A movement source registered after the app was made (removed again afterwards)."""
+    register_source("still", SOURCES["idle"])
+    yield "still"
+    del SOURCES["still"]
+
+
+def test_movement_sources_come_from_the_registry(client, still):
+    assert still in client.get("/api/sources").json()
+    schemas = client.get("/openapi.json").json()["components"]["schemas"]
+    assert still in schemas["SetSource"]["properties"]["source"]["enum"]
+    state = new_session(client, default_source=still, sources={"CT1": "rulemove"})
+    assert player(state, "CT0")["source"] == still and player(state, "CT1")["source"] == "rulemove"
+    sid = state["id"]
+    r = client.put(f"/api/sessions/{sid}/players/CT1/source", json={"source": still})
+    assert r.status_code == 200 and player(r.json(), "CT1")["source"] == still
+    for bad in (
+        client.put(f"/api/sessions/{sid}/players/CT1/source", json={"source": "smart"}),
+        client.post("/api/sessions", json={**OPEN, "sources": {"CT0": "smart"}}),
+    ):
+        detail = bad.json()["detail"][0]["msg"]
+        assert bad.status_code == 422 and "unknown movement source 'smart'" in detail
+        assert "allowed: mlmove, rulemove" in detail and still in detail
 
 
 def test_clock_pause_step_and_speed(client):
@@ -111,10 +138,8 @@ def test_players_are_placed_on_the_mesh_and_edited(client, dust2):
         "CT0",
     )
     assert dust2.area_at(np.array(ct0["position"]))[0] >= 0
-    state = client.put(
-        f"/api/sessions/{sid}/players/CT1/controller", json={"controller": "gamebot"}
-    )
-    assert player(state.json(), "CT1")["controller"] == "gamebot"
+    state = client.put(f"/api/sessions/{sid}/players/CT1/source", json={"source": "gamebot"})
+    assert player(state.json(), "CT1")["source"] == "gamebot"
     state = client.put(f"/api/sessions/{sid}/bombsite", json={"bombsite": "B"}).json()
     assert state["bombsite"] == "B" and state["tick"] == 0
     n = len(state["players"])

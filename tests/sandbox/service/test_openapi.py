@@ -1,5 +1,6 @@
 """Schemathesis fuzzes every operation of the OpenAPI spec against the real app: no server
-errors, and every response matches the documented status codes and schemas."""
+errors, and every response matches the documented status codes, content types and schemas
+(all of schemathesis' checks, response_schema_conformance among them)."""
 
 import tempfile
 from pathlib import Path
@@ -28,3 +29,25 @@ def _close_sessions():
 def test_every_operation_conforms_to_the_spec(case):
     # random ids name no session: 404 for valid-looking data is the documented answer
     case.call_and_validate(excluded_checks=[positive_data_acceptance])
+
+
+FILES = {("get", "/api/clips/{clip_id}/{file}")}  # a clip's files, not JSON
+
+
+def named(shape: dict) -> bool:
+    """A model, a list of named shapes or a scalar: not a bare (untyped) object."""
+    if "$ref" in shape:
+        return True
+    if shape.get("type") == "array":
+        return named(shape["items"])
+    return shape.get("type") not in (None, "object")
+
+
+def test_every_json_response_has_a_named_shape():
+    for path, operations in schema.raw_schema["paths"].items():
+        for method, operation in operations.items():
+            for status, response in operation["responses"].items():
+                if (method, path) in FILES or status == "204":
+                    continue
+                shape = response["content"]["application/json"]["schema"]
+                assert named(shape), (method, path, status, shape)

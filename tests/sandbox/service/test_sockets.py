@@ -27,11 +27,11 @@ def ct0(client, sid) -> dict:
 def test_a_human_player_moves_with_keys_and_reverts_on_disconnect(client):
     sid = client.post(
         "/api/sessions",
-        json={"default_controller": "idle", "auto_restart": False, "random": {"defense": 0}},
+        json={"default_source": "idle", "auto_restart": False, "random": {"defense": 0}},
     ).json()["id"]
     start = np.array(ct0(client, sid)["position"])
     with client.websocket_connect(f"/api/sessions/{sid}/control/CT0") as ws:
-        assert ct0(client, sid)["controller"] == "human"
+        assert ct0(client, sid)["source"] == "human"
         yaw = ct0(client, sid)["yaw"]
         for seq in range(60):  # one second of W at 60 Hz
             ws.send_json({"seq": seq, "keys": ["w"], "fire": False, "dyaw": 0.0, "dpitch": 0.0})
@@ -50,9 +50,9 @@ def test_a_human_player_moves_with_keys_and_reverts_on_disconnect(client):
         assert np.linalg.norm(moved[:2]) > 100  # ran forward
         assert abs((heading - yaw + 180) % 360 - 180) < 20  # along its view
     deadline = time.time() + 1.5
-    while ct0(client, sid)["controller"] == "human" and time.time() < deadline:
+    while ct0(client, sid)["source"] == "human" and time.time() < deadline:
         time.sleep(0.05)
-    assert ct0(client, sid)["controller"] == "idle"  # back to its agent within a second
+    assert ct0(client, sid)["source"] == "idle"  # back to its agent within a second
 
 
 def test_control_of_unknown_sessions_or_players_is_refused(client):
@@ -61,7 +61,7 @@ def test_control_of_unknown_sessions_or_players_is_refused(client):
         client.websocket_connect("/api/sessions/x/control/CT0") as ws,
     ):
         ws.receive_json()
-    sid = client.post("/api/sessions", json={"default_controller": "idle"}).json()["id"]
+    sid = client.post("/api/sessions", json={"default_source": "idle"}).json()["id"]
     with (
         pytest.raises(WebSocketDisconnect),
         client.websocket_connect(f"/api/sessions/{sid}/control/T4") as ws,
@@ -86,7 +86,7 @@ def test_held_keys_become_commands_and_bad_messages_are_named():
 
 
 def test_the_viewer_is_served_and_proxied_on_the_same_port(client):
-    sid = client.post("/api/sessions", json={"default_controller": "idle"}).json()["id"]
+    sid = client.post("/api/sessions", json={"default_source": "idle"}).json()["id"]
     page = client.get(f"/viewer/{sid}/")
     assert page.status_code == 200 and "<html" in page.text.lower()
     assert client.get("/viewer/nope/").status_code == 404

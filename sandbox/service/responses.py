@@ -1,0 +1,90 @@
+"""Response bodies of the JSON API: what /docs shows and what the service sends."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, Field
+
+from simulator.scenario import Scenario
+
+from .schemas import PlayerName, Site, Team
+from .sources import Source
+
+
+class ErrorBody(BaseModel):
+    detail: str
+
+
+ERROR_RESPONSES = {
+    400: {"model": ErrorBody, "description": "the request cannot be carried out (says why)"},
+    404: {"model": ErrorBody, "description": "no such session or clip"},
+    409: {"model": ErrorBody, "description": "a scenario of that name exists"},
+    429: {"model": ErrorBody, "description": "too many sessions"},
+}
+
+
+class PlayerState(BaseModel):
+    name: PlayerName
+    team: Team
+    source: Source
+    alive: bool
+    health: float
+    position: list[float] = Field(description="x, y, z")
+    yaw: float
+    pitch: float
+    place: str = Field(description='the map place it stands in ("" where unnamed)')
+
+
+class RoundOutcome(BaseModel):
+    winner: Team
+    reason: str = Field(description="bomb_exploded | bomb_defused | offense_eliminated")
+    end_tick: int
+
+
+class SessionState(BaseModel):
+    id: str
+    tick: int
+    seconds_to_explosion: float
+    bombsite: Site
+    bomb_position: list[float]
+    players: list[PlayerState]
+    result: RoundOutcome | None = Field(description="null while the round runs")
+    speed: float
+    paused: bool
+    recording: bool
+    worst_tick_lag_ms: float
+    random_mode: bool
+    error: str | None = Field(description="the last failure inside the game loop (it pauses)")
+
+
+class CreatedSession(SessionState):
+    viewer: str = Field(description="the session's viewer page")
+
+
+class SavedScenario(BaseModel):
+    name: str
+    path: str
+
+
+class ClipMeta(BaseModel):
+    id: str
+    session: str
+    start_tick: int
+    end_tick: int
+    seconds: float
+    # clips stored before the rename named this "controllers"; they list with none
+    sources: dict[str, str] = Field(default_factory=dict, description="player -> source")
+    scenario: Scenario = Field(description="the round's start state")
+    bytes: int = Field(description="size of the clip's files")
+
+
+class ControlAck(BaseModel):
+    """Sent on the control websocket each time a tick applies new input."""
+
+    applied: int = Field(description="the seq of the latest input message applied")
+    at: float = Field(description="when, in seconds of the server's monotonic clock")
+
+
+class ControlError(BaseModel):
+    """Sent on the control websocket for a malformed message (the socket stays open)."""
+
+    error: str

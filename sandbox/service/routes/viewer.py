@@ -1,0 +1,38 @@
+"""The page and each session's viser viewer: its client page, and its websocket proxied to the
+session's own viser server on loopback (so everything works behind one port)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fastapi import APIRouter, WebSocket
+from fastapi.responses import FileResponse, HTMLResponse
+
+from ..clips import VISER_CLIENT
+from ..deps import Manager, SessionOf
+from ..proxy import proxy_websocket
+
+WEB_DIR = Path(__file__).resolve().parents[3] / "web"
+
+router = APIRouter(include_in_schema=False)
+
+
+@router.get("/", response_class=HTMLResponse)
+def page() -> FileResponse:
+    return FileResponse(WEB_DIR / "index.html")
+
+
+@router.get("/viewer/{session_id}/", response_class=HTMLResponse)
+def viewer_page(_session: SessionOf) -> HTMLResponse:
+    """viser's client page (404 unless the session exists); it connects to /viewer/<id>."""
+    return HTMLResponse(VISER_CLIENT.read_text())
+
+
+@router.websocket("/viewer/{session_id}")
+async def viewer_socket(websocket: WebSocket, session_id: str, manager: Manager) -> None:
+    try:
+        port = manager.get(session_id).viewer_port
+    except KeyError:
+        await websocket.close(code=4404)
+        return
+    await proxy_websocket(websocket, f"ws://127.0.0.1:{port}")

@@ -1,0 +1,88 @@
+"""A session's live state in the shapes it is read in: the API's SessionState, a scenario file
+of where everyone stands now, and the viewer's HUD line."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from simulator.api import Observation, RoundResult
+from simulator.map import Map
+from simulator.scenario import PlayerSpec, Scenario
+
+from .responses import PlayerState, SessionState
+
+if TYPE_CHECKING:
+    from .session import Session
+
+
+def session_state(session: Session) -> SessionState:
+    obs, result = session.sim.peek(), session.sim.result
+    return SessionState(
+        id=session.id,
+        tick=obs.tick,
+        seconds_to_explosion=obs.seconds_to_explosion,
+        bombsite=obs.bombsite,
+        bomb_position=obs.bomb_position.round(2).tolist(),
+        players=[_player(session.world, obs, n, src) for n, src in session.sources.items()],
+        result=None if result is None else result.__dict__,
+        speed=session.clock.speed,
+        paused=session.clock.paused,
+        recording=session.recorder.active,
+        worst_tick_lag_ms=session.clock.worst_lag_ms,
+        random_mode=session.random_mode is not None,
+        error=session.loop.error,
+    )
+
+
+def _player(world: Map, obs: Observation, name: str, source: str) -> PlayerState:
+    s = obs.slot(name)
+    return PlayerState(
+        name=name,
+        team=obs.team[s],
+        source=source,
+        alive=bool(obs.alive[s]),
+        health=float(obs.health[s]),
+        position=obs.position[s].round(2).tolist(),
+        yaw=float(obs.yaw[s]),
+        pitch=float(obs.pitch[s]),
+        place=world.place_of(obs.area[s])[0],
+    )
+
+
+def live_scenario(obs: Observation) -> Scenario:
+    """The living players where they stand now, as a scenario."""
+    players = [
+        PlayerSpec(
+            team=obs.team[s],
+            position=tuple(obs.position[s].tolist()),
+            yaw=float((obs.yaw[s] + 180.0) % 360.0 - 180.0),
+            pitch=float(np.clip(obs.pitch[s], -89.0, 89.0)),
+            health=max(int(round(obs.health[s])), 1),
+            armor=int(round(obs.armor[s])),
+            helmet=bool(obs.helmet[s]),
+            weapon=obs.weapon[s],
+            crouching=bool(obs.crouching[s]),
+        )
+        for s in range(len(obs.names))
+        if obs.present[s] and obs.alive[s]
+    ]
+    return Scenario(
+        bombsite=obs.bombsite,
+        bomb_position=tuple(obs.bomb_position.tolist()),
+        time_left=max(obs.seconds_to_explosion, 1.0),
+        players=players,
+    )
+
+
+def hud_status(obs: Observation, result: RoundResult | None, paused: bool, recording: bool) -> str:
+    result = obs.result or result
+    head = f"**{obs.seconds_to_explosion:4.1f} s** to explosion · site {obs.bombsite}"
+    if result is not None:
+        head += f" · **{result.winner} win** ({result.reason.replace('_', ' ')})"
+    if paused:
+        head += " · paused"
+    if recording:
+        head += " · ● recording"
+    return head

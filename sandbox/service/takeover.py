@@ -1,0 +1,75 @@
+"""Human takeover: players a person plays through the control websocket, their held keys, and
+the movement source each goes back to when the person stops (1 s without input)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from simulator.api import Observation
+
+from .errors import SessionError
+from .human_input import HeldKeys
+
+HUMAN_TIMEOUT = 1.0  # s without input before a human player reverts to its agent
+
+
+@dataclass
+class Human:
+    keys: HeldKeys = field(default_factory=HeldKeys)
+    previous: str = "rulemove"
+    last_input: float = field(default_factory=time.monotonic)
+    connected: bool = True
+    applied_seq: int = -1  # the latest input sequence number applied in a tick
+    applied_at: float = 0.0
+
+
+class Takeover:
+    """switch(name, source) gives a player another movement source (the session rebuilds its
+    agents); the caller holds the session's lock."""
+
+    def __init__(self, switch: Callable[[str, str], None]):
+        self.humans: dict[str, Human] = {}
+        self._switch = switch
+
+    def take(self, name: str, source: str) -> Human:
+        """Hand the player to a person (source: what it moved by until now)."""
+        human = self.humans.get(name)
+        if human is None:
+            human = self.humans[name] = Human(previous=source)
+            self._switch(name, "human")
+        human.connected, human.last_input = True, time.monotonic()
+        return human
+
+    def input(self, name: str, keys: HeldKeys) -> None:
+        human = self.humans.get(name)
+        if human is None:
+            raise SessionError(f"{name} is not under human control")
+        human.keys.update(keys)
+        human.last_input = time.monotonic()
+
+    def release(self, name: str) -> None:
+        human = self.humans.pop(name, None)
+        if human is not None:
+            self._switch(name, human.previous)
+
+    def forget(self, names) -> None:
+        """Stop playing these players without switching them back (they got a new source or
+        left the round)."""
+        for name in names:
+            self.humans.pop(name, None)
+
+    def expire(self) -> None:
+        now = time.monotonic()
+        for name, human in list(self.humans.items()):
+            if not human.connected or now - human.last_input > HUMAN_TIMEOUT:
+                self.release(name)
+
+    def apply(self, obs: Observation, agents) -> None:
+        """This tick's keys for each connected human whose player lives."""
+        now = time.monotonic()
+        for name, human in self.humans.items():
+            if human.connected and obs.alive[obs.slot(name)]:
+                agents.set_human_command(name, human.keys.command())
+                human.applied_seq, human.applied_at = human.keys.seq, now

@@ -1,0 +1,42 @@
+"""The parts a Session is composed of, without a simulator: the clock, human takeover and the
+clip recorder."""
+
+import pytest
+
+from sandbox.service.clock import Clock
+from sandbox.service.errors import SessionError
+from sandbox.service.human_input import HeldKeys
+from sandbox.service.recording import Recorder
+from sandbox.service.takeover import HUMAN_TIMEOUT, Takeover
+
+
+def test_the_clock_refuses_speeds_out_of_range_before_changing_anything():
+    clock = Clock()
+    with pytest.raises(SessionError, match=r"speed must lie in 0.25..8.0"):
+        clock.set(speed=20, paused=True)
+    assert (clock.speed, clock.paused) == (1.0, False)
+    clock.set(speed=2, paused=True)
+    assert (clock.speed, clock.paused) == (2.0, True)
+
+
+def test_takeover_switches_a_player_to_human_and_back():
+    switched = []
+    takeover = Takeover(lambda name, source: switched.append((name, source)))
+    human = takeover.take("CT0", "gamebot")
+    assert takeover.take("CT0", "human") is human  # taking again keeps the first source
+    takeover.input("CT0", HeldKeys.parse({"seq": 3, "keys": ["w"]}))
+    assert human.keys.seq == 3
+    with pytest.raises(SessionError, match="T0 is not under human control"):
+        takeover.input("T0", HeldKeys())
+    human.last_input -= 2 * HUMAN_TIMEOUT  # input stopped
+    takeover.expire()
+    assert switched == [("CT0", "human"), ("CT0", "gamebot")] and not takeover.humans
+
+
+def test_the_recorder_names_why_it_cannot_record():
+    recorder = Recorder(clips=None)
+    with pytest.raises(SessionError, match="no clip store"):
+        recorder.start(lambda: None, tick=0, now=0.0, max_seconds=1.0)
+    with pytest.raises(SessionError, match="not recording"):
+        recorder.stop(0, trace=lambda: None, meta={})
+    assert not recorder.active
