@@ -142,7 +142,7 @@ def bench_agents(seed: int = 0, rounds: int = 3, source: str = "rulemove") -> di
 def bench_data(rounds: int = 6, seed: int = 0) -> dict[str, float]:
     """Demonstrator self-play on both teams plus curation, one process on one core."""
     from model.data.curate import curate
-    from sandbox.datagen import play_round
+    from sandbox.data.generate import play_round
 
     numba.set_num_threads(1)
     world = load_map()
@@ -272,7 +272,7 @@ def bench_traces(rounds: int = 2, max_seconds: float = 15.0) -> dict:
     `rounds` seeded 5 v 5 rounds per movement source, cut at `max_seconds`, and of the
     samples curated from each. Equal hashes before and after a refactor = same behaviour."""
     from model.data.curate import curate
-    from sandbox.datagen import new_round
+    from sandbox.data.generate import new_round
     from sandbox.eval.agents import PLAYABLE
     from simulator.constants import TICK_RATE
 

@@ -283,7 +283,12 @@ def scenario_test(
 ) -> None:
     """Run the agent behaviour tests in scenarios/tests/; exits 1 when a test's pass rate
     falls below the rate its file requires."""
-    from sandbox.scenario_tests import TEST_DIR, ScenarioTestError, available_tests, run_tests
+    from sandbox.agents.scenario_tests import (
+        TEST_DIR,
+        ScenarioTestError,
+        available_tests,
+        run_tests,
+    )
     from simulator.map import load_map
 
     tests = available_tests(folder or TEST_DIR)
@@ -479,7 +484,7 @@ def data_generate(
 ) -> None:
     """Self-play of the scripted demonstrator, curated into a dataset; resumable."""
     from model.data.store import DatasetError
-    from sandbox.datagen import StartError, StartMix, generate
+    from sandbox.data.generate import StartError, StartMix, generate
 
     try:
         counts = generate(out, rounds, starts=StartMix.parse(starts), workers=workers, seed=seed)
@@ -506,8 +511,8 @@ def data_dagger(
 
     from model.data.store import DatasetError
     from model.train import CheckpointError, load_model
-    from sandbox.dagger import labelled_round
-    from sandbox.datagen import StartError, StartMix, generate
+    from sandbox.data.dagger import labelled_round
+    from sandbox.data.generate import StartError, StartMix, generate
 
     try:
         load_model(checkpoint)  # refuse a bad checkpoint before any round is played
@@ -536,7 +541,7 @@ def data_stats(
     """Densities of start and all positions, alive counts at start, round lengths and the
     movement-class histogram as PNGs, plus a JSON summary."""
     from model.data.store import DatasetError
-    from sandbox.datastats import write_stats
+    from sandbox.data.stats import write_stats
 
     try:
         summary = write_stats(dataset, out)

@@ -69,11 +69,13 @@ class Scenario(_Strict):
         return self
 
 
+# the shipped scenarios/ folder sits beside the simulator package in a checkout and a wheel
+BUNDLED_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+
+
 def bundled_scenarios() -> dict[str, Path]:
-    """The example scenarios shipped in scenarios/ (name -> file); the folder sits beside the
-    simulator package both in a checkout and in an installed wheel."""
-    root = Path(__file__).resolve().parents[1] / "scenarios"
-    return {p.stem: p for p in sorted(root.glob("*.json"))}
+    """The example scenarios shipped in scenarios/ (name -> file)."""
+    return {p.stem: p for p in sorted(BUNDLED_DIR.glob("*.json"))}
 
 
 def parse_scenario(data: dict | str | Path) -> Scenario:

@@ -26,14 +26,15 @@ from pathlib import Path
 
 import numpy as np
 
-from sandbox.agents import AgentSystem
+from .system import AgentSystem
 from simulator.api import Observation
 from simulator.constants import EYE_CROUCHED, EYE_STANDING, TICK_RATE
 from simulator.map import Map
+from simulator.scenario import BUNDLED_DIR
 from simulator.sim import Simulator
 from simulator.spawns import SPAWNS
 
-TEST_DIR = Path(__file__).resolve().parents[1] / "scenarios" / "tests"
+TEST_DIR = BUNDLED_DIR / "tests"  # the behaviour tests
 
 
 class ScenarioTestError(ValueError):

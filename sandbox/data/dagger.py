@@ -30,7 +30,7 @@ from sandbox.agents.source import MovementSource
 from simulator.constants import PLAYER_SLOTS
 from simulator.sim import Simulator
 
-from .datagen import STYLES, THINK_EVERY, new_round, round_seed, run_round
+from .generate import STYLES, THINK_EVERY, new_round, round_seed, run_round
 
 LEARNED = "mlmove"
 

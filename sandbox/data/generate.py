@@ -177,7 +177,7 @@ def generate(
 ) -> dict:
     """Play and curate `rounds` rounds into the dataset at `out` (resuming if it exists).
     play(round_id, start, styles) -> (samples, info) plays one round (a picklable function:
-    demonstrator self-play by default, DAgger rounds in sandbox.dagger)."""
+    demonstrator self-play by default, DAgger rounds in sandbox.data.dagger)."""
     starts = starts if isinstance(starts, StartMix) else StartMix.parse(starts)
     writer = DatasetWriter(out, source=f"{source}, starts={starts}, seed={seed}")
     done = writer.done

@@ -16,7 +16,6 @@ from model.data.store import read_manifest
 from model.movement import N_CLASSES, decode
 from simulator.files import write_json
 from simulator.map import load_map
-from simulator.map._render import world_to_radar
 
 GRID = 128  # density bins across the 1024-px radar
 
@@ -96,7 +95,7 @@ def _density(world, points: dict, path: Path, title: str) -> None:
     fig = Figure(figsize=(12, 6))
     axes = fig.subplots(1, 2)
     for ax, (team, cmap) in zip(axes, (("CT", "Blues"), ("T", "Oranges")), strict=True):
-        px = world_to_radar(world, points[team]) if len(points[team]) else np.zeros((0, 2))
+        px = world.to_radar(points[team]) if len(points[team]) else np.zeros((0, 2))
         h, _, _ = np.histogram2d(px[:, 1], px[:, 0], bins=GRID, range=[[0, 1024], [0, 1024]])
         ax.imshow(radar, cmap="gray", extent=(0, 1024, 1024, 0))
         masked = np.ma.masked_where(h == 0, np.log1p(h))

@@ -22,9 +22,8 @@ EMD_MAX_ITERATIONS = 10_000_000  # network simplex iterations: POT's default sto
 
 def radar_cells(world: Map, xy: np.ndarray) -> np.ndarray:
     """Flat cell index (row * GRID + column) of world x, y; radar rows grow toward -y."""
-    (ox, oy), scale, size = world.nav.radar_origin, world.nav.radar_scale, world.nav.radar_size
-    col = (xy[..., 0] - ox) / scale * GRID / size
-    row = (oy - xy[..., 1]) / scale * GRID / size
+    pixels, size = world.to_radar(xy), world.nav.radar_size
+    col, row = pixels[..., 0] * GRID / size, pixels[..., 1] * GRID / size
     col, row = (np.clip(np.floor(c), 0, GRID - 1).astype(np.int64) for c in (col, row))
     return row * GRID + col
 

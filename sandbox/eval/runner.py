@@ -33,7 +33,7 @@ from tqdm import tqdm
 
 from sandbox.agents import AgentSystem
 from sandbox.agents.learned import LearnedMove
-from sandbox.datagen import round_seed
+from sandbox.data.generate import round_seed
 from simulator.constants import TICK_RATE
 from simulator.files import atomic_write
 from simulator.map import load_map

@@ -192,6 +192,13 @@ class Map:
         """Area indices of bombsite 'A' or 'B' (the BombsiteA/BombsiteB places)."""
         return self.areas_of_place(f"Bombsite{_site(site)}")
 
+    def to_radar(self, xy: np.ndarray) -> np.ndarray:
+        """Radar-image pixel coordinates (column, row) of world x, y (awpy's transform): the
+        one map from the world to every top-down picture and grid."""
+        (ox, oy), s = self.nav.radar_origin, self.nav.radar_scale
+        xy = np.asarray(xy, dtype=np.float64)
+        return np.stack([(xy[..., 0] - ox) / s, (oy - xy[..., 1]) / s], axis=-1)
+
     def plant_position(self, site: str) -> np.ndarray:
         """A plant spot on the site: the centre of the site area nearest the site's
         area-weighted centroid, so it lies on open, walkable floor in the middle of the site."""

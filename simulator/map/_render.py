@@ -11,13 +11,6 @@ _LOW, _HIGH = np.array([40, 70, 160]), np.array([250, 210, 80])  # floor colour 
 _VISIBLE, _DANGER, _SOURCE = (60, 200, 90), (230, 50, 50), (255, 255, 255)
 
 
-def world_to_radar(m: Map, xy: np.ndarray) -> np.ndarray:
-    """Radar pixel coordinates of world x, y (awpy's transform)."""
-    (ox, oy), s = m.nav.radar_origin, m.nav.radar_scale
-    xy = np.asarray(xy, dtype=np.float64)
-    return np.stack([(xy[..., 0] - ox) / s, (oy - xy[..., 1]) / s], axis=-1)
-
-
 def render_map(m: Map, area: int | None = None, scale: int = 2) -> Image.Image:
     """The map at `scale` × radar resolution; with `area`, its visible areas (green), danger
     areas (red, outlined) and the area itself (white)."""
@@ -28,8 +21,8 @@ def render_map(m: Map, area: int | None = None, scale: int = 2) -> Image.Image:
     z = m.centres[:, 2]
     shade = (z - z.min()) / max(np.ptp(z), 1e-6)
     colour = (_LOW + (_HIGH - _LOW) * shade[:, None]).astype(int)
-    lo = world_to_radar(m, m.nav.box_min) * scale
-    hi = world_to_radar(m, m.nav.box_max) * scale
+    lo = m.to_radar(m.nav.box_min) * scale
+    hi = m.to_radar(m.nav.box_max) * scale
     fill = [tuple(c) for c in colour]
     if area is not None:
         for a in m.visible_areas(area):
@@ -53,7 +46,7 @@ def _label_places(m: Map, draw: ImageDraw.ImageDraw, scale: int) -> None:
     font = ImageFont.load_default(size=9 * scale)
     for place in m.places:
         areas = m.areas_of_place(place)
-        at = world_to_radar(m, m.centres[areas, :2].mean(axis=0)) * scale
+        at = m.to_radar(m.centres[areas, :2].mean(axis=0)) * scale
         draw.text(
             tuple(at),
             place,
@@ -68,7 +61,7 @@ def _label_places(m: Map, draw: ImageDraw.ImageDraw, scale: int) -> None:
 def _mark_sites(m: Map, draw: ImageDraw.ImageDraw, scale: int) -> None:
     font = ImageFont.load_default(size=14 * scale)
     for site in SITES:
-        x, y = world_to_radar(m, m.plant_position(site)[:2]) * scale
+        x, y = m.to_radar(m.plant_position(site)[:2]) * scale
         r = 6 * scale
         draw.line([x - r, y - r, x + r, y + r], fill=(255, 60, 60), width=2 * scale)
         draw.line([x - r, y + r, x + r, y - r], fill=(255, 60, 60), width=2 * scale)

@@ -17,7 +17,7 @@ from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import FLANKS, ShadowDemonstrator
 from sandbox.agents.rulemove import OFFENSE_ROUTES
 from sandbox.cli import app
-from sandbox.dagger import play_round, shadow_labels
+from sandbox.data.dagger import play_round, shadow_labels
 from simulator.scenario import RetakesConfig
 from simulator.sim import Simulator
 

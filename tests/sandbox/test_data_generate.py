@@ -64,7 +64,7 @@ def test_generate_rejects_a_bad_start_folder(tmp_path):
 
 
 def test_every_round_id_gets_its_own_start():
-    from sandbox.datagen import StartMix, round_seed
+    from sandbox.data.generate import StartMix, round_seed
 
     seeds = [round_seed(f"0-{i}") for i in range(6000, 6100)]
     assert len(set(seeds)) == 100  # ids sharing a prefix must not share a seed
@@ -74,7 +74,7 @@ def test_every_round_id_gets_its_own_start():
 
 
 def test_a_start_mixture_draws_from_each_source_by_weight(tmp_path):
-    from sandbox.datagen import StartMix
+    from sandbox.data.generate import StartMix
 
     folder = tmp_path / "pool"
     folder.mkdir()

@@ -5,8 +5,8 @@ import json
 import pytest
 from typer.testing import CliRunner
 
+from sandbox.agents.scenario_tests import ScenarioTestError, available_tests, load_cases, run_tests
 from sandbox.cli import app
-from sandbox.scenario_tests import ScenarioTestError, available_tests, load_cases, run_tests
 
 runner = CliRunner()
 QUICK = [n for n in available_tests() if n != "reach_bombsites"]

@@ -1,0 +1,2 @@
+"""Datasets from play: demonstrator self-play (generate), DAgger rounds (dagger), statistics
+(stats)."""
