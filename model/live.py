@@ -40,7 +40,7 @@ class LiveFeatures:
         """(10, N_RAW) float32 compact tokens of this tick (features.expand makes the model's)."""
         now = obs.tick / TICK_RATE
         alive = obs.alive & obs.present
-        is_t = np.array([t == "T" for t in obs.team])
+        is_t = obs.is_t
         los, fov = enemy_visibility(
             self.world,
             obs.position[None],

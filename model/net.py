@@ -11,41 +11,14 @@ is equivariant to reordering players.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
 
 import torch
 from torch import nn
 
-from model.features import N_FEATURES
+from model.config import ModelConfig
 from model.movement import N_CLASSES
 
 HORIZONS_MS = (0.0, 125.0, 250.0)
-
-
-@dataclass(frozen=True)
-class ModelConfig:
-    layers: int = 4
-    heads: int = 1
-    width: int = 256
-    feed_forward: int = 2048
-    no_attention: bool = False  # NOATTN ablation: every token sees only itself
-    history: bool = False  # HISTORY ablation: the previous sample's tokens as extra input
-    features: int = N_FEATURES
-    dropout: float = 0.0
-
-    def __post_init__(self):
-        if self.width % self.heads:
-            raise ValueError(f"width {self.width} must be divisible by heads {self.heads}")
-        if min(self.layers, self.heads, self.width, self.feed_forward) < 1:
-            raise ValueError("layers, heads, width and feed_forward must be positive")
-
-    @property
-    def input_width(self) -> int:
-        """Numbers per player token: the features, twice with HISTORY (now and 125 ms before)."""
-        return self.features * (2 if self.history else 1)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def time_encoding(width: int) -> torch.Tensor:

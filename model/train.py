@@ -12,7 +12,7 @@ import csv
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +20,9 @@ import torch
 from tqdm import tqdm
 
 from model import features as F
+from model.config import ModelConfig, TrainConfig
 from model.data.store import dataset_folders, iterate_batches, read_manifest
-from model.net import ModelConfig, MovementModel, masked_cross_entropy
+from model.net import MovementModel, masked_cross_entropy
 from simulator.files import atomic_write, write_json
 
 CHECKPOINT_SCHEMA = 1
@@ -29,58 +30,6 @@ CHECKPOINT_SCHEMA = 1
 
 class CheckpointError(ValueError):
     """A checkpoint that is corrupt or does not fit the model or features in use."""
-
-
-SCHEDULES = ("constant", "cosine")
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """SPEC §5's recipe by default (Adam at a constant 4e-5, batch 1024, 20 epochs).
-    schedule "cosine": linear warm-up over warmup_steps, then a cosine decay to
-    final_lr_fraction × learning_rate at the end of the last epoch."""
-
-    learning_rate: float = 4e-5
-    batch_size: int = 1024
-    epochs: int = 20
-    position_noise: float = 20.0
-    seed: int = 0
-    device: str = "auto"  # cuda when present, else cpu
-    mixed_precision: bool = True  # train in fp16 (CUDA) / bf16 (CPUs with bf16 units)
-    max_batches: int | None = None  # per epoch, for quick runs
-    schedule: str = "constant"
-    warmup_steps: int = 0
-    final_lr_fraction: float = 0.05
-
-    def __post_init__(self):
-        if self.schedule not in SCHEDULES:
-            raise ValueError(f"schedule {self.schedule!r}; allowed: {', '.join(SCHEDULES)}")
-        if not (self.learning_rate > 0 and self.batch_size >= 1 and self.epochs >= 1):
-            raise ValueError("learning_rate must be > 0, batch_size and epochs >= 1")
-        if self.warmup_steps < 0 or not 0 <= self.final_lr_fraction <= 1:
-            raise ValueError("warmup_steps must be >= 0 and final_lr_fraction in 0..1")
-
-    def rate(self, step: int, total_steps: int) -> float:
-        """The learning rate of optimizer step `step` (0-based) of `total_steps`."""
-        if self.schedule == "constant":
-            return self.learning_rate
-        if step < self.warmup_steps:
-            return self.learning_rate * (step + 1) / self.warmup_steps
-        span = max(total_steps - self.warmup_steps, 1)
-        progress = min((step - self.warmup_steps) / span, 1.0)
-        floor = self.final_lr_fraction
-        return self.learning_rate * (floor + (1 - floor) * 0.5 * (1 + math.cos(math.pi * progress)))
-
-
-# The recipes `mlmove train --recipe` offers: the SPEC's, and the one measured best for a
-# 2-hour run on 2 CPU cores (see the model card for the sweep).
-RECIPES = {
-    "spec": (ModelConfig(), TrainConfig()),
-    "cpu": (
-        ModelConfig(layers=1, feed_forward=256),
-        TrainConfig(learning_rate=1e-3, schedule="cosine", warmup_steps=500, epochs=6),
-    ),
-}
 
 
 def train(

@@ -115,7 +115,8 @@ class Observation:
     names: tuple[str, ...]
     present: np.ndarray
     alive: np.ndarray
-    team: tuple[str, ...]
+    team: tuple[str, ...]  # "CT", "T", or "" for an empty slot
+    is_t: np.ndarray  # (10,) bool: on the defense (T); what visibility and features take
     position: np.ndarray  # (10, 3) feet
     velocity: np.ndarray  # (10, 3)
     yaw: np.ndarray
@@ -145,6 +146,7 @@ class Observation:
             present=pi[:, L.PRESENT] == 1,
             alive=pi[:, L.ALIVE] == 1,
             team=tuple(_TEAMS[(pi[:, L.TEAM] + 1) * pi[:, L.PRESENT]].tolist()),
+            is_t=(pi[:, L.TEAM] == 1) & (pi[:, L.PRESENT] == 1),
             position=pf[:, L.X : L.Z + 1].copy(),
             velocity=pf[:, L.VX : L.VZ + 1].copy(),
             yaw=pf[:, L.YAW].copy(),

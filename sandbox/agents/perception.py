@@ -11,14 +11,13 @@ from simulator.sight import enemy_visibility
 
 def enemy_sight(world: Map, obs: Observation) -> np.ndarray:
     """(10, 10) bool: seen[i, j] when player i sees enemy j this tick."""
-    is_t = np.array([t == "T" for t in obs.team])
     los, fov = enemy_visibility(
         world,
         obs.position[None],
         obs.crouching[None],
         obs.yaw[None],
         obs.alive[None],
-        is_t[None],
+        obs.is_t[None],
         only_in_view=True,
     )
     return los[0] & fov[0]

@@ -26,13 +26,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .system import AgentSystem
 from simulator.api import Observation
 from simulator.constants import EYE_CROUCHED, EYE_STANDING, TICK_RATE
 from simulator.map import Map
 from simulator.scenario import BUNDLED_DIR
 from simulator.sim import Simulator
 from simulator.spawns import SPAWNS
+
+from .system import AgentSystem
 
 TEST_DIR = BUNDLED_DIR / "tests"  # the behaviour tests
 

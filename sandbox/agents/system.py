@@ -39,11 +39,24 @@ SOURCES: dict[str, SourceFactory] = {
     "human": HumanMove,
     "idle": Idle,
 }
+LIVE_ONLY = frozenset({"human"})  # sources that need a person at the keys while a round plays
 HEARD_FOR = 1.0  # s an enemy shot stays "heard"
 
 
 class AgentError(ValueError):
     """Unknown movement source or player name; the message lists what is allowed."""
+
+
+def check_source(name: str) -> str:
+    """The name, if a movement source is registered under it."""
+    if name not in SOURCES:
+        raise AgentError(f"unknown movement source {name!r}; allowed: {', '.join(SOURCES)}")
+    return name
+
+
+def playable_sources() -> list[str]:
+    """The registered sources that play a round on their own (evaluation, studies, benches)."""
+    return [name for name in SOURCES if name not in LIVE_ONLY]
 
 
 def register_source(name: str, factory: SourceFactory) -> None:
@@ -78,10 +91,7 @@ class AgentSystem:
         self.default_source = default_source
         self.source_options = dict(source_options or {})
         for name in [*self.sources.values(), default_source]:
-            if name not in SOURCES:
-                raise AgentError(
-                    f"unknown movement source {name!r}; available: {', '.join(sorted(SOURCES))}"
-                )
+            check_source(name)
         self.seed = seed
 
     # --- lifecycle --------------------------------------------------------------------------

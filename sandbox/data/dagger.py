@@ -11,7 +11,7 @@ The round's trace is curated as usual, so the tokens are exactly those of behavi
 data, and its labels are replaced by the shadow's: at a 16 Hz sample, the label at horizon h
 is the shadow's latest decision at or before t + h × 125 ms, as the demonstrator's own command
 persists between its decisions in self-play. Positions where curation masks a label (dead,
-past the end) stay masked. Rounds go into a dataset of their own; `mlmove train BC DAGGER...`
+past the end) stay masked. Rounds go into a dataset of their own; `mlmove model train BC DAGGER...`
 trains on the aggregate.
 """
 

@@ -14,12 +14,13 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from sandbox.agents import playable_sources
+
 from .trajectory import BASELINES
 
 LEARNED = "mlmove"
 REFERENCE = "reference"  # the label of the reference traces
 RESERVED = (REFERENCE, *BASELINES)  # names the report already uses
-PLAYABLE = ("mlmove", "rulemove", "gamebot", "demonstrator")  # sources that need no person
 _LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 
 
@@ -56,9 +57,9 @@ def parse_agent(item: str) -> AgentConfig:
         label, rest = "", head
     source, _, checkpoint = rest.partition("@")
     source = source.strip()
-    if source not in PLAYABLE:
+    if source not in playable_sources():
         raise EvalError(
-            f"unknown agent source {source!r} in {item!r}; allowed: {', '.join(PLAYABLE)}"
+            f"unknown agent source {source!r} in {item!r}; allowed: {', '.join(playable_sources())}"
         )
     path = None
     if checkpoint:
@@ -111,7 +112,8 @@ def parse_agents(text: str) -> list[AgentConfig]:
     """Comma-separated configurations with distinct labels."""
     configs = [parse_agent(item.strip()) for item in text.split(",") if item.strip()]
     if not configs:
-        raise EvalError(f"--agents lists no configuration; give some of {', '.join(PLAYABLE)}")
+        choices = ", ".join(playable_sources())
+        raise EvalError(f"--agents lists no configuration; give some of {choices}")
     labels = [c.label for c in configs]
     repeated = sorted({x for x in labels if labels.count(x) > 1})
     if repeated:

@@ -8,7 +8,8 @@ from typing import Annotated
 
 from pydantic import AfterValidator, Field
 
-from sandbox.agents import SOURCES
+from sandbox import agents
+from sandbox.agents import SOURCES, AgentError
 
 from .errors import SessionError
 
@@ -19,11 +20,11 @@ def source_names() -> list[str]:
 
 
 def check_source(name: str) -> str:
-    if name not in SOURCES:
-        raise SessionError(
-            f"unknown movement source {name!r}; allowed: {', '.join(source_names())}"
-        )
-    return name
+    """The registry's check, as the service's error (a 4xx)."""
+    try:
+        return agents.check_source(name)
+    except AgentError as exc:
+        raise SessionError(str(exc)) from None
 
 
 def _enum(schema: dict) -> None:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from sandbox.agents import SOURCES, AgentError
+from sandbox.agents import AgentError, playable_sources
 from sandbox.service.clips import standalone_html
 from sandbox.view.offline import play_round, replay_trace
 from simulator.map import Map, load_map
@@ -32,13 +32,12 @@ from simulator.trace import Trace, TraceError
 from .store import Study, StudyError
 
 HUMAN_TRACE = "human-trace"  # a recorded round from --human-traces, replayed
-LIVE_ONLY = frozenset({"human"})  # needs a person at the keys while the round plays
 CLIP_TITLE = "Clip"  # the same for every clip page
 
 
 def configurations() -> list[str]:
     """The configurations a study can compare."""
-    return [*sorted(set(SOURCES) - LIVE_ONLY), HUMAN_TRACE]
+    return [*sorted(playable_sources()), HUMAN_TRACE]
 
 
 def parse_agents(text: str) -> list[str]:

@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 import torch
 
+from model.config import ModelConfig
 from model.features import N_FEATURES
 from model.infer import FastPolicyModel
-from model.net import ModelConfig, MovementModel
+from model.net import MovementModel
 
 
 @pytest.mark.parametrize(

@@ -3,9 +3,10 @@
 import pytest
 import torch
 
+from model.config import ModelConfig
 from model.features import N_FEATURES
 from model.movement import N_CLASSES
-from model.net import ModelConfig, MovementModel, masked_cross_entropy
+from model.net import MovementModel, masked_cross_entropy
 
 torch.manual_seed(0)
 

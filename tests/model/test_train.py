@@ -7,10 +7,10 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
+from model.config import ModelConfig, TrainConfig
 from model.data.curate import curate
 from model.data.store import DatasetWriter
-from model.net import ModelConfig
-from model.train import CheckpointError, TrainConfig, load_model, train, warm_start
+from model.train import CheckpointError, load_model, train, warm_start
 from sandbox.cli import app
 
 TINY = ModelConfig(layers=1, width=32, feed_forward=64)
@@ -74,6 +74,7 @@ def test_train_command(dataset, tmp_path):
     result = CliRunner().invoke(
         app,
         [
+            "model",
             "train",
             str(dataset),
             "--out",
@@ -92,7 +93,9 @@ def test_train_command(dataset, tmp_path):
     )
     assert result.exit_code == 0, result.output
     assert '"epoch": 1' in result.output
-    result = CliRunner().invoke(app, ["train", str(tmp_path / "none"), "--out", str(tmp_path)])
+    result = CliRunner().invoke(
+        app, ["model", "train", str(tmp_path / "none"), "--out", str(tmp_path)]
+    )
     assert result.exit_code == 2 and "no manifest.json" in result.output
 
 
@@ -131,14 +134,16 @@ def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
 
     result = CliRunner().invoke(
         app,
-        ["train", str(dataset), "--out", str(tmp_path / "r"), "--recipe", "cpu"]
+        ["model", "train", str(dataset), "--out", str(tmp_path / "r"), "--recipe", "cpu"]
         + ["--width", "32", "--epochs", "1", "--batch-size", "64"],
     )
     assert result.exit_code == 0, result.output
     run = json.loads((tmp_path / "r" / "run.json").read_text())
     assert run["model"]["layers"] == 1 and run["model"]["feed_forward"] == 256
     assert run["model"]["width"] == 32 and run["train"]["schedule"] == "cosine"
-    result = CliRunner().invoke(app, ["train", str(dataset), "--out", "x", "--recipe", "gpu"])
+    result = CliRunner().invoke(
+        app, ["model", "train", str(dataset), "--out", "x", "--recipe", "gpu"]
+    )
     assert result.exit_code == 2 and "unknown recipe 'gpu'; recipes: spec, cpu" in result.output
 
 

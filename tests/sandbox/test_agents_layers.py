@@ -161,7 +161,7 @@ def test_a_registered_source_moves_its_players(dust2):
 
 
 def test_bad_sources_and_names_are_clear_errors(dust2):
-    with pytest.raises(AgentError, match="unknown movement source 'smart'; available: "):
+    with pytest.raises(AgentError, match="unknown movement source 'smart'; allowed: "):
         AgentSystem(dust2, {"CT0": "smart"})
     sim = Simulator(dust2)
     obs = sim.reset(RetakesConfig(), seed=1)

@@ -8,10 +8,11 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
+from model.config import ModelConfig
 from model.data.curate import Samples, curate
 from model.data.labels import MISSING
 from model.data.store import iterate_batches, read_manifest
-from model.net import ModelConfig, MovementModel
+from model.net import MovementModel
 from model.train import load_model, save_checkpoint
 from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import FLANKS, ShadowDemonstrator
@@ -97,7 +98,7 @@ def test_a_dagger_iteration_runs_end_to_end(tmp_path, tiny_checkpoint):
     # retrain on the aggregate, starting from the driving model
     result = runner.invoke(
         app,
-        ["train", str(bc), str(dagger), "--out", str(tmp_path / "run")]
+        ["model", "train", str(bc), str(dagger), "--out", str(tmp_path / "run")]
         + ["--init", str(tiny_checkpoint), "--epochs", "1", "--batch-size", "256"],
     )
     assert result.exit_code == 0, result.output

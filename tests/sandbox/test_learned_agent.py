@@ -79,7 +79,8 @@ def test_mlmove_options_and_errors(dust2):
 
 def test_mlmove_plays_with_any_checkpoint_config(dust2, tmp_path):
     """Ablation variants (here HISTORY with random weights) drop into the same agent."""
-    from model.net import ModelConfig, MovementModel
+    from model.config import ModelConfig
+    from model.net import MovementModel
     from model.train import save_checkpoint
 
     model = MovementModel(ModelConfig(layers=1, width=32, feed_forward=64, history=True))

@@ -36,13 +36,13 @@ def test_cli_exits_nonzero_when_a_test_falls_below_its_pass_rate(tmp_path):
     scenario = json.loads((available_tests()["kill_still_enemy"]).read_text())
     scenario["time_limit"] = 0.05  # nobody kills anyone in 6 ticks
     _write(tmp_path, "too_fast", scenario)
-    result = runner.invoke(app, ["scenario-test", "--folder", str(tmp_path), "--seeds", "1"])
+    result = runner.invoke(app, ["scenarios", "test", "--folder", str(tmp_path), "--seeds", "1"])
     assert result.exit_code == 1
     assert "FAIL too_fast: 0/1" in result.output and "not met within 0.05 s" in result.output
     scenario["time_limit"] = 4.0
     _write(tmp_path, "too_fast", scenario)
     result = runner.invoke(
-        app, ["scenario-test", "--folder", str(tmp_path), "--seeds", "1", "--json"]
+        app, ["scenarios", "test", "--folder", str(tmp_path), "--seeds", "1", "--json"]
     )
     assert result.exit_code == 0 and json.loads(result.output)[0]["ok"]
 
@@ -53,9 +53,9 @@ def test_malformed_tests_and_unknown_names_are_clear_errors(dust2, tmp_path):
     )
     with pytest.raises(ScenarioTestError, match="unknown condition kind 'teleported'"):
         load_cases(tmp_path / "bad.json", dust2)
-    result = runner.invoke(app, ["scenario-test", "--folder", str(tmp_path)])
+    result = runner.invoke(app, ["scenarios", "test", "--folder", str(tmp_path)])
     assert result.exit_code == 2 and "unknown condition kind" in result.output
-    result = runner.invoke(app, ["scenario-test", "nope"])
+    result = runner.invoke(app, ["scenarios", "test", "nope"])
     assert result.exit_code == 2 and "unknown scenario test(s) ['nope']" in result.output
 
 
@@ -63,5 +63,5 @@ def test_tests_run_with_another_movement_source(dust2):
     path = {"push_bait_spacing": available_tests()["push_bait_spacing"]}
     ((outcome, _),) = run_tests(path, dust2, seeds=1, movement="mlmove")
     assert outcome.runs == 1
-    result = runner.invoke(app, ["scenario-test", "push_bait_spacing", "--movement", "smart"])
+    result = runner.invoke(app, ["scenarios", "test", "push_bait_spacing", "--source", "smart"])
     assert result.exit_code == 2 and "unknown movement source 'smart'" in result.output

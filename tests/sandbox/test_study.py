@@ -12,9 +12,9 @@ from fastapi.testclient import TestClient
 from scipy import stats
 from typer.testing import CliRunner
 
+from sandbox.cli.study import study_app
 from sandbox.study import ResponseStore, Study
 from sandbox.study.app import create_study_app
-from sandbox.study.cli import study_app
 from sandbox.study.results import dunn, holm, rate
 from sandbox.view.offline import play_round
 from simulator.scenario import bundled_scenarios, parse_scenario

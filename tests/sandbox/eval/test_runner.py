@@ -11,8 +11,8 @@ from typer.testing import CliRunner
 
 from sandbox.agents.learned import DEFAULT_CHECKPOINT
 from sandbox.agents.system import AgentSystem
+from sandbox.cli.eval import eval_command
 from sandbox.eval.agents import EvalError, parse_agents
-from sandbox.eval.cli import eval_command
 from sandbox.eval.executor import ProcessExecutor, SerialExecutor
 from sandbox.eval.learned_rollout import LearnedRollout
 from sandbox.eval.runner import (
@@ -204,7 +204,8 @@ def test_lockstep_games_batch_the_model_and_play_as_alone(tmp_path):
 def test_a_history_model_rolls_out_too(tmp_path, dust2):
     import torch
 
-    from model.net import ModelConfig, MovementModel
+    from model.config import ModelConfig
+    from model.net import MovementModel
     from model.train import save_checkpoint
 
     model = MovementModel(ModelConfig(layers=1, width=32, feed_forward=64, history=True))

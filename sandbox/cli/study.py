@@ -1,4 +1,4 @@
-"""`mlmove study create | serve | results` (registered on the main command line as `study`)."""
+"""`mlmove study create | serve | results`: user studies."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from pathlib import Path
 
 import typer
 
-from sandbox.cli_errors import fail
+from sandbox.study.store import StudyError
 
-from .store import StudyError
+from .common import fail
 
 study_app = typer.Typer(
     help="User study: rank unlabeled clips by how human-like the movement is.",
@@ -33,7 +33,7 @@ def create(
     ),
 ) -> None:
     """One unlabeled clip per scenario × configuration, from the same start state and seed."""
-    from .create import create_study, parse_agents, resolve_scenarios
+    from sandbox.study.create import create_study, parse_agents, resolve_scenarios
 
     try:
         study = create_study(
@@ -58,7 +58,7 @@ def serve(
     """Serve the study page on http://HOST:PORT/ (?participant=ID to name a participant)."""
     import uvicorn
 
-    from .app import create_study_app
+    from sandbox.study.app import create_study_app
 
     try:
         app = create_study_app(study)
@@ -74,7 +74,7 @@ def results(
     out: Path = typer.Option(..., help="Folder for results.json and ratings.png."),
 ) -> None:
     """TrueSkill rating per configuration, Kruskal–Wallis and Dunn's tests, and a figure."""
-    from .results import write_results
+    from sandbox.study.results import write_results
 
     try:
         summary = write_results(study, out)

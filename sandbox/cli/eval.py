@@ -1,4 +1,4 @@
-"""`mlmove eval`: play, score and report (registered on the main command line as `eval`)."""
+"""`mlmove eval`: play, score and report."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from pathlib import Path
 
 import typer
 
-from sandbox.cli_errors import fail
+from sandbox.eval.agents import EvalError
 
-from .agents import EvalError
+from .common import fail
 
 
 def eval_command(
@@ -47,12 +47,11 @@ def eval_command(
     """Play every scenario with every configuration, score them against the reference
     (SPEC §7) and write OUT/metrics.json and OUT/report.html."""
     from model.train import CheckpointError
+    from sandbox.eval import runner, scores
+    from sandbox.eval.agents import parse_agents, with_noise_floor
+    from sandbox.eval.executor import local_executor
+    from sandbox.eval.report import build_report
     from simulator.trace import TraceError
-
-    from . import runner, scores
-    from .agents import parse_agents, with_noise_floor
-    from .executor import local_executor
-    from .report import build_report
 
     try:
         configs = parse_agents(agents)
@@ -101,10 +100,9 @@ def eval_command(
 
 def _measure_latency(configs) -> dict:
     """bench_inference with the first learned configuration's checkpoint."""
-    from sandbox.bench import bench_inference
-
-    from .agents import LEARNED
-    from .scores import learned_checkpoint
+    from sandbox.bench.inference import bench_inference
+    from sandbox.eval.agents import LEARNED
+    from sandbox.eval.scores import learned_checkpoint
 
     learned = [c for c in configs if c.source == LEARNED]
     return bench_inference(

@@ -23,8 +23,8 @@ import numpy as np
 import uvicorn
 import websockets
 
-from .app import ServiceConfig, create_app
-from .proxy import SUBPROTOCOL
+from sandbox.service.app import ServiceConfig, create_app
+from sandbox.service.proxy import SUBPROTOCOL
 
 
 def _cpu_seconds() -> float:

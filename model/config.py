@@ -1,0 +1,97 @@
+"""The movement model's and its training's settings (torch-free, so the command line reads
+its defaults from here without loading torch)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from model.features import N_FEATURES
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    layers: int = 4
+    heads: int = 1
+    width: int = 256
+    feed_forward: int = 2048
+    no_attention: bool = False  # NOATTN ablation: every token sees only itself
+    history: bool = False  # HISTORY ablation: the previous sample's tokens as extra input
+    features: int = N_FEATURES
+    dropout: float = 0.0
+
+    def __post_init__(self):
+        if self.width % self.heads:
+            raise ValueError(f"width {self.width} must be divisible by heads {self.heads}")
+        if min(self.layers, self.heads, self.width, self.feed_forward) < 1:
+            raise ValueError("layers, heads, width and feed_forward must be positive")
+
+    @property
+    def input_width(self) -> int:
+        """Numbers per player token: the features, twice with HISTORY (now and 125 ms before)."""
+        return self.features * (2 if self.history else 1)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+SCHEDULES = ("constant", "cosine")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """SPEC §5's recipe by default (Adam at a constant 4e-5, batch 1024, 20 epochs).
+    schedule "cosine": linear warm-up over warmup_steps, then a cosine decay to
+    final_lr_fraction × learning_rate at the end of the last epoch."""
+
+    learning_rate: float = 4e-5
+    batch_size: int = 1024
+    epochs: int = 20
+    position_noise: float = 20.0
+    seed: int = 0
+    device: str = "auto"  # cuda when present, else cpu
+    mixed_precision: bool = True  # train in fp16 (CUDA) / bf16 (CPUs with bf16 units)
+    max_batches: int | None = None  # per epoch, for quick runs
+    schedule: str = "constant"
+    warmup_steps: int = 0
+    final_lr_fraction: float = 0.05
+
+    def __post_init__(self):
+        if self.schedule not in SCHEDULES:
+            raise ValueError(f"schedule {self.schedule!r}; allowed: {', '.join(SCHEDULES)}")
+        if not (self.learning_rate > 0 and self.batch_size >= 1 and self.epochs >= 1):
+            raise ValueError("learning_rate must be > 0, batch_size and epochs >= 1")
+        if self.warmup_steps < 0 or not 0 <= self.final_lr_fraction <= 1:
+            raise ValueError("warmup_steps must be >= 0 and final_lr_fraction in 0..1")
+
+    def rate(self, step: int, total_steps: int) -> float:
+        """The learning rate of optimizer step `step` (0-based) of `total_steps`."""
+        if self.schedule == "constant":
+            return self.learning_rate
+        if step < self.warmup_steps:
+            return self.learning_rate * (step + 1) / self.warmup_steps
+        span = max(total_steps - self.warmup_steps, 1)
+        progress = min((step - self.warmup_steps) / span, 1.0)
+        floor = self.final_lr_fraction
+        return self.learning_rate * (floor + (1 - floor) * 0.5 * (1 + math.cos(math.pi * progress)))
+
+
+# The recipes `mlmove model train --recipe` offers: the SPEC's, and the one measured best for a
+# 2-hour run on 2 CPU cores (see the model card for the sweep).
+RECIPES = {
+    "spec": (ModelConfig(), TrainConfig()),
+    "cpu": (
+        ModelConfig(layers=1, feed_forward=256),
+        TrainConfig(learning_rate=1e-3, schedule="cosine", warmup_steps=500, epochs=6),
+    ),
+}
+
+
+def describe(recipe: str) -> str:
+    """A recipe's main settings in words (the command line's help)."""
+    m, t = RECIPES[recipe]
+    warm = f" after {t.warmup_steps} warm-up steps" if t.warmup_steps else ""
+    return (
+        f"{m.layers} layer(s), feed-forward {m.feed_forward}, {t.schedule} rate "
+        f"{t.learning_rate:g}{warm}, {t.epochs} epochs"
+    )

@@ -1,0 +1,123 @@
+"""`mlmove model ...`: train, package and score the learned movement model."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+from model.config import RECIPES, TrainConfig, describe
+
+from .common import fail
+
+model_app = typer.Typer(
+    help="The learned movement model: train, package, score.", no_args_is_help=True
+)
+
+
+@model_app.command("train")
+def train_cmd(
+    datasets: list[Path] = typer.Argument(
+        ..., help="Dataset folder(s); several are trained on together (DAgger aggregation)."
+    ),
+    out: Path = typer.Option(..., help="Run folder (resumed from last.pt if present)."),
+    init: Path = typer.Option(
+        None, help="Start from this checkpoint's weights and architecture (fine-tuning)."
+    ),
+    recipe: str = typer.Option(
+        "cpu",
+        help="Defaults for every option below: "
+        + "; ".join(f"'{name}' ({describe(name)})" for name in RECIPES)
+        + ". 'cpu' takes ~2 h on 2 cores; 'spec' is SPEC §5's.",
+    ),
+    layers: int = typer.Option(None, min=1),
+    heads: int = typer.Option(None, min=1),
+    width: int = typer.Option(None, min=8),
+    feed_forward: int = typer.Option(None, min=8),
+    no_attention: bool = typer.Option(False, "--no-attention", help="NOATTN ablation."),
+    history: bool = typer.Option(
+        False, "--history", help="HISTORY ablation: the state 125 ms earlier as extra input."
+    ),
+    epochs: int = typer.Option(None, min=1),
+    batch_size: int = typer.Option(None, min=1),
+    learning_rate: float = typer.Option(None, help="Peak rate (the constant one for 'constant')."),
+    schedule: str = typer.Option(None, help="constant or cosine (warm-up, then decay)."),
+    warmup_steps: int = typer.Option(None, min=0),
+    seed: int = typer.Option(0),
+    max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
+) -> None:
+    """Behaviour cloning of the movement model: metrics.csv, loss.png, best.pt (lowest test
+    loss) and last.pt in the run folder."""
+    import dataclasses
+
+    from model.data.store import DatasetError
+    from model.train import CheckpointError, train
+
+    if recipe not in RECIPES:
+        fail(f"unknown recipe {recipe!r}; recipes: {', '.join(RECIPES)}")
+    base_model, base_train = RECIPES[recipe]
+
+    def given(**values):
+        return {k: v for k, v in values.items() if v is not None}
+
+    try:
+        model = dataclasses.replace(
+            base_model,
+            no_attention=no_attention,
+            history=history,
+            **given(layers=layers, heads=heads, width=width, feed_forward=feed_forward),
+        )
+        config = dataclasses.replace(
+            base_train,
+            seed=seed,
+            max_batches=max_batches,
+            **given(
+                epochs=epochs,
+                batch_size=batch_size,
+                learning_rate=learning_rate,
+                schedule=schedule,
+                warmup_steps=warmup_steps,
+            ),
+        )
+        rows = train(datasets, out, model, config, init=init)
+    except (ValueError, DatasetError, CheckpointError) as exc:
+        fail(str(exc))
+    typer.echo(json.dumps(rows[-1]))
+
+
+@model_app.command("package")
+def model_package(
+    checkpoint: Path = typer.Argument(..., help="A run's best.pt or last.pt."),
+    out: Path = typer.Option(..., help="Where to write the shippable checkpoint."),
+) -> None:
+    """Strip the optimizer state from a checkpoint (the form bundled with the project)."""
+    from model.train import CheckpointError, package_checkpoint
+
+    try:
+        row = package_checkpoint(checkpoint, out)
+    except CheckpointError as exc:
+        fail(str(exc))
+    typer.echo(json.dumps({"out": str(out), "bytes": out.stat().st_size, **row}))
+
+
+@model_app.command("evaluate")
+def model_evaluate(
+    checkpoint: Path = typer.Argument(..., help="A checkpoint (e.g. RUN/best.pt)."),
+    datasets: list[Path] = typer.Argument(..., help="Dataset folder(s) to score it on."),
+    split: str = typer.Option("test", help="test, train or all."),
+    batch_size: int = typer.Option(TrainConfig().batch_size, min=1),
+) -> None:
+    """Open-loop scores of a checkpoint on datasets: masked cross-entropy ("test_loss" on
+    whichever split), top-1 / top-5 per horizon, and the stand-still share of the labels."""
+    from model.data.store import DatasetError
+    from model.train import CheckpointError, evaluate, load_model
+
+    splits = {"test": ("test",), "train": ("train",), "all": ("train", "test")}
+    if split not in splits:
+        fail(f"--split {split!r}; allowed: {', '.join(splits)}")
+    try:
+        scores = evaluate(load_model(checkpoint), datasets, batch_size, splits=splits[split])
+    except (DatasetError, CheckpointError) as exc:
+        fail(str(exc))
+    typer.echo(json.dumps({"checkpoint": str(checkpoint), "split": split, **scores}))

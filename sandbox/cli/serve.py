@@ -1,0 +1,23 @@
+"""`mlmove serve`: the sandbox service."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+
+def serve(
+    host: str = typer.Option("127.0.0.1", help="Interface to bind (loopback by default)."),
+    port: int = typer.Option(8080, min=1, max=65535),
+    clips: Path = typer.Option(Path("clips"), help="Folder for recorded clips."),
+    max_sessions: int = typer.Option(4, min=1, max=32),
+) -> None:
+    """Start the sandbox on http://HOST:PORT: the page, the API (/docs) and the viewers."""
+    import uvicorn
+
+    from sandbox.service.app import ServiceConfig, create_app
+
+    app_ = create_app(ServiceConfig(clips_dir=clips, max_sessions=max_sessions))
+    typer.echo(f"MLMove sandbox on http://{host}:{port}/  (API docs: http://{host}:{port}/docs)")
+    uvicorn.run(app_, host=host, port=port, log_level="warning", ws="websockets-sansio")
