@@ -33,10 +33,12 @@ class MoveClass:
 
 
 def encode(direction, stature=RUN, jump=False):
-    """The class of a moving command; numbers give an int, arrays an array of classes."""
-    cls = 1 + np.asarray(jump, np.int64) * _PER_JUMP + np.asarray(direction) * N_STATURES
-    cls = cls + np.asarray(stature)
-    return int(cls) if cls.ndim == 0 else cls
+    """The class of a moving command; numbers give an int (the agents' per-player path, kept
+    free of numpy overhead), arrays an array of classes (labelling)."""
+    if not isinstance(direction, np.ndarray):
+        return 1 + int(jump) * _PER_JUMP + direction * N_STATURES + stature
+    jump = np.asarray(jump, np.int64)  # statures and jumps broadcast against the directions
+    return 1 + jump * _PER_JUMP + np.asarray(direction) * N_STATURES + np.asarray(stature)
 
 
 def _decode(cls: int) -> MoveClass:
@@ -57,10 +59,12 @@ def decode(cls: int) -> MoveClass:
 
 
 def direction_bin(dx, dy):
-    """SPEC §4's direction bin of world-frame directions (numbers or arrays)."""
+    """SPEC §4's direction bin of world-frame directions: numbers give an int, arrays an
+    array (the same formula either way)."""
+    if not isinstance(dx, np.ndarray):
+        return int(((math.degrees(math.atan2(dy, dx)) % 360.0) + 11.25) / 22.5) % N_DIRECTIONS
     angle = np.degrees(np.arctan2(dy, dx)) % 360.0
-    bins = ((angle + 11.25) / 22.5).astype(np.int64) % N_DIRECTIONS
-    return int(bins) if bins.ndim == 0 else bins
+    return ((angle + 11.25) / 22.5).astype(np.int64) % N_DIRECTIONS
 
 
 def keys_for(cls: int, yaw_deg: float) -> tuple[float, float, bool, bool, bool]:

@@ -148,7 +148,8 @@ class Simulator:
                 continue
             parsed[_SLOT[name]] = Command.parse(name, value)
         for slot, cmd in parsed.items():  # all parsed before any is applied
-            g.set_command(0, slot, cmd)
+            g.cf[0, slot] = (cmd.forward, cmd.side, cmd.yaw_delta, cmd.pitch_delta)
+            g.cb[0, slot] = cmd.buttons
 
     def _command_problem(self, name: str) -> str | None:
         pi = self.games.pi[0]
