@@ -45,7 +45,7 @@ class Frame:
     possible: dict[str, dict[int, np.ndarray]]  # team -> enemy slot -> area indices
     danger: dict[str, int]  # player -> danger area index (-1 none)
     aim: dict[str, tuple | None]  # player -> aim point (world) or None
-    movement: dict[str, np.ndarray | None]  # player -> (97,) model distribution at t
+    movement: dict[str, np.ndarray | None]  # player -> (N_CLASSES,) model distribution at t
     sources: dict[str, str]  # player -> movement source
     kills: list[np.ndarray] = field(default_factory=list)  # world positions of kills
     status: str = ""
