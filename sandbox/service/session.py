@@ -77,8 +77,12 @@ class Session:
     def _start_round(self, scenario: Scenario) -> None:
         obs = self.sim.reset(scenario, seed=self.seed)
         names = [n for n, ok in zip(obs.names, obs.present, strict=True) if ok]
-        self.sources = {n: self._wanted.get(n, self.default_source) for n in names}
         self.takeover.forget(set(self.takeover.humans) - set(names))
+        # a person playing a player keeps it through restarts and edits
+        self.sources = {
+            n: "human" if n in self.takeover.humans else self._wanted.get(n, self.default_source)
+            for n in names
+        }
         self._rebuild_agents(obs)
         self.kills = []
         self._ended_at: float | None = None

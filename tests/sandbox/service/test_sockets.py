@@ -55,6 +55,32 @@ def test_a_human_player_moves_with_keys_and_reverts_on_disconnect(client):
     assert ct0(client, sid)["source"] == "idle"  # back to its agent within a second
 
 
+@pytest.mark.parametrize(
+    "edit",
+    [
+        ("POST", "reset", {}),
+        ("PUT", "bombsite", {"bombsite": "B"}),
+        ("POST", "players", {"team": "T"}),
+    ],
+)
+def test_a_human_player_keeps_playing_through_restarts_and_edits(client, edit):
+    sid = client.post(
+        "/api/sessions", json={"default_source": "idle", "random": {"defense": 1}}
+    ).json()["id"]
+    with client.websocket_connect(f"/api/sessions/{sid}/control/CT0") as ws:
+        ws.send_json({"seq": 0, "keys": ["w"]})
+        ws.receive_json()
+        method, path, body = edit
+        assert client.request(method, f"/api/sessions/{sid}/{path}", json=body).status_code < 300
+        for seq in range(1, 40):
+            ws.send_json({"seq": seq, "keys": ["w"]})
+            time.sleep(1 / 60)
+        state = client.get(f"/api/sessions/{sid}").json()
+        assert state["error"] is None and not state["paused"]
+        assert ct0(client, sid)["source"] == "human"
+        assert any(ws.receive_json().get("applied", -1) >= 1 for _ in range(200))
+
+
 def test_control_of_unknown_sessions_or_players_is_refused(client):
     with (
         pytest.raises(WebSocketDisconnect),
