@@ -8,6 +8,7 @@ from __future__ import annotations
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
@@ -67,6 +68,10 @@ def _add_error_handlers(app: FastAPI) -> None:
             headers["Allow"] = ", ".join(_methods_for(app, request.scope))
         return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=headers)
 
+    @app.exception_handler(RequestValidationError)
+    async def _invalid(_request, exc: RequestValidationError):
+        return JSONResponse({"detail": validation_details(exc.errors())}, status_code=422)
+
     @app.exception_handler(ScenarioError)
     async def _scenario_error(_request, exc: ScenarioError):
         return JSONResponse({"detail": str(exc)}, status_code=400)
@@ -79,3 +84,15 @@ def _methods_for(app: FastAPI, scope: dict) -> list[str]:
         if match is not Match.NONE and getattr(route, "methods", None):
             methods |= route.methods
     return sorted(methods)
+
+
+MAX_MESSAGE = 300  # characters of one validation message (a message may quote the input)
+
+
+def validation_details(errors) -> list[dict]:
+    """What was wrong, per field: FastAPI's shape without the offending input, which may be
+    huge or not representable in JSON (NaN, Infinity)."""
+    return [
+        {"loc": list(e["loc"]), "msg": str(e["msg"])[:MAX_MESSAGE], "type": e["type"]}
+        for e in errors
+    ]

@@ -17,7 +17,7 @@ PlayerName = Literal[SLOT_NAMES]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 
 class RandomMode(_Strict):

@@ -61,10 +61,10 @@ class Session:
         self.auto_restart = auto_restart
         self.kills: list[np.ndarray] = []
         self.sim = Simulator(world)
+        self.scenario = self._scenario_of(start)
+        self._start_round(self.scenario)  # a bad start fails here, before any server exists
         self.viser = local_server()
         self.scene = SessionScene(self.viser, world, self._dropped)
-        self.scenario = self._scenario_of(start)
-        self._start_round(self.scenario)
         self.loop = GameLoop(self, self.clock, name=f"session-{session_id[:6]}")
         self.loop.start()
 

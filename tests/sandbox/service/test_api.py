@@ -77,6 +77,21 @@ def test_limits_and_bad_requests_are_clear_4xx(client):
     assert r.status_code == 400 and "unknown player 'T4'" in r.json()["detail"]
     r = client.post("/api/sessions", json={**OPEN, "scenario": "nope", "random": {}})
     assert r.status_code == 422 and "at most one of" in r.text
+    headers = {"Content-Type": "application/json"}
+    for method, path, body in (
+        ("POST", "/api/sessions", '{"seed": NaN}'),
+        ("PUT", f"/api/sessions/{sid}/clock", '{"speed": NaN}'),
+        ("PUT", f"/api/sessions/{sid}/players/CT0", '{"yaw": Infinity}'),
+        ("PUT", f"/api/sessions/{sid}/players/CT0", '{"health": 1e999}'),
+        ("POST", f"/api/sessions/{sid}/players", '{"team": "T", "position": [NaN, 0, 0]}'),
+        ("POST", f"/api/sessions/{sid}/recording", '{"max_seconds": -Infinity}'),
+    ):
+        r = client.request(method, path, content=body, headers=headers)
+        assert r.status_code == 422, (path, body, r.status_code)  # not a 500
+        assert r.json()["detail"][0]["loc"][0] == "body"
+    huge = "x" * 1_000_000
+    r = client.put(f"/api/sessions/{sid}/players/CT0/source", json={"source": huge})
+    assert r.status_code == 422 and len(r.content) < 2000  # the input is not echoed back
     before = client.get(f"/api/sessions/{sid}").json()
     assert before["speed"] == 1.0 and len(before["players"]) == 7  # undisturbed
 
@@ -202,3 +217,23 @@ def test_idle_sessions_give_way_to_new_ones(tmp_path):
         second = new_session(client)["id"]
         assert client.get(f"/api/sessions/{first}").status_code == 404
         assert client.get(f"/api/sessions/{second}").status_code == 200
+
+
+def test_rejected_creates_leave_no_server_thread_or_file_behind(client):
+    import os
+    import threading
+
+    off_mesh = {
+        "bombsite": "A",
+        "players": [{"team": "CT", "position": [99999.0, 99999.0, 0.0]}],
+    }
+
+    def resources():
+        return threading.active_count(), len(os.listdir("/proc/self/fd"))
+
+    r = client.post("/api/sessions", json={**OPEN, "setup": off_mesh})
+    assert r.status_code == 400 and "off the nav mesh" in r.json()["detail"]
+    before = resources()
+    for _ in range(20):
+        assert client.post("/api/sessions", json={**OPEN, "setup": off_mesh}).status_code == 400
+    assert resources() == before
