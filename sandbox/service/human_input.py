@@ -8,13 +8,16 @@ change in degrees since the previous message (yaw counter-clockwise, pitch down)
 
 from __future__ import annotations
 
-import math
+import json
+import time
 from dataclasses import dataclass, field
 
 from simulator.api import Command
 
 KEYS = ("w", "a", "s", "d", "shift", "ctrl", "space", "e", "r")
 MAX_TURN = 180.0  # degrees per message
+MAX_MESSAGE = 4096  # characters of one control message
+APPLY_RATE = 240.0  # held-key updates a socket may hand the session per second (the page: ~60)
 
 
 class InputError(ValueError):
@@ -30,6 +33,17 @@ class HeldKeys:
     seq: int = -1
 
     @classmethod
+    def decode(cls, text: str) -> HeldKeys:
+        """From one websocket text frame; anything malformed is an InputError."""
+        if len(text) > MAX_MESSAGE:
+            raise InputError(f"a control message is at most {MAX_MESSAGE} characters")
+        try:
+            message = json.loads(text)
+        except (ValueError, RecursionError) as exc:  # bad JSON, 4300+ digit numbers, nesting
+            raise InputError(f"a control message is JSON: {str(exc)[:80]}") from None
+        return cls.parse(message)
+
+    @classmethod
     def parse(cls, message: dict) -> HeldKeys:
         if not isinstance(message, dict):
             raise InputError("a control message is a JSON object")
@@ -39,18 +53,20 @@ class HeldKeys:
                 f"unknown field(s) {sorted(unknown)}; allowed: seq, keys, fire, dyaw, dpitch, sent"
             )
         keys = message.get("keys", [])
-        if not isinstance(keys, list) or not set(keys) <= set(KEYS):
-            raise InputError(f"keys must be a list of {', '.join(KEYS)}; got {keys!r}")
+        if not isinstance(keys, list) or not all(isinstance(k, str) and k in KEYS for k in keys):
+            raise InputError(f"keys must be a list of {', '.join(KEYS)}; got {_short(keys)}")
         turn = [message.get("dyaw", 0.0), message.get("dpitch", 0.0)]
         for name, v in zip(("dyaw", "dpitch"), turn, strict=True):
-            if not isinstance(v, int | float) or not math.isfinite(v) or abs(v) > MAX_TURN:
-                raise InputError(f"{name} must be a number of degrees in ±{MAX_TURN}; got {v!r}")
-        seq = message.get("seq", -1)
+            if not isinstance(v, int | float) or not -MAX_TURN <= v <= MAX_TURN:  # NaN fails
+                raise InputError(
+                    f"{name} must be a number of degrees in ±{MAX_TURN}; got {_short(v)}"
+                )
+        seq, fire = message.get("seq", -1), message.get("fire", False)
         if not isinstance(seq, int):
-            raise InputError(f"seq must be an integer; got {seq!r}")
-        return cls(
-            frozenset(keys), bool(message.get("fire", False)), float(turn[0]), float(turn[1]), seq
-        )
+            raise InputError(f"seq must be an integer; got {_short(seq)}")
+        if not isinstance(fire, bool):
+            raise InputError(f"fire must be true or false; got {_short(fire)}")
+        return cls(frozenset(keys), fire, float(turn[0]), float(turn[1]), seq)
 
     def update(self, new: HeldKeys) -> None:
         """Take the new held state; mouse turns add up until a tick applies them."""
@@ -75,3 +91,31 @@ class HeldKeys:
         )
         self.dyaw = self.dpitch = 0.0
         return cmd
+
+
+def _short(value) -> str:
+    """A value as an error message quotes it: never more than 40 characters."""
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+class Throttle:
+    """Coalesces a socket's control messages so that it hands the session (and takes its lock)
+    at most APPLY_RATE times a second: held keys are replaced and mouse turns add up, so a
+    flood loses nothing and cannot delay the ticks."""
+
+    def __init__(self, rate: float = APPLY_RATE):
+        self.interval, self.pending, self.last = 1.0 / rate, None, -float("inf")
+
+    def add(self, keys: HeldKeys) -> None:
+        if self.pending is None:
+            self.pending = HeldKeys()
+        self.pending.update(keys)
+
+    def due(self) -> HeldKeys | None:
+        """The coalesced update when one is pending and the interval has passed."""
+        now = time.monotonic()
+        if self.pending is None or now - self.last < self.interval:
+            return None
+        keys, self.pending, self.last = self.pending, None, now
+        return keys

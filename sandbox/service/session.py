@@ -51,6 +51,7 @@ class Session:
             check_source(name)
         self.id, self.world, self.seed = session_id, world, seed
         self.lock = threading.RLock()
+        self.closed = False
         self.random_mode = start if isinstance(start, RetakesConfig) else None
         self.default_source = default_source
         self.sources: dict[str, str] = {}  # every player's current source, "human" included
@@ -98,6 +99,7 @@ class Session:
             self._rebuild_agents(self.sim.peek())
 
     def close(self) -> None:
+        self.closed = True
         self.loop.stop()
         self.viser.stop()
 
@@ -181,16 +183,20 @@ class Session:
             self._wanted[name] = source
             self._switch(name, source)
 
-    def take_control(self, name: str) -> Human:
+    def take_control(self, name: str, socket: bool = False) -> Human:
         with self.lock:
             self._player(name)
-            return self.takeover.take(name, self.sources[name])
+            return self.takeover.take(name, self.sources[name], socket)
 
-    def human_input(self, name: str, message: dict) -> None:
-        """Held-key state from the control websocket (validated before it is stored)."""
-        keys = HeldKeys.parse(message)
+    def human_input(self, name: str, keys: HeldKeys) -> None:
+        """Held-key state from the control websocket (parsed and validated there)."""
         with self.lock:
             self.takeover.input(name, keys)
+
+    def controls(self, name: str, human: Human) -> bool:
+        """Whether this takeover still plays the player (not after the session closed, the
+        player left or got another source)."""
+        return not self.closed and self.takeover.humans.get(name) is human
 
     def release(self, name: str) -> None:
         """Give a human player back to the source it had."""

@@ -15,12 +15,17 @@ from .human_input import HeldKeys
 HUMAN_TIMEOUT = 1.0  # s without input before a human player reverts to its agent
 
 
+class ControllerBusy(SessionError):
+    """A second control connection for a player that one already plays."""
+
+
 @dataclass
 class Human:
     keys: HeldKeys = field(default_factory=HeldKeys)
     previous: str = "rulemove"
     last_input: float = field(default_factory=time.monotonic)
     connected: bool = True
+    socket: bool = False  # a control websocket plays it (at most one at a time)
     applied_seq: int = -1  # the latest input sequence number applied in a tick
     applied_at: float = 0.0
 
@@ -33,13 +38,17 @@ class Takeover:
         self.humans: dict[str, Human] = {}
         self._switch = switch
 
-    def take(self, name: str, source: str) -> Human:
-        """Hand the player to a person (source: what it moved by until now)."""
+    def take(self, name: str, source: str, socket: bool = False) -> Human:
+        """Hand the player to a person (source: what it moved by until now); `socket`: for a
+        control websocket, refused while another one plays the player."""
         human = self.humans.get(name)
+        if human is not None and socket and human.socket and human.connected:
+            raise ControllerBusy(f"{name} is already played from another control connection")
         if human is None:
             human = self.humans[name] = Human(previous=source)
             self._switch(name, "human")
         human.connected, human.last_input = True, time.monotonic()
+        human.socket = human.socket or socket
         return human
 
     def input(self, name: str, keys: HeldKeys) -> None:

@@ -3,49 +3,83 @@
 from __future__ import annotations
 
 import asyncio
-import json
+import contextlib
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
 from ..deps import Manager
 from ..errors import SessionError
-from ..human_input import InputError
+from ..human_input import HeldKeys, InputError, Throttle
 from ..responses import ControlAck, ControlError
-from ..takeover import Human
+from ..session import Session
+from ..takeover import ControllerBusy, Human
 
 router = APIRouter()
+UNSUPPORTED_DATA = 1003  # websocket close codes
+GOING_AWAY = 1001
+NOT_FOUND, BUSY = 4404, 4409
 
 
 @router.websocket("/api/sessions/{session_id}/control/{name}")
 async def control(websocket: WebSocket, session_id: str, name: str, manager: Manager) -> None:
-    """Held keys in (see human_input), a ControlAck out each time a tick applies new input,
-    a ControlError for a malformed message. Closes with 4404 for an unknown session or player;
-    the player goes back to its source when the socket closes."""
+    """Held keys in (JSON text frames, see human_input), a ControlAck out each time a tick
+    applies new input, a ControlError for a malformed message. Closes with 4404 for an unknown
+    session or player, 4409 while another connection plays the player, 1003 for a binary
+    frame and 1001 when the session is deleted or the player gets another source; the player
+    goes back to its source when the socket closes."""
     try:
         s = manager.get(session_id)
-        human = s.take_control(name)
+        human = s.take_control(name, socket=True)
+    except ControllerBusy as exc:
+        await websocket.close(code=BUSY, reason=str(exc)[:120])
+        return
     except (KeyError, SessionError) as exc:
-        await websocket.close(code=4404, reason=str(exc)[:120])
+        await websocket.close(code=NOT_FOUND, reason=str(exc)[:120])
         return
     await websocket.accept()
-    acks = asyncio.create_task(_send_acks(websocket, human))
+    throttle = Throttle()
+    pump = asyncio.create_task(_pump(websocket, s, name, human, throttle))
     try:
-        while True:
-            try:
-                s.human_input(name, json.loads(await websocket.receive_text()))
-            except (InputError, json.JSONDecodeError) as exc:
-                await websocket.send_json(ControlError(error=str(exc)).model_dump())
+        await _receive(websocket, s, name, throttle)
     except (WebSocketDisconnect, RuntimeError, SessionError):
         pass
     finally:
-        acks.cancel()
+        pump.cancel()
         human.connected = False  # the loop gives the player back to its agent
 
 
-async def _send_acks(websocket: WebSocket, human: Human) -> None:
-    sent = -1
+async def _receive(websocket: WebSocket, s: Session, name: str, throttle: Throttle) -> None:
     while True:
-        if human.applied_seq != sent:
-            sent = human.applied_seq
-            await websocket.send_json(ControlAck(applied=sent, at=human.applied_at).model_dump())
-        await asyncio.sleep(0.002)
+        message = await websocket.receive()
+        if message["type"] == "websocket.disconnect":
+            return
+        if message.get("text") is None:
+            await websocket.close(UNSUPPORTED_DATA, "send JSON text frames, not binary")
+            return
+        try:
+            throttle.add(HeldKeys.decode(message["text"]))
+        except InputError as exc:
+            await websocket.send_json(ControlError(error=str(exc)).model_dump())
+            continue
+        _hand_over(s, name, throttle)
+
+
+def _hand_over(s: Session, name: str, throttle: Throttle) -> None:
+    keys = throttle.due()
+    if keys is not None:
+        s.human_input(name, keys)
+
+
+async def _pump(websocket: WebSocket, s: Session, name: str, human: Human, throttle) -> None:
+    """Acks for applied input, the throttle's held-back update, and closing the socket once
+    the session or the player is gone."""
+    sent = -1
+    with contextlib.suppress(SessionError):  # the player was given back meanwhile
+        while s.controls(name, human):
+            _hand_over(s, name, throttle)
+            if human.applied_seq != sent:
+                sent = human.applied_seq
+                ack = ControlAck(applied=sent, at=human.applied_at)
+                await websocket.send_json(ack.model_dump())
+            await asyncio.sleep(0.002)
+    await websocket.close(GOING_AWAY, "the session was deleted or the player given back")

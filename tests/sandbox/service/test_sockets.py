@@ -8,7 +8,7 @@ from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
 from sandbox.service.app import ServiceConfig, create_app
-from sandbox.service.human_input import HeldKeys, InputError
+from sandbox.service.human_input import HeldKeys, InputError, Throttle
 from sandbox.service.proxy import SUBPROTOCOL
 
 
@@ -106,9 +106,86 @@ def test_held_keys_become_commands_and_bad_messages_are_named():
         ({"keys": ["q"]}, "keys must be a list"),
         ({"dyaw": float("nan")}, "dyaw must be a number"),
         ({"speed": 3}, "unknown field"),
+        ({"keys": [[1]]}, "keys must be a list"),
+        ({"keys": [{}]}, "keys must be a list"),
+        ({"dyaw": 10**400}, "dyaw must be a number"),
+        ({"fire": "yes"}, "fire must be true or false"),
     ):
         with pytest.raises(InputError, match=why):
             HeldKeys.parse(bad)
+    for text, why in (
+        ("9" * 5000, "at most 4096 characters"),
+        ('{"dyaw": ' + "1" * 4090 + "}", "at most"),
+        ("[" * 3000, "JSON"),
+        ("[" * 5000, "at most"),
+        ("{nope", "JSON"),
+    ):
+        with pytest.raises(InputError, match=why):
+            HeldKeys.decode(text)
+    with pytest.raises(InputError) as error:
+        HeldKeys.parse({"keys": ["x" * 10_000]})
+    assert len(str(error.value)) < 200  # never echoes a large input
+
+
+def test_a_flood_of_control_messages_is_coalesced_losing_nothing():
+    throttle = Throttle(rate=100.0)
+    handed = []
+    for seq in range(1000):  # a flood: 1000 messages at once, each turning 0.1 degree
+        throttle.add(HeldKeys(frozenset({"w"}), dyaw=0.1, seq=seq))
+        keys = throttle.due()
+        if keys is not None:
+            handed.append(keys)
+    time.sleep(0.011)
+    handed.append(throttle.due())
+    assert len(handed) == 2  # the session's lock was taken twice, not 1000 times
+    assert handed[-1].seq == 999 and sum(k.dyaw for k in handed) == pytest.approx(100.0)
+
+
+def test_websocket_fuzz_closes_cleanly_and_the_session_plays_on(client):
+    sid = client.post("/api/sessions", json={"default_source": "idle"}).json()["id"]
+    frames = [
+        "{",
+        "[]",
+        "null",
+        '{"keys": [[1]]}',
+        '{"keys": [{}]}',
+        '{"dyaw": 1e999}',
+        '{"seq": "x"}',
+        "9" * 5000,
+        "[" * 4000,
+        '{"dyaw": ' + "7" * 400 + "}",
+    ]
+    with client.websocket_connect(f"/api/sessions/{sid}/control/CT0") as ws:
+        for frame in frames:
+            ws.send_text(frame)
+            reply = ws.receive_json()
+            while "error" not in reply:  # acks may come first
+                reply = ws.receive_json()
+            assert len(reply["error"]) < 200
+        ws.send_bytes(b"\x00\x01")
+        with pytest.raises(WebSocketDisconnect) as closed:
+            while True:
+                ws.receive_json()
+        assert closed.value.code == 1003
+    state = client.get(f"/api/sessions/{sid}").json()
+    assert state["error"] is None and not state["paused"]
+
+
+def test_one_connection_plays_a_player_and_deleting_the_session_closes_it(client):
+    sid = client.post("/api/sessions", json={"default_source": "idle"}).json()["id"]
+    with client.websocket_connect(f"/api/sessions/{sid}/control/CT0") as ws:
+        ws.send_json({"seq": 0, "keys": []})
+        with (
+            pytest.raises(WebSocketDisconnect) as refused,
+            client.websocket_connect(f"/api/sessions/{sid}/control/CT0") as second,
+        ):
+            second.receive_json()
+        assert refused.value.code == 4409 and "already played" in refused.value.reason
+        assert client.delete(f"/api/sessions/{sid}").status_code == 204
+        with pytest.raises(WebSocketDisconnect) as closed:
+            while True:
+                ws.receive_json()
+        assert closed.value.code == 1001
 
 
 def test_the_viewer_is_served_and_proxied_on_the_same_port(client):
