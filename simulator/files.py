@@ -30,3 +30,12 @@ def write_json(path: Path, value, indent: int = 1) -> None:
     """JSON to `path`, atomically (see atomic_write)."""
     text = json.dumps(value, indent=indent).encode()
     atomic_write(path, lambda f: f.write(text))
+
+
+def data_dir() -> Path:
+    """Where the programs keep what users make (clips, saved scenarios): $MLMOVE_DATA, else
+    $XDG_DATA_HOME/mlmove, else ~/.local/share/mlmove. Never the package or the working tree."""
+    if os.environ.get("MLMOVE_DATA"):
+        return Path(os.environ["MLMOVE_DATA"])
+    base = os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share"
+    return Path(base) / "mlmove"

@@ -186,7 +186,7 @@ $("add-ct").onclick = async () => { await api("POST", `/api/sessions/${sessionId
 $("add-t").onclick = async () => { await api("POST", `/api/sessions/${sessionId}/players`, { team: "T" }); refresh(); };
 $("save-scenario").onclick = async () => {
   const saved = await api("POST", `/api/sessions/${sessionId}/scenario`, { name: $("scenario-name").value });
-  $("error").textContent = `saved ${saved.path}`;
+  $("error").textContent = `saved as scenario "${saved.name}"`;
 };
 $("record").onclick = async () => {
   if (state.recording) await api("DELETE", `/api/sessions/${sessionId}/recording`);
@@ -208,7 +208,7 @@ async function init() {
   $("default-source").innerHTML = sourceOptions("mlmove");
   const scenarios = await api("GET", "/api/scenarios");
   $("start").innerHTML += `<option value="current">current state</option>` +
-    scenarios.map((s) => `<option>${s}</option>`).join("");
+    [...scenarios.shipped, ...scenarios.saved].map((s) => `<option>${s}</option>`).join("");
   if (sessionId) openSession(sessionId); else await newSession();
   listClips();
   setInterval(refresh, 500);

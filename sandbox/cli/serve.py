@@ -10,7 +10,12 @@ import typer
 def serve(
     host: str = typer.Option("127.0.0.1", help="Interface to bind (loopback by default)."),
     port: int = typer.Option(8080, min=1, max=65535),
-    clips: Path = typer.Option(Path("clips"), help="Folder for recorded clips."),
+    clips: Path = typer.Option(
+        None, help="Folder for recorded clips (default: clips/ in the data folder)."
+    ),
+    scenarios: Path = typer.Option(
+        None, help="Folder for saved scenarios (default: scenarios/ in the data folder)."
+    ),
     max_sessions: int = typer.Option(4, min=1, max=32),
 ) -> None:
     """Start the sandbox on http://HOST:PORT: the page, the API (/docs) and the viewers."""
@@ -18,6 +23,10 @@ def serve(
 
     from sandbox.service.app import ServiceConfig, create_app
 
-    app_ = create_app(ServiceConfig(clips_dir=clips, max_sessions=max_sessions))
+    folders = {"clips_dir": clips, "scenarios_dir": scenarios}
+    config = ServiceConfig(
+        max_sessions=max_sessions, **{k: v for k, v in folders.items() if v is not None}
+    )
+    app_ = create_app(config)
     typer.echo(f"MLMove sandbox on http://{host}:{port}/  (API docs: http://{host}:{port}/docs)")
     uvicorn.run(app_, host=host, port=port, log_level="warning", ws="websockets-sansio")

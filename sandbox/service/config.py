@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+from simulator.files import data_dir
 
 
 @dataclass(frozen=True)
 class ServiceConfig:
-    clips_dir: Path = Path("clips")
-    scenarios_dir: Path = SCENARIO_DIR  # where "save as scenario" writes
+    """Clips and saved scenarios live in the data folder (simulator.files.data_dir) unless
+    given; the shipped scenarios are read-only."""
+
+    clips_dir: Path = field(default_factory=lambda: data_dir() / "clips")
+    scenarios_dir: Path = field(default_factory=lambda: data_dir() / "scenarios")
     max_sessions: int = 4
     max_clips: int = 100
+    max_scenarios: int = 200

@@ -61,8 +61,12 @@ class CreatedSession(SessionState):
 
 
 class SavedScenario(BaseModel):
-    name: str
-    path: str
+    name: str = Field(description='start a session from it with {"scenario": name}')
+
+
+class ScenarioList(BaseModel):
+    shipped: list[str] = Field(description="read-only, shipped with the project")
+    saved: list[str] = Field(description="saved from sessions, in the data folder")
 
 
 class ClipMeta(BaseModel):

@@ -30,7 +30,7 @@ class CreateSession(_Strict):
     """Start from one of: a bundled scenario by name, a scenario object, the retakes random
     mode, or another session's current state (default: random mode, 4 v 3)."""
 
-    scenario: str | None = Field(None, description="name of a scenario in scenarios/")
+    scenario: str | None = Field(None, description="a scenario name (GET /api/scenarios)")
     setup: dict | None = Field(None, description="a scenario object (the scenario file format)")
     random: RandomMode | None = None
     from_session: str | None = Field(None, description="id of a session you hold")

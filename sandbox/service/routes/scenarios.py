@@ -1,18 +1,17 @@
-"""Scenarios: the bundled ones, and a session's current state downloaded or saved as one."""
+"""Scenarios: the shipped ones (read-only), the ones users saved (in the data folder), and a
+session's current state downloaded or saved as one."""
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 from fastapi import APIRouter, HTTPException, Response
 
-from simulator.files import atomic_write
+from simulator.files import write_json
 from simulator.scenario import Scenario, bundled_scenarios
 
 from .. import schemas as S
 from ..deps import Config, SessionOf
-from ..responses import SavedScenario
+from ..responses import SavedScenario, ScenarioList
+from ..scenarios import saved_scenarios
 
 router = APIRouter(tags=["scenarios"])
 
@@ -25,19 +24,28 @@ def download_scenario(s: SessionOf, response: Response) -> Scenario:
 
 @router.post("/api/sessions/{session_id}/scenario", status_code=201)
 def save_scenario(s: SessionOf, body: S.SaveScenario, config: Config) -> SavedScenario:
-    path = config.scenarios_dir / f"{body.name}.json"
-    if path.exists() and not body.overwrite:
+    """Into the data folder; a shipped scenario's name is refused, an existing saved one needs
+    overwrite, and at most max_scenarios are kept."""
+    if body.name in bundled_scenarios():
+        raise HTTPException(409, f"{body.name!r} is a shipped scenario; choose another name")
+    saved = saved_scenarios(config.scenarios_dir)
+    if body.name in saved and not body.overwrite:
         raise HTTPException(
             409, f"scenario {body.name!r} exists; pass overwrite=true to replace it"
         )
-    _write_json(path, s.current_scenario().model_dump(mode="json"))
-    return SavedScenario(name=body.name, path=str(path))
+    if body.name not in saved and len(saved) >= config.max_scenarios:
+        raise HTTPException(409, f"at most {config.max_scenarios} saved scenarios; delete some")
+    write_json(
+        config.scenarios_dir / f"{body.name}.json",
+        s.current_scenario().model_dump(mode="json"),
+        indent=2,
+    )
+    return SavedScenario(name=body.name)
 
 
 @router.get("/api/scenarios")
-def list_scenarios() -> list[str]:
-    return sorted(bundled_scenarios())
-
-
-def _write_json(path: Path, value: dict) -> None:
-    atomic_write(path, lambda f: f.write(json.dumps(value, indent=2).encode()))
+def list_scenarios(config: Config) -> ScenarioList:
+    """Names a session can start from (`scenario` in the create request)."""
+    return ScenarioList(
+        shipped=sorted(bundled_scenarios()), saved=sorted(saved_scenarios(config.scenarios_dir))
+    )

@@ -2,23 +2,28 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from fastapi import APIRouter, Query
 
-from simulator.scenario import RetakesConfig, Scenario, bundled_scenarios, parse_scenario
+from simulator.scenario import RetakesConfig, Scenario, parse_scenario
 
 from .. import schemas as S
-from ..deps import Clips, Manager, SessionOf
+from ..deps import Clips, Config, Manager, SessionOf
 from ..errors import SessionError
 from ..manager import SessionManager
 from ..responses import CreatedSession, SessionState
+from ..scenarios import startable_scenarios
 
 router = APIRouter(prefix="/api/sessions", tags=["sessions"])
 
 
 @router.post("", status_code=201)
-def create_session(body: S.CreateSession, manager: Manager, clips: Clips) -> CreatedSession:
+def create_session(
+    body: S.CreateSession, manager: Manager, clips: Clips, config: Config
+) -> CreatedSession:
     s = manager.create(
-        _start(body, manager),
+        _start(body, manager, config.scenarios_dir),
         sources=dict(body.sources),
         default_source=body.default_source,
         seed=body.seed,
@@ -64,9 +69,9 @@ def reset(s: SessionOf, body: S.Restart) -> SessionState:
     return s.state()
 
 
-def _start(body: S.CreateSession, manager: SessionManager) -> Scenario | RetakesConfig:
+def _start(body: S.CreateSession, manager: SessionManager, saved: Path) -> Scenario | RetakesConfig:
     if body.scenario:
-        files = bundled_scenarios()
+        files = startable_scenarios(saved)
         if body.scenario not in files:
             raise SessionError(
                 f"unknown scenario {body.scenario!r}; available: {', '.join(sorted(files))}"

@@ -175,10 +175,32 @@ def test_scenarios_are_saved_and_downloaded(client, tmp_path):
     assert r.status_code == 201
     saved = json.loads((tmp_path / "scenarios" / "mine.json").read_text())
     assert saved["players"] == scenario["players"]
+    assert r.json() == {"name": "mine"}  # no path of the server's disk
     assert client.post(f"/api/sessions/{sid}/scenario", json={"name": "mine"}).status_code == 409
     assert client.post(f"/api/sessions/{sid}/scenario", json={"name": "../x"}).status_code == 422
-    again = new_session(client, setup=saved)
+    shipped = {"name": "a_three_way_retake", "overwrite": True}
+    r = client.post(f"/api/sessions/{sid}/scenario", json=shipped)
+    assert r.status_code == 409 and "shipped" in r.json()["detail"]
+    assert not (tmp_path / "scenarios" / "a_three_way_retake.json").exists()
+    listed = client.get("/api/scenarios").json()
+    assert "a_three_way_retake" in listed["shipped"] and listed["saved"] == ["mine"]
+    again = new_session(client, scenario="mine")
     assert len(again["players"]) == len(saved["players"])
+
+
+def test_saved_scenarios_are_capped_and_go_to_the_data_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("MLMOVE_DATA", str(tmp_path / "data"))
+    assert ServiceConfig().scenarios_dir == tmp_path / "data" / "scenarios"
+    config = ServiceConfig(scenarios_dir=tmp_path / "s", clips_dir=tmp_path / "c", max_scenarios=2)
+    with TestClient(create_app(config)) as client:
+        sid = paused(client, scenario="a_three_way_retake")
+        for name, status in (("one", 201), ("two", 201), ("three", 409), ("one", 409)):
+            r = client.post(f"/api/sessions/{sid}/scenario", json={"name": name})
+            assert r.status_code == status, (name, r.text)
+        assert (
+            "at most 2 saved scenarios"
+            in client.post(f"/api/sessions/{sid}/scenario", json={"name": "three"}).json()["detail"]
+        )
 
 
 def test_clips_record_load_back_and_are_limited(client, tmp_path):
