@@ -17,15 +17,23 @@ def serve(
         None, help="Folder for saved scenarios (default: scenarios/ in the data folder)."
     ),
     max_sessions: int = typer.Option(4, min=1, max=32),
+    allow_host: list[str] = typer.Option(
+        [],
+        help="Also answer requests for this host name (repeatable; '*' for any). Only "
+        "127.0.0.1 and localhost are answered by default.",
+    ),
 ) -> None:
     """Start the sandbox on http://HOST:PORT: the page, the API (/docs) and the viewers."""
     import uvicorn
 
     from sandbox.service.app import ServiceConfig, create_app
+    from sandbox.service.config import LOOPBACK_HOSTS
 
     folders = {"clips_dir": clips, "scenarios_dir": scenarios}
     config = ServiceConfig(
-        max_sessions=max_sessions, **{k: v for k, v in folders.items() if v is not None}
+        max_sessions=max_sessions,
+        allowed_hosts=(*LOOPBACK_HOSTS, *allow_host),
+        **{k: v for k, v in folders.items() if v is not None},
     )
     app_ = create_app(config)
     typer.echo(f"MLMove sandbox on http://{host}:{port}/  (API docs: http://{host}:{port}/docs)")

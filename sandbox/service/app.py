@@ -12,6 +12,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.middleware.trustedhost import TrustedHostMiddleware
 from starlette.routing import Match
 
 from simulator.map import load_map
@@ -44,6 +45,7 @@ def create_app(config: ServiceConfig | None = None) -> FastAPI:
         description="Watch, edit, play with and record retakes rounds of MLMove and baselines.",
         lifespan=lifespan,
     )
+    app.add_middleware(TrustedHostMiddleware, allowed_hosts=list(config.allowed_hosts))
     app.state.config, app.state.manager = config, manager
     app.state.clips = ClipStore(config.clips_dir, config.max_clips)
     _add_error_handlers(app)

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from simulator.files import data_dir
 
+LOOPBACK_HOSTS = ("127.0.0.1", "localhost")
+
 
 @dataclass(frozen=True)
 class ServiceConfig:
@@ -18,3 +20,6 @@ class ServiceConfig:
     max_sessions: int = 4
     max_clips: int = 100
     max_scenarios: int = 200
+    # Host headers answered: a page on another site that resolves its own name to this machine
+    # (DNS rebinding) sends that name and is refused. "*" allows any.
+    allowed_hosts: tuple[str, ...] = LOOPBACK_HOSTS

@@ -14,6 +14,8 @@ from tests.simulator.helpers import open_ground
 
 OPEN = {"default_source": "rulemove", "auto_restart": False}
 
+LOCAL = "http://127.0.0.1"  # the service answers loopback host names only
+
 
 @pytest.fixture()
 def client(tmp_path):
@@ -23,7 +25,7 @@ def client(tmp_path):
         max_sessions=2,
         max_clips=2,
     )
-    with TestClient(create_app(config)) as c:
+    with TestClient(create_app(config), base_url=LOCAL) as c:
         yield c
 
 
@@ -192,7 +194,7 @@ def test_saved_scenarios_are_capped_and_go_to_the_data_folder(tmp_path, monkeypa
     monkeypatch.setenv("MLMOVE_DATA", str(tmp_path / "data"))
     assert ServiceConfig().scenarios_dir == tmp_path / "data" / "scenarios"
     config = ServiceConfig(scenarios_dir=tmp_path / "s", clips_dir=tmp_path / "c", max_scenarios=2)
-    with TestClient(create_app(config)) as client:
+    with TestClient(create_app(config), base_url=LOCAL) as client:
         sid = paused(client, scenario="a_three_way_retake")
         for name, status in (("one", 201), ("two", 201), ("three", 409), ("one", 409)):
             r = client.post(f"/api/sessions/{sid}/scenario", json={"name": name})
@@ -232,7 +234,7 @@ def test_clips_record_load_back_and_are_limited(client, tmp_path):
 def test_idle_sessions_give_way_to_new_ones(tmp_path):
     app = create_app(ServiceConfig(clips_dir=tmp_path / "clips", max_sessions=1))
     app.state.manager.idle_timeout = 0.5
-    with TestClient(app) as client:
+    with TestClient(app, base_url=LOCAL) as client:
         first = new_session(client)["id"]
         assert client.post("/api/sessions", json=OPEN).status_code == 429  # still in use
         time.sleep(0.7)
@@ -259,3 +261,14 @@ def test_rejected_creates_leave_no_server_thread_or_file_behind(client):
     for _ in range(20):
         assert client.post("/api/sessions", json={**OPEN, "setup": off_mesh}).status_code == 400
     assert resources() == before
+
+
+def test_only_trusted_host_names_are_answered(tmp_path):
+    config = ServiceConfig(clips_dir=tmp_path / "c", scenarios_dir=tmp_path / "s")
+    with TestClient(create_app(config), base_url="http://attacker.example") as client:
+        assert client.get("/api/sources").status_code == 400  # a DNS-rebinding page's name
+    with TestClient(create_app(config), base_url="http://localhost:8080") as client:
+        assert client.get("/api/sources").status_code == 200
+    wide = ServiceConfig(clips_dir=tmp_path / "c", allowed_hosts=("sandbox.lan",))
+    with TestClient(create_app(wide), base_url="http://sandbox.lan") as client:
+        assert client.get("/api/sources").status_code == 200

@@ -13,7 +13,12 @@ from schemathesis.specs.openapi.checks import positive_data_acceptance
 from sandbox.service.app import ServiceConfig, create_app
 
 TMP = Path(tempfile.mkdtemp(prefix="openapi-"))
-APP = create_app(ServiceConfig(clips_dir=TMP / "clips", scenarios_dir=TMP / "scenarios"))
+# schemathesis' in-process client names its host "testserver"; the service answers only the
+# host names it trusts
+CONFIG = ServiceConfig(
+    clips_dir=TMP / "clips", scenarios_dir=TMP / "scenarios", allowed_hosts=("testserver",)
+)
+APP = create_app(CONFIG)
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
 
 

@@ -14,7 +14,9 @@ from sandbox.service.proxy import SUBPROTOCOL
 
 @pytest.fixture()
 def client(tmp_path):
-    with TestClient(create_app(ServiceConfig(clips_dir=tmp_path / "clips"))) as c:
+    # Starlette's test client names its websocket host "testserver" whatever its base URL
+    config = ServiceConfig(clips_dir=tmp_path / "clips", allowed_hosts=("testserver",))
+    with TestClient(create_app(config)) as c:
         yield c
 
 
