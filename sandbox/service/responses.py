@@ -71,7 +71,7 @@ class ScenarioList(BaseModel):
 
 class ClipMeta(BaseModel):
     id: str
-    session: str
+    session: str = Field(description="a hash of the recording session's id")
     start_tick: int
     end_tick: int
     seconds: float

@@ -21,7 +21,7 @@ from simulator.scenario import RetakesConfig, Scenario, ScenarioError, random_re
 from simulator.sim import Simulator
 
 from ..view.scene import SessionScene, build_frame, local_server
-from .clips import ClipStore
+from .clips import ClipStore, session_key
 from .clock import Clock, GameLoop
 from .editor import edited_setup, player_changes
 from .errors import SessionError
@@ -255,7 +255,7 @@ class Session:
         """End the clip and store it (trace, viser recording, offline page); its metadata."""
         with self.lock:
             meta = {
-                "session": self.id,
+                "session": session_key(self.id),
                 "sources": dict(self.sources),
                 "scenario": self.scenario.model_dump(mode="json"),
             }

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException
+from fastapi import APIRouter, HTTPException, Query
 from fastapi.responses import FileResponse
 
 from .. import schemas as S
@@ -27,6 +27,14 @@ def stop_recording(s: SessionOf) -> ClipMeta:
 @router.get("/api/sessions/{session_id}/clips")
 def list_clips(s: SessionOf, clips: Clips) -> list[ClipMeta]:
     return clips.list(s.id)
+
+
+@router.get("/api/clips")
+def clips_by_id(
+    clips: Clips, ids: str = Query("", max_length=4096, description="comma-separated clip ids")
+) -> list[ClipMeta]:
+    """The stored clips among the ids you hold (they outlive sessions and restarts)."""
+    return clips.list(ids={i for i in ids.split(",") if i})
 
 
 @router.get("/api/clips/{clip_id}/{file}")

@@ -213,7 +213,7 @@ def test_clips_record_load_back_and_are_limited(client, tmp_path):
     assert client.post(f"/api/sessions/{sid}/recording", json={}).status_code == 400  # already
     time.sleep(1.0)
     meta = client.delete(f"/api/sessions/{sid}/recording").json()
-    assert 0.5 < meta["seconds"] < 2.0 and meta["session"] == sid
+    assert 0.5 < meta["seconds"] < 2.0 and sid not in json.dumps(meta)  # the id opens it
     files = {f: client.get(f"/api/clips/{meta['id']}/{f}") for f in ("clip.viser", "clip.html")}
     assert all(r.status_code == 200 for r in files.values())
     assert "__VISER_EMBED_DATA__" in files["clip.html"].text
@@ -221,6 +221,8 @@ def test_clips_record_load_back_and_are_limited(client, tmp_path):
     assert trace.n_ticks >= meta["end_tick"]
     assert [c["id"] for c in client.get(f"/api/sessions/{sid}/clips").json()] == [meta["id"]]
     assert client.get(f"/api/clips/{meta['id']}/secret.txt").status_code == 404
+    r = client.get(f"/api/clips/{'x' * 8000}/meta.json")
+    assert r.status_code == 404 and len(r.text) < 300  # not a 500, not an echo
     client.post(f"/api/sessions/{sid}/recording", json={"max_seconds": 0.3})
     time.sleep(0.8)  # stops itself at the size limit
     assert not client.get(f"/api/sessions/{sid}").json()["recording"]
@@ -272,3 +274,24 @@ def test_only_trusted_host_names_are_answered(tmp_path):
     wide = ServiceConfig(clips_dir=tmp_path / "c", allowed_hosts=("sandbox.lan",))
     with TestClient(create_app(wide), base_url="http://sandbox.lan") as client:
         assert client.get("/api/sources").status_code == 200
+
+
+def test_clips_outlive_restarts_and_a_broken_one_is_skipped(tmp_path):
+    config = ServiceConfig(clips_dir=tmp_path / "clips", scenarios_dir=tmp_path / "s")
+    with TestClient(create_app(config), base_url=LOCAL) as client:
+        sid = new_session(client)["id"]
+        client.post(f"/api/sessions/{sid}/recording", json={"max_seconds": 0.3})
+        time.sleep(0.8)
+        (clip,) = client.get(f"/api/sessions/{sid}/clips").json()
+    broken = tmp_path / "clips" / "broken"
+    broken.mkdir()
+    (broken / "meta.json").write_text('{"id": "bro')  # truncated by a crash
+    stale = tmp_path / "clips" / ".half.tmp"  # a save killed half-way
+    stale.mkdir()
+    with TestClient(create_app(config), base_url=LOCAL) as client:  # the service restarted
+        assert not stale.exists()
+        listed = client.get("/api/clips", params={"ids": f"{clip['id']},broken,nope"}).json()
+        assert [c["id"] for c in listed] == [clip["id"]]
+        sid = new_session(client)["id"]
+        r = client.post(f"/api/sessions/{sid}/recording", json={"max_seconds": 1})
+        assert r.status_code == 201  # the broken clip does not stop recording
