@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from model import features as F
 from model.config import ModelConfig, TrainConfig
-from model.data.store import dataset_folders, iterate_batches, read_manifest
+from model.data.store import check_shards, dataset_folders, iterate_batches, read_manifest
 from model.net import MovementModel, masked_cross_entropy
 from simulator.files import atomic_write, write_json
 
@@ -48,7 +48,7 @@ def train(
     run.mkdir(parents=True, exist_ok=True)
     datasets = dataset_folders(dataset)
     for folder in datasets:
-        read_manifest(folder)  # fail early on a foreign dataset
+        check_shards(folder)  # fail early on a foreign or damaged dataset
     device = torch.device(
         "cuda"
         if config.device == "auto" and torch.cuda.is_available()

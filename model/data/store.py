@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+import zipfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from model import features as F
-from simulator.files import atomic_write
+from simulator.files import atomic_write, write_json
 
 from .curate import Samples
 from .labels import HORIZONS, MISSING
@@ -48,6 +49,7 @@ class DatasetWriter:
         self.folder.mkdir(parents=True, exist_ok=True)
         path = self.folder / "manifest.json"
         if path.exists():
+            check_shards(self.folder)  # resume only over a dataset that can be trained on
             self.manifest = read_manifest(self.folder)
         else:
             self.manifest = {
@@ -96,13 +98,23 @@ class DatasetWriter:
             self.manifest["rounds"].append({**entry, "shard": name})
         self.manifest["shards"].append({"file": name, "samples": int(len(arrays["tick"]))})
         self.manifest["counts"] = counts(self.manifest)
-        atomic_write(
-            self.folder / "manifest.json",
-            lambda f: f.write(json.dumps(self.manifest, indent=1).encode()),
-        )
+        write_json(self.folder / "manifest.json", self.manifest)
         self._buffer = []
 
     close = flush
+
+
+def check_shards(folder: Path) -> None:
+    """Every shard of the manifest reads back whole. Shards are written atomically, so a bad
+    one was damaged later; readers refuse it up front instead of failing half-way."""
+    folder = Path(folder)
+    for shard in read_manifest(folder)["shards"]:
+        path = folder / shard["file"]
+        ticks = load_shard(path, ("tick",))["tick"]
+        if len(ticks) != shard["samples"]:
+            raise DatasetError(
+                f"{path} holds {len(ticks)} samples, the manifest says {shard['samples']}"
+            )
 
 
 def counts(manifest: dict) -> dict:
@@ -158,11 +170,7 @@ def iterate_batches(
     order = rng.permutation(len(shards)) if shuffle else range(len(shards))
     for k in order:
         path, in_split = shards[k]
-        try:
-            with np.load(path) as shard:
-                data = {k: shard[k] for k in ("raw", "labels", "alive", "round", "tick")}
-        except (OSError, ValueError, KeyError) as exc:
-            raise DatasetError(f"{path} is unreadable: {exc}") from exc
+        data = load_shard(path)
         keep = np.flatnonzero(in_split[data["round"]])
         previous = _previous_samples(data["round"], data["tick"]) if history else None
         if shuffle:
@@ -202,6 +210,18 @@ def _previous_samples(rounds: np.ndarray, ticks: np.ndarray) -> np.ndarray:
     prev = np.maximum(idx - HORIZONS[1], 0)
     ok = (rounds[prev] == rounds) & (ticks[prev] < ticks) & (idx >= HORIZONS[1])
     return np.where(ok, prev, idx)
+
+
+SHARD_ARRAYS = ("raw", "labels", "alive", "round", "tick")
+
+
+def load_shard(path: Path, names: Sequence[str] = SHARD_ARRAYS) -> dict[str, np.ndarray]:
+    """A shard's arrays; a missing, truncated or foreign file is a DatasetError naming it."""
+    try:
+        with np.load(path) as shard:
+            return {k: shard[k] for k in names}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise DatasetError(f"{path} is unreadable (truncated or not a shard): {exc}") from None
 
 
 def labelled_players(labels: np.ndarray) -> int:

@@ -94,9 +94,15 @@ def bench_inference_cmd(
 ) -> None:
     """Single-thread model latency (median, IQR, percentiles) and its ratio to the compute
     bound from this machine's measured matrix-multiply rate."""
+    from model.train import CheckpointError, load_model
     from sandbox.agents.learned import DEFAULT_CHECKPOINT
     from sandbox.bench.inference import bench_inference
 
     if checkpoint is None and DEFAULT_CHECKPOINT.exists():
         checkpoint = DEFAULT_CHECKPOINT
+    try:
+        if checkpoint is not None:
+            load_model(checkpoint)  # refuse a bad file before timing anything
+    except CheckpointError as exc:
+        fail(str(exc))
     print_result(bench_inference(queries=queries, checkpoint=checkpoint), as_json)

@@ -12,7 +12,7 @@ from matplotlib.figure import Figure  # the object API: no pyplot state, no GUI 
 from PIL import Image
 
 from model.data.labels import MISSING
-from model.data.store import read_manifest
+from model.data.store import check_shards, load_shard, read_manifest
 from model.movement import N_CLASSES, decode
 from simulator.files import write_json
 from simulator.map import load_map
@@ -23,14 +23,15 @@ GRID = 128  # density bins across the 1024-px radar
 def collect(folder: Path) -> dict:
     """Stream the shards once: starts, all positions (subsampled), alive counts, classes."""
     folder = Path(folder)
+    check_shards(folder)  # a damaged shard is named before any figure is drawn
     manifest = read_manifest(folder)
     starts = {"CT": [], "T": []}
     everywhere = {"CT": [], "T": []}
     alive_at_start = {"CT": [], "T": []}
     classes = np.zeros(N_CLASSES, dtype=np.int64)
     for shard in manifest["shards"]:
-        with np.load(folder / shard["file"]) as data:
-            raw, alive, labels, tick = data["raw"], data["alive"], data["labels"], data["tick"]
+        data = load_shard(folder / shard["file"])
+        raw, alive, labels, tick = data["raw"], data["alive"], data["labels"], data["tick"]
         is_t = raw[..., 4] > 0.5
         first = tick == 0
         for team, mask in (("CT", ~is_t), ("T", is_t)):

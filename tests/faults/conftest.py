@@ -1,0 +1,3 @@
+"""The fault suite reuses the model tests' scripted round."""
+
+from tests.model.conftest import scripted  # noqa: F401
