@@ -78,6 +78,11 @@ class Simulator:
         return self.observe()
 
     @property
+    def scenario(self) -> Scenario:
+        """What the current round started from (the drawn one, in random mode)."""
+        return parse_scenario(self._meta["scenario"])
+
+    @property
     def games(self) -> Games:
         if self._games is None:
             raise RuntimeError("call reset() before using the simulator")

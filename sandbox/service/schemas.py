@@ -40,6 +40,7 @@ class CreateSession(_Strict):
     default_source: Source = Field("mlmove", description="for players not in sources")
     seed: int = Field(0, ge=0, le=2**31 - 1)
     auto_restart: bool = Field(True, description="start a new round 3 s after one ends")
+    paused: bool = Field(False, description="start paused at the round's first tick")
 
     @model_validator(mode="after")
     def _one_start(self) -> CreateSession:
@@ -61,7 +62,7 @@ class MovePlayer(_Strict):
     )
     yaw: float | None = Field(None, ge=-360.0, le=360.0)
     pitch: float | None = Field(None, ge=-89.0, le=89.0)
-    health: float | None = Field(None, ge=1.0, le=100.0)
+    health: int | None = Field(None, ge=1, le=100)
 
 
 class AddPlayer(_Strict):

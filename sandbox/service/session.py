@@ -17,7 +17,7 @@ from sandbox.agents import AgentSystem
 from simulator.api import Observation
 from simulator.constants import SLOT_NAMES
 from simulator.map import Map
-from simulator.scenario import RetakesConfig, Scenario, ScenarioError, random_retake
+from simulator.scenario import RetakesConfig, Scenario, ScenarioError
 from simulator.sim import Simulator
 
 from ..view.scene import SessionScene, build_frame, local_server
@@ -46,6 +46,7 @@ class Session:
         seed: int = 0,
         auto_restart: bool = True,
         clips: ClipStore | None = None,
+        paused: bool = False,
     ):
         for name in [default_source, *(sources or {}).values()]:
             check_source(name)
@@ -58,25 +59,22 @@ class Session:
         self._wanted = dict(sources or {})  # asked for per player, kept across rounds
         self.takeover = Takeover(self._switch)
         self.recorder = Recorder(clips)
-        self.clock = Clock()
+        self.clock = Clock(paused=paused)
         self.auto_restart = auto_restart
         self.kills: list[np.ndarray] = []
         self.sim = Simulator(world)
-        self.scenario = self._scenario_of(start)
-        self._start_round(self.scenario)  # a bad start fails here, before any server exists
+        self._start_round(start)  # a bad start fails here, before any server exists
         self.viser = local_server()
         self.scene = SessionScene(self.viser, world, self._dropped)
         self.loop = GameLoop(self, self.clock, name=f"session-{session_id[:6]}")
         self.loop.start()
 
     # --- the round and its agents -----------------------------------------------------------
-    def _scenario_of(self, start) -> Scenario:
-        if isinstance(start, RetakesConfig):
-            return random_retake(self.world, start, np.random.default_rng(self.seed))
-        return start
-
-    def _start_round(self, scenario: Scenario) -> None:
-        obs = self.sim.reset(scenario, seed=self.seed)
+    def _start_round(self, start: Scenario | RetakesConfig) -> None:
+        """A round from a scenario, or in random mode drawn exactly as Simulator.reset draws
+        it for this seed (so the service and the Agent API give the same round)."""
+        obs = self.sim.reset(start, seed=self.seed)
+        self.scenario = self.sim.scenario
         names = [n for n, ok in zip(obs.names, obs.present, strict=True) if ok]
         self.takeover.forget(set(self.takeover.humans) - set(names))
         # a person playing a player keeps it through restarts and edits
@@ -169,8 +167,9 @@ class Session:
         with self.lock:
             if new_random and self.random_mode is not None:
                 self.seed += 1
-                self.scenario = self._scenario_of(self.random_mode)
-            self._start_round(self.scenario)
+                self._start_round(self.random_mode)
+            else:
+                self._start_round(self.scenario)
 
     # --- movement sources and human takeover ------------------------------------------------
     def set_source(self, name: str, source: str) -> None:

@@ -28,6 +28,7 @@ def create_session(
         default_source=body.default_source,
         seed=body.seed,
         auto_restart=body.auto_restart,
+        paused=body.paused,
         clips=clips,
     )
     return CreatedSession(**s.state().model_dump(), viewer=f"/viewer/{s.id}/")

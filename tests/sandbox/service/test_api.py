@@ -295,3 +295,25 @@ def test_clips_outlive_restarts_and_a_broken_one_is_skipped(tmp_path):
         sid = new_session(client)["id"]
         r = client.post(f"/api/sessions/{sid}/recording", json={"max_seconds": 1})
         assert r.status_code == 201  # the broken clip does not stop recording
+
+
+def test_random_mode_plays_the_round_the_agent_api_gives_for_the_seed(client, dust2):
+    """Same start and same game randomness as Simulator.reset(RetakesConfig(...), seed)."""
+    from simulator.scenario import RetakesConfig
+    from simulator.sim import Simulator
+
+    body = {"random": {"offense": 3, "defense": 2}, "seed": 11, "paused": True}
+    state = new_session(client, **body)
+    assert state["paused"] and state["tick"] == 0
+    served = client.app.state.manager.get(state["id"]).sim
+    api = Simulator(dust2)
+    api.reset(RetakesConfig(offense=3, defense=2), seed=11)
+    assert served.scenario == api.scenario
+    assert served.games.rng.bit_generator.state == api.games.rng.bit_generator.state
+
+
+def test_integer_fields_refuse_fractions(client):
+    sid = new_session(client)["id"]
+    r = client.put(f"/api/sessions/{sid}/players/CT0", json={"health": 1.5})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "health"]
+    assert client.put(f"/api/sessions/{sid}/players/CT0", json={"health": 50}).status_code == 200
