@@ -13,12 +13,14 @@ from fastapi import WebSocket, WebSocketDisconnect
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 
 
-async def proxy_websocket(client: WebSocket, upstream_url: str) -> None:
+async def proxy_websocket(client: WebSocket, upstream_url: str, headers: dict) -> None:
+    """Relay frames both ways; `headers` go upstream with the handshake (the secret)."""
     offered = client.scope.get("subprotocols", [])
     protocol = SUBPROTOCOL if SUBPROTOCOL in offered else next(iter(offered), None)
     try:
         upstream = await websockets.connect(
             upstream_url,
+            additional_headers=headers,
             subprotocols=[protocol] if protocol else None,
             max_size=None,
             compression=None,

@@ -20,7 +20,8 @@ from simulator.map import Map
 from simulator.scenario import RetakesConfig, Scenario, ScenarioError
 from simulator.sim import Simulator
 
-from ..view.scene import SessionScene, build_frame, local_server
+from ..view.guarded import guarded_server
+from ..view.scene import SessionScene, build_frame
 from .clips import ClipStore, session_key
 from .clock import Clock, GameLoop
 from .editor import edited_setup, player_changes
@@ -64,7 +65,7 @@ class Session:
         self.kills: list[np.ndarray] = []
         self.sim = Simulator(world)
         self._start_round(start)  # a bad start fails here, before any server exists
-        self.viser = local_server()
+        self.viser, self.viewer_secret = guarded_server()  # reachable through the proxy only
         self.scene = SessionScene(self.viser, world, self._dropped)
         self.loop = GameLoop(self, self.clock, name=f"session-{session_id[:6]}")
         self.loop.start()

@@ -8,6 +8,8 @@ from pathlib import Path
 from fastapi import APIRouter, WebSocket
 from fastapi.responses import FileResponse, HTMLResponse
 
+from sandbox.view.guarded import SECRET_HEADER
+
 from ..clips import VISER_CLIENT
 from ..deps import Manager, SessionOf
 from ..proxy import proxy_websocket
@@ -31,8 +33,9 @@ def viewer_page(_session: SessionOf) -> HTMLResponse:
 @router.websocket("/viewer/{session_id}")
 async def viewer_socket(websocket: WebSocket, session_id: str, manager: Manager) -> None:
     try:
-        port = manager.get(session_id).viewer_port
+        session = manager.get(session_id)
     except KeyError:
         await websocket.close(code=4404)
         return
-    await proxy_websocket(websocket, f"ws://127.0.0.1:{port}")
+    secret = {SECRET_HEADER: session.viewer_secret}
+    await proxy_websocket(websocket, f"ws://127.0.0.1:{session.viewer_port}", secret)

@@ -199,3 +199,34 @@ def test_the_viewer_is_served_and_proxied_on_the_same_port(client):
         assert ws.accepted_subprotocol == SUBPROTOCOL
         first = ws.receive_bytes()  # viser's msgpack scene messages
         assert len(first) > 0
+
+
+def test_the_viewer_server_refuses_whoever_lacks_the_session(client):
+    """The session's viser server listens on loopback; without the secret only the id-checked
+    proxy knows, a local process gets 403 for the page and the scene websocket alike."""
+    import asyncio
+    import urllib.error
+    import urllib.request
+
+    import websockets
+
+    from sandbox.view.guarded import SECRET_HEADER
+
+    sid = client.post("/api/sessions", json={"default_source": "idle"}).json()["id"]
+    session = client.app.state.manager.get(sid)
+    url = f"127.0.0.1:{session.viewer_port}"
+    with pytest.raises(urllib.error.HTTPError) as page:
+        urllib.request.urlopen(f"http://{url}/", timeout=5)
+    assert page.value.code == 403
+
+    async def connect(headers):
+        async with websockets.connect(
+            f"ws://{url}", subprotocols=[SUBPROTOCOL], additional_headers=headers
+        ) as ws:
+            return len(await ws.recv())
+
+    with pytest.raises(websockets.exceptions.InvalidStatus, match="403"):
+        asyncio.run(connect({}))
+    with pytest.raises(websockets.exceptions.InvalidStatus, match="403"):
+        asyncio.run(connect({SECRET_HEADER: "guess"}))
+    assert asyncio.run(connect({SECRET_HEADER: session.viewer_secret})) > 0  # the proxy's way
