@@ -245,7 +245,7 @@ def test_idle_sessions_give_way_to_new_ones(tmp_path):
         assert client.get(f"/api/sessions/{second}").status_code == 200
 
 
-def test_rejected_creates_leave_no_server_thread_or_file_behind(client):
+def test_rejected_creates_and_deleted_sessions_leave_nothing_behind(client):
     import os
     import threading
 
@@ -259,10 +259,18 @@ def test_rejected_creates_leave_no_server_thread_or_file_behind(client):
 
     r = client.post("/api/sessions", json={**OPEN, "setup": off_mesh})
     assert r.status_code == 400 and "off the nav mesh" in r.json()["detail"]
+    sid = new_session(client)["id"]  # a first full cycle warms every lazy pool
+    client.delete(f"/api/sessions/{sid}")
     before = resources()
-    for _ in range(20):
+    for _ in range(50):
         assert client.post("/api/sessions", json={**OPEN, "setup": off_mesh}).status_code == 400
     assert resources() == before
+    for _ in range(20):
+        sid = new_session(client)["id"]
+        assert client.delete(f"/api/sessions/{sid}").status_code == 204
+    time.sleep(0.5)  # viser's server threads end just after stop() returns
+    threads, fds = resources()
+    assert threads <= before[0] and fds <= before[1] + 2, (before, (threads, fds))
 
 
 def test_only_trusted_host_names_are_answered(tmp_path):

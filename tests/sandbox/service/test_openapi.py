@@ -56,3 +56,42 @@ def test_every_json_response_has_a_named_shape():
                     continue
                 shape = response["content"]["application/json"]["schema"]
                 assert named(shape), (method, path, status, shape)
+
+
+def _numeric_fields(shape: dict, components: dict) -> list[str]:
+    """Top-level body fields that take a number (directly or among anyOf choices)."""
+    if "$ref" in shape:
+        shape = components[shape["$ref"].rsplit("/", 1)[1]]
+    out = []
+    for name, prop in shape.get("properties", {}).items():
+        choices = prop.get("anyOf", [prop])
+        if any(c.get("type") in ("number", "integer") for c in choices):
+            out.append(name)
+    return out
+
+
+def test_non_finite_numbers_in_any_body_are_a_422():
+    """NaN, Infinity and an overflowing literal in every numeric field of every JSON body:
+    a 422 naming the field, never a 500 (the handler must not echo what it cannot encode)."""
+    from fastapi.testclient import TestClient
+
+    components = schema.raw_schema["components"]["schemas"]
+    with TestClient(APP) as client:
+        sid = client.post("/api/sessions", json={"default_source": "idle"}).json()["id"]
+        values = {"session_id": sid, "name": "CT0", "clip_id": "none", "file": "meta.json"}
+        tried = 0
+        for path, operations in schema.raw_schema["paths"].items():
+            for method, operation in operations.items():
+                body = operation.get("requestBody", {}).get("content", {})
+                shape = body.get("application/json", {}).get("schema")
+                for field in _numeric_fields(shape or {}, components):
+                    for literal in ("NaN", "Infinity", "-Infinity", "1e999"):
+                        r = client.request(
+                            method,
+                            path.format(**values),
+                            content=f'{{"{field}": {literal}}}',
+                            headers={"Content-Type": "application/json"},
+                        )
+                        assert r.status_code == 422, (method, path, field, literal, r.text)
+                        tried += 1
+    assert tried >= 28  # seed, speed, ticks, yaw, pitch, health, max_seconds: 7 × 4
