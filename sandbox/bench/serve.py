@@ -32,7 +32,7 @@ def _cpu_seconds() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def _post(base: str, path: str, body: dict) -> dict:
+def post_json(base: str, path: str, body: dict) -> dict:
     req = urllib.request.Request(
         base + path, json.dumps(body).encode(), {"Content-Type": "application/json"}
     )
@@ -72,7 +72,10 @@ async def _press_keys(url: str, presses: int) -> list[float]:
     return latencies
 
 
-def bench_serve(seconds: float = 60.0, warmup: float = 5.0, presses: int = 300) -> dict:
+@contextlib.contextmanager
+def running_service():
+    """The real service on a free loopback port (folders in a temporary directory): yields
+    (app, base URL) and stops it afterwards."""
     import socket
     import tempfile
     from pathlib import Path
@@ -87,19 +90,20 @@ def bench_serve(seconds: float = 60.0, warmup: float = 5.0, presses: int = 300) 
     thread.start()
     while not server.started:
         time.sleep(0.05)
-    base = f"http://127.0.0.1:{port}"
     try:
-        created = _post(
-            base,
-            "/api/sessions",
-            {"random": {"offense": 5, "defense": 5}, "default_source": "mlmove"},
-        )
-        session = app.state.manager.get(created["id"])
-        result = asyncio.run(_measure(base, session, seconds, warmup, presses))
+        yield app, f"http://127.0.0.1:{port}"
     finally:
         server.should_exit = True
         thread.join(timeout=10)
-    return result
+
+
+MLMOVE_5V5 = {"random": {"offense": 5, "defense": 5}, "default_source": "mlmove"}
+
+
+def bench_serve(seconds: float = 60.0, warmup: float = 5.0, presses: int = 300) -> dict:
+    with running_service() as (app, base):
+        session = app.state.manager.get(post_json(base, "/api/sessions", MLMOVE_5V5)["id"])
+        return asyncio.run(_measure(base, session, seconds, warmup, presses))
 
 
 async def _measure(base: str, session, seconds: float, warmup: float, presses: int) -> dict:

@@ -84,6 +84,19 @@ def bench_serve_cmd(
     print_result(bench_serve(seconds=seconds), as_json)
 
 
+@bench_app.command("soak")
+def bench_soak_cmd(
+    minutes: float = typer.Option(2.0, min=0.1, help="How long to run after the warm-up."),
+    speed: float = typer.Option(1.0, min=0.25, max=8.0, help="The session's game speed."),
+    as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+) -> None:
+    """The service under viewers joining and leaving, humans taking a player and letting go,
+    and edits, for MINUTES: resident memory growth, worst tick lag, errors."""
+    from sandbox.bench.soak import bench_soak
+
+    print_result(bench_soak(minutes=minutes, speed=speed), as_json)
+
+
 @bench_app.command("inference")
 def bench_inference_cmd(
     queries: int = typer.Option(1000, min=100, help="Timed queries per configuration."),

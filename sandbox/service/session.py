@@ -146,7 +146,7 @@ class Session:
     def current_scenario(self) -> Scenario:
         """The live state as a scenario file (living players where they stand now)."""
         with self.lock:
-            return live_scenario(self.sim.peek())
+            return live_scenario(self.sim.peek(), self.world)
 
     # --- the clock --------------------------------------------------------------------------
     def set_clock(self, speed: float | None = None, paused: bool | None = None) -> None:
@@ -234,11 +234,17 @@ class Session:
             obs = self.sim.peek()
             living = [n for s, n in enumerate(obs.names) if obs.present[s] and obs.alive[s]]
             scenario = edited_setup(
-                self.world, live_scenario(obs), living, bombsite, add_team, add_position, remove
+                self.world,
+                live_scenario(obs, self.world),
+                living,
+                bombsite,
+                add_team,
+                add_position,
+                remove,
             )
+            self._start_round(scenario)  # nothing changes unless the edited round starts
             self._wanted.pop(remove, None)
-            self.scenario, self.random_mode = scenario, None
-            self._start_round(scenario)
+            self.random_mode = None
 
     def _player(self, name: str) -> None:
         if name not in self.sources:

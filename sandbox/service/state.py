@@ -9,7 +9,13 @@ import numpy as np
 
 from simulator.api import Observation, RoundResult
 from simulator.map import Map
-from simulator.scenario import PlayerSpec, Scenario
+from simulator.scenario import (
+    PlayerSpec,
+    Scenario,
+    ScenarioError,
+    nearest_valid_point,
+    snap_to_mesh,
+)
 
 from .responses import PlayerState, SessionState
 
@@ -51,12 +57,14 @@ def _player(world: Map, obs: Observation, name: str, source: str) -> PlayerState
     )
 
 
-def live_scenario(obs: Observation) -> Scenario:
-    """The living players where they stand now, as a scenario."""
+def live_scenario(obs: Observation, world: Map) -> Scenario:
+    """The living players where they stand now, as a scenario that loads again: a player
+    whose body overhangs the mesh's edge (as bodies may, by half their width) or who is in the
+    air is put at the nearest point of the floor."""
     players = [
         PlayerSpec(
             team=obs.team[s],
-            position=tuple(obs.position[s].tolist()),
+            position=tuple(_on_floor(world, obs.position[s]).tolist()),
             yaw=float((obs.yaw[s] + 180.0) % 360.0 - 180.0),
             pitch=float(np.clip(obs.pitch[s], -89.0, 89.0)),
             health=max(int(round(obs.health[s])), 1),
@@ -74,6 +82,13 @@ def live_scenario(obs: Observation) -> Scenario:
         time_left=max(obs.seconds_to_explosion, 1.0),
         players=players,
     )
+
+
+def _on_floor(world: Map, point: np.ndarray) -> np.ndarray:
+    try:
+        return snap_to_mesh(world, "position", point)
+    except ScenarioError:
+        return nearest_valid_point(world, point)
 
 
 def hud_status(obs: Observation, result: RoundResult | None, paused: bool, recording: bool) -> str:

@@ -325,3 +325,28 @@ def test_integer_fields_refuse_fractions(client):
     r = client.put(f"/api/sessions/{sid}/players/CT0", json={"health": 1.5})
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "health"]
     assert client.put(f"/api/sessions/{sid}/players/CT0", json={"health": 50}).status_code == 200
+
+
+def test_edits_of_a_live_round_load_again_and_a_failed_one_changes_nothing(client, dust2):
+    from sandbox.service.state import live_scenario
+    from simulator.scenario import ScenarioError, check_on_mesh
+
+    state = new_session(client, paused=True, random={"offense": 2, "defense": 1})
+    session = client.app.state.manager.get(state["id"])
+    obs = session.sim.peek()
+    area = dust2.area_at(obs.position[0:1])[0]
+    edge = np.r_[dust2.nav.box_max[area][:2] + 10.0, obs.position[0, 2]]  # body over the edge
+    obs.position[0] = edge
+    check_on_mesh(dust2, live_scenario(obs, dust2))  # loads again: no ScenarioError
+    before = (session.scenario, session.random_mode)
+    real_reset = session.sim.reset
+
+    def failing_reset(start, seed=0):
+        raise ScenarioError("players.0.position is off the nav mesh")
+
+    session.sim.reset = failing_reset
+    r = client.put(f"/api/sessions/{state['id']}/bombsite", json={"bombsite": "B"})
+    assert r.status_code == 400 and "off the nav mesh" in r.json()["detail"]
+    assert (session.scenario, session.random_mode) == before  # the round it restarts is intact
+    session.sim.reset = real_reset
+    assert client.post(f"/api/sessions/{state['id']}/reset", json={}).status_code == 200
