@@ -86,6 +86,7 @@ async def _soak(base: str, session, seconds: float, warmup: float) -> dict:
         "rss_growth_percent": (rss1 - rss0) / rss0 * 100.0,
         "worst_tick_lag_ms": session.clock.worst_lag_ms,
         "ticks_run": session.clock.ticks_run,
+        "ticks_per_second": session.clock.ticks_run / wall,  # 128 × speed keeps real time
         "cycles": cycle,
         "edits": edits,
         "errors": len(errors),
