@@ -58,6 +58,7 @@ async def _soak(base: str, session, seconds: float, warmup: float) -> dict:
     await asyncio.sleep(warmup)
     session.clock.reset_lag()
     rss0, t0, next_edit, cycle, edits = _rss_mib(), time.monotonic(), EDIT_EVERY, 0, 0
+    ticks0 = session.clock.ticks_run
     viewer = None
     while time.monotonic() - t0 < seconds:
         cycle += 1
@@ -85,8 +86,8 @@ async def _soak(base: str, session, seconds: float, warmup: float) -> dict:
         "rss_end_mib": rss1,
         "rss_growth_percent": (rss1 - rss0) / rss0 * 100.0,
         "worst_tick_lag_ms": session.clock.worst_lag_ms,
-        "ticks_run": session.clock.ticks_run,
-        "ticks_per_second": session.clock.ticks_run / wall,  # 128 × speed keeps real time
+        "ticks_run": session.clock.ticks_run - ticks0,
+        "ticks_per_second": (session.clock.ticks_run - ticks0) / wall,  # 128 × speed: real time
         "cycles": cycle,
         "edits": edits,
         "errors": len(errors),
