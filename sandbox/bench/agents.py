@@ -89,7 +89,7 @@ def bench_traces(rounds: int = 2, max_seconds: float = 15.0) -> dict:
     samples curated from each. Equal hashes before and after a refactor = same behaviour."""
     from model.data.curate import curate
     from sandbox.agents import playable_sources
-    from sandbox.data.generate import new_round
+    from sandbox.data.generate import new_round, run_round
     from simulator.constants import TICK_RATE
 
     numba.set_num_threads(1)
@@ -98,8 +98,7 @@ def bench_traces(rounds: int = 2, max_seconds: float = 15.0) -> dict:
     for source in playable_sources():
         for r in range(rounds):
             sim, agents = new_round(f"hash-{r}", retake_5v5(world, r), source, {})
-            while sim.result is None and sim.tick < max_seconds * TICK_RATE:
-                sim.step(agents.act(sim.observe()) if agents.thinks_at(sim.tick) else None)
+            run_round(sim, agents, max_ticks=max_seconds * TICK_RATE)
             trace = sim.trace()
             s = curate(trace, world)
             out.setdefault(source, {})[f"round{r}"] = _digest(

@@ -51,6 +51,7 @@ def eval_command(
     from sandbox.eval.agents import parse_agents, with_noise_floor
     from sandbox.eval.executor import local_executor
     from sandbox.eval.report import build_report
+    from simulator.files import write_json
     from simulator.trace import TraceError
 
     try:
@@ -91,7 +92,7 @@ def eval_command(
         latency=given or _measure_latency(configs),
         load_average=[round(x, 2) for x in os.getloadavg()],
     )
-    scores.write_json(out / "metrics.json", summary)
+    write_json(out / "metrics.json", summary)
     report = build_report(out)
     typer.echo(
         json.dumps({"metrics": str(out / "metrics.json"), "report": str(report), "play": played})

@@ -141,10 +141,11 @@ def style_options(source: str, styles: tuple[str, str]) -> dict:
     }
 
 
-def run_round(sim: Simulator, agents: AgentSystem) -> float:
-    """Step a reset round to its end (agents think every THINK_EVERY ticks); wall seconds."""
+def run_round(sim: Simulator, agents: AgentSystem, max_ticks: float = float("inf")) -> float:
+    """Step a reset round to its end or max_ticks (agents think every THINK_EVERY ticks);
+    wall seconds."""
     t0 = time.perf_counter()
-    while sim.result is None:
+    while sim.result is None and sim.tick < max_ticks:
         sim.step(agents.act(sim.observe()) if agents.thinks_at(sim.tick) else None)
     return time.perf_counter() - t0
 

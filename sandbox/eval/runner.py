@@ -35,7 +35,7 @@ from sandbox.agents import AgentSystem
 from sandbox.agents.learned import LearnedMove
 from sandbox.data.generate import round_seed
 from simulator.constants import TICK_RATE
-from simulator.files import atomic_write
+from simulator.files import write_json
 from simulator.map import load_map
 from simulator.scenario import ScenarioError, parse_scenario
 from simulator.sim import Simulator
@@ -160,8 +160,7 @@ def check_resume(run: RunConfig, out: Path) -> None:
                     f"{label!r}, not {spec!r}; give this one another label"
                 )
         record["agents"] = {**old["agents"], **record["agents"]}
-    text = json.dumps(record, indent=1).encode()
-    atomic_write(path, lambda f: f.write(text))
+    write_json(path, record)
 
 
 def play_round(task: RoundTask) -> RoundInfo:

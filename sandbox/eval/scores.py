@@ -11,7 +11,6 @@ configuration × iteration (and per rollout policy); each worker loads the refer
 from __future__ import annotations
 
 import functools
-import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -333,11 +332,6 @@ def _result_json(m: MetricResult) -> dict:
         "valid": np.ravel(m.valid).tolist(),
         "shape": list(m.value.shape),
     }
-
-
-def write_json(path: Path, data: dict) -> None:
-    text = json.dumps(data, indent=1).encode()
-    atomic_write(path, lambda f: f.write(text))
 
 
 def _write_distributions(path: Path, runs: Sequence[RunScores]) -> None:

@@ -16,7 +16,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from simulator.files import atomic_write
+from simulator.files import write_json
 
 STUDY_SCHEMA = 1
 STUDY_FILE = "study.json"
@@ -63,9 +63,7 @@ class Study:
             "scenarios": [{"name": n, "clips": list(c)} for n, c in self.scenarios.items()],
             "configs": self.configs,
         }
-        atomic_write(
-            Path(folder) / STUDY_FILE, lambda f: f.write(json.dumps(doc, indent=1).encode())
-        )
+        write_json(Path(folder) / STUDY_FILE, doc)
 
     def public(self) -> dict[str, list[str]]:
         """What a participant's browser may know: scenario -> clip ids, no configurations."""

@@ -6,6 +6,7 @@ from PIL import Image
 from sandbox.eval import report, runner, scores
 from sandbox.eval.agents import parse_agents
 from sandbox.eval.executor import SerialExecutor
+from simulator.files import write_json
 from simulator.scenario import bundled_scenarios
 
 FIGURES = ("occupancy", "kills", "lifetimes", "shots_per_kill", "teamwork")
@@ -35,7 +36,7 @@ def test_report_builds_from_a_tiny_run(tmp_path):
         latency={},
         load_average=[1.0, 1.0, 1.0],
     )
-    scores.write_json(tmp_path / "metrics.json", summary)
+    write_json(tmp_path / "metrics.json", summary)
 
     page = report.build_report(tmp_path).read_text()
     for text in ("Table 7.1", "Table 7.2", "paper 14.7 ± 1.7", "paper 87", "not measured"):
