@@ -30,7 +30,7 @@ from .human_input import HeldKeys
 from .recording import Recorder
 from .responses import SessionState
 from .sources import check_source
-from .state import hud_status, live_scenario, session_state
+from .state import hud_status, live_scenario, session_state, wiped_out
 from .takeover import Human, Takeover
 
 RESTART_AFTER = 3.0  # s from a round's end to the next, with auto_restart
@@ -231,7 +231,7 @@ class Session:
         with self.lock:
             if remove is not None:
                 self._player(remove)
-            obs = self.sim.peek()
+            obs = self._edit_base()
             living = [n for s, n in enumerate(obs.names) if obs.present[s] and obs.alive[s]]
             scenario = edited_setup(
                 self.world,
@@ -245,6 +245,14 @@ class Session:
             self._start_round(scenario)  # nothing changes unless the edited round starts
             self._wanted.pop(remove, None)
             self.random_mode = None
+
+    def _edit_base(self) -> Observation:
+        """What a structural edit changes: the live state, or once a team is wiped out (the
+        round is over for good) the round's start, as a restart would begin it."""
+        obs = self.sim.peek()
+        if wiped_out(obs) is None:
+            return obs
+        return Simulator(self.world).reset(self.scenario, seed=self.seed)
 
     def _player(self, name: str) -> None:
         if name not in self.sources:

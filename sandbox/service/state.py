@@ -17,6 +17,7 @@ from simulator.scenario import (
     snap_to_mesh,
 )
 
+from .errors import SessionError
 from .responses import PlayerState, SessionState
 
 if TYPE_CHECKING:
@@ -57,10 +58,24 @@ def _player(world: Map, obs: Observation, name: str, source: str) -> PlayerState
     )
 
 
+def wiped_out(obs: Observation) -> str | None:
+    """The team with nobody left alive, if one is (the round is then over for good)."""
+    living = obs.present & obs.alive
+    for team, members in (("CT", ~obs.is_t), ("T", obs.is_t)):
+        if not (living & members).any():
+            return team
+    return None
+
+
 def live_scenario(obs: Observation, world: Map) -> Scenario:
     """The living players where they stand now, as a scenario that loads again: a player
     whose body overhangs the mesh's edge (as bodies may, by half their width) or who is in the
     air is put at the nearest point of the floor."""
+    if (team := wiped_out(obs)) is not None:
+        raise SessionError(
+            f"no {team} is alive, so the live state is not a round that can start; "
+            "restart the round first (POST .../reset)"
+        )
     players = [
         PlayerSpec(
             team=obs.team[s],

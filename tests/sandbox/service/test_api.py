@@ -350,3 +350,21 @@ def test_edits_of_a_live_round_load_again_and_a_failed_one_changes_nothing(clien
     assert (session.scenario, session.random_mode) == before  # the round it restarts is intact
     session.sim.reset = real_reset
     assert client.post(f"/api/sessions/{state['id']}/reset", json={}).status_code == 200
+
+
+def test_a_round_whose_offense_is_wiped_out_is_edited_from_its_start(client):
+    """The live state with no CT alive is no round: saving it is a 400 naming why, a bombsite
+    switch or a new player starts from the round's start instead of failing."""
+    state = new_session(client, paused=True, random={"offense": 2, "defense": 1})
+    sid, session = state["id"], client.app.state.manager.get(state["id"])
+    session.sim.set_state(players={"CT0": {"alive": False}, "CT1": {"alive": False}})
+    r = client.get(f"/api/sessions/{sid}/scenario")
+    assert r.status_code == 400 and "no CT is alive" in r.json()["detail"]
+    site = "B" if state["bombsite"] == "A" else "A"
+    r = client.put(f"/api/sessions/{sid}/bombsite", json={"bombsite": site})
+    assert r.status_code == 200, r.text
+    after = r.json()
+    assert after["bombsite"] == site and after["result"] is None
+    assert [p["alive"] for p in after["players"]] == [True, True, True]
+    r = client.post(f"/api/sessions/{sid}/players", json={"team": "T"})
+    assert r.status_code == 200 and len(r.json()["players"]) == 4
