@@ -137,6 +137,18 @@ class AgentSystem:
         team, source = key
         return self.source_options.get(f"{team}:{source}", self.source_options.get(source, {}))
 
+    def set_source(self, name: str, source: str, obs: Observation) -> None:
+        """Move one player by another source from now on, mid-round: the other players and
+        the teams' memories carry on; this player's own state starts afresh (its aim from where
+        it looks now). Source instances are kept, so a model's history of the round is too."""
+        check_source(source)
+        self._blackboard(name)
+        key = (self.assignment[name][0], source)
+        if key not in self.instances:
+            self.instances[key] = self._make_source(key, self.rng)
+        self.assignment[name], self.sources[name] = key, source
+        self.reset_player(name, obs)
+
     def replace_source(self, source: str, instance: MovementSource) -> None:
         """Move every player on `source` with this instance instead (after reset; e.g. a
         wrapper that also records, as DAgger's)."""

@@ -2,20 +2,26 @@
 leaks, lag and errors.
 
 One 5 v 5 MLMove session in random mode (rounds restart on their own) at the chosen speed;
-every 3 s a viewer joins or leaves and a human takes CT0 for a second of keys and lets go;
-every 10 s an edit (a player moved, the bombsite switched, a restart). Reports the process's
-resident memory growth from the end of the warm-up, the worst tick lag over the whole run, and
-the errors: failed requests, dropped sockets and game-loop failures.
+every 3 s a viewer joins or leaves and a human takes CT0 for a second of keys and lets go
+(every 4th time flooding 1000 messages a second);
+every 10 s an edit (a player moved, the bombsite switched, a restart). The traffic comes from
+a child process, as a browser's would. Reports the service process's resident memory growth
+from the end of the warm-up, the worst and 99th-percentile tick lag (how late a tick of a
+running round started against its 128 Hz × speed schedule; a round an edit restarts is on a new
+schedule), and the errors: failed requests, dropped sockets and game-loop failures.
 """
 
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import json
+import multiprocessing
 import time
 import urllib.error
 import urllib.request
 
+import numpy as np
 import websockets
 
 from sandbox.service.proxy import SUBPROTOCOL
@@ -24,6 +30,7 @@ from .serve import MLMOVE_5V5, post_json, running_service
 
 CYCLE_S = 3.0
 EDIT_EVERY = 10.0
+PAGE_RATE, FLOOD_RATE = 60, 1000  # control messages per second: the page's, every 4th cycle
 
 
 def _rss_mib() -> float:
@@ -45,54 +52,68 @@ def _request(base: str, method: str, path: str, body: dict | None = None) -> int
 
 
 def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -> dict:
+    """The service runs here; the traffic comes from a child process, as a browser's would,
+    so what is measured (memory, tick lag) is the service's alone."""
     with running_service() as (app, base):
         created = post_json(base, "/api/sessions", MLMOVE_5V5)
         session = app.state.manager.get(created["id"])
         session.set_clock(speed=speed)
-        return asyncio.run(_soak(base, session, minutes * 60.0, warmup))
+        begin = time.time() + warmup  # the child's start-up falls in the warm-up
+        end = begin + minutes * 60.0
+        spawn = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(1, mp_context=spawn) as pool:
+            traffic = pool.submit(make_traffic, base, session.id, end)
+            time.sleep(max(begin - time.time(), 0.0))
+            session.clock.reset_lag()
+            rss0, ticks0, t0 = _rss_mib(), session.clock.ticks_run, time.monotonic()
+            made = traffic.result()
+        wall = time.monotonic() - t0
+        rss1 = _rss_mib()
+        errors = made["errors"] + (
+            [f"game loop: {session.loop.error}"] if session.loop.error else []
+        )
+        return {
+            "minutes": wall / 60.0,
+            "speed": session.clock.speed,
+            "rss_start_mib": rss0,
+            "rss_end_mib": rss1,
+            "rss_growth_percent": (rss1 - rss0) / rss0 * 100.0,
+            "worst_tick_lag_ms": session.clock.worst_lag_ms,
+            "p99_tick_lag_ms": float(np.percentile(session.clock.lags_ms, 99)),
+            "ticks_run": session.clock.ticks_run - ticks0,
+            "ticks_per_second": (session.clock.ticks_run - ticks0) / wall,  # 128 × speed
+            "cycles": made["cycles"],
+            "edits": made["edits"],
+            "errors": len(errors),
+            "first_errors": errors[:5],
+        }
 
 
-async def _soak(base: str, session, seconds: float, warmup: float) -> dict:
+def make_traffic(base: str, sid: str, end: float) -> dict:
+    """In the child process: the viewer, human and edit traffic until `end` (time.time())."""
+    return asyncio.run(_traffic(base, sid, end))
+
+
+async def _traffic(base: str, sid: str, end: float) -> dict:
     ws_base = base.replace("http://", "ws://")
     errors: list[str] = []
-    await asyncio.sleep(warmup)
-    session.clock.reset_lag()
-    rss0, t0, next_edit, cycle, edits = _rss_mib(), time.monotonic(), EDIT_EVERY, 0, 0
-    ticks0 = session.clock.ticks_run
-    viewer = None
-    while time.monotonic() - t0 < seconds:
+    next_edit, cycle, edits, viewer = time.time() + EDIT_EVERY, 0, 0, None
+    while time.time() < end:
         cycle += 1
         if viewer is None:
-            viewer = asyncio.create_task(_view(f"{ws_base}/viewer/{session.id}", errors))
+            viewer = asyncio.create_task(_view(f"{ws_base}/viewer/{sid}", errors))
         else:
             viewer.cancel()
             viewer = None
-        await _play(f"{ws_base}/api/sessions/{session.id}/control/CT0", errors)
-        if time.monotonic() - t0 >= next_edit:
-            await asyncio.to_thread(_edit, base, session.id, edits, errors)
+        rate = FLOOD_RATE if cycle % 4 == 0 else PAGE_RATE
+        await _play(f"{ws_base}/api/sessions/{sid}/control/CT0", rate, errors)
+        if time.time() >= next_edit:
+            await asyncio.to_thread(_edit, base, sid, edits, errors)
             next_edit, edits = next_edit + EDIT_EVERY, edits + 1
         await asyncio.sleep(max(CYCLE_S - 1.0, 0.0))
-        if session.loop.error:
-            errors.append(f"game loop: {session.loop.error}")
-            break
     if viewer is not None:
         viewer.cancel()
-    wall = time.monotonic() - t0
-    rss1 = _rss_mib()
-    return {
-        "minutes": wall / 60.0,
-        "speed": session.clock.speed,
-        "rss_start_mib": rss0,
-        "rss_end_mib": rss1,
-        "rss_growth_percent": (rss1 - rss0) / rss0 * 100.0,
-        "worst_tick_lag_ms": session.clock.worst_lag_ms,
-        "ticks_run": session.clock.ticks_run - ticks0,
-        "ticks_per_second": (session.clock.ticks_run - ticks0) / wall,  # 128 × speed: real time
-        "cycles": cycle,
-        "edits": edits,
-        "errors": len(errors),
-        "first_errors": errors[:5],
-    }
+    return {"errors": errors, "cycles": cycle, "edits": edits}
 
 
 async def _view(url: str, errors: list[str]) -> None:
@@ -107,14 +128,15 @@ async def _view(url: str, errors: list[str]) -> None:
         errors.append(f"viewer: {exc!r}")
 
 
-async def _play(url: str, errors: list[str]) -> None:
-    """A human holds W for a second at 60 Hz, then lets go (the player goes back). The
-    service closing the socket while keys still come is an error."""
+async def _play(url: str, rate: int, errors: list[str]) -> None:
+    """A human holds W for a second, sending `rate` messages (the page: 60; a flood: 1000),
+    then lets go (the player goes back). The service closing the socket while keys still
+    come is an error."""
     try:
         async with websockets.connect(url) as ws:
-            for seq in range(60):
+            for seq in range(rate):
                 await ws.send(json.dumps({"seq": seq, "keys": ["w"], "dyaw": 0.5}))
-                await asyncio.sleep(1 / 60)
+                await asyncio.sleep(1 / rate)
     except websockets.exceptions.InvalidStatus as exc:
         errors.append(f"control refused: {exc}")
     except websockets.exceptions.ConnectionClosed as exc:

@@ -1,9 +1,14 @@
-"""The real-time clock of a session: a thread that steps the game at 128 Hz × speed, catches
-up when it falls behind, and redraws the view at 30 Hz."""
+"""The real-time clock of a session: a thread that steps the game at 128 Hz × speed and catches
+up when it falls behind, and a second one that redraws the view at 30 Hz.
+
+The ticks thread only gathers each frame (under the game's lock, cheap); sending it to the
+viewers (viser's messages, several ms) happens on the drawing thread, outside the lock, so a
+redraw never delays a tick."""
 
 from __future__ import annotations
 
 import contextlib
+import sys
 import threading
 import time
 from collections import deque
@@ -17,6 +22,10 @@ from .errors import SessionError
 DRAW_HZ = 30.0
 SPEEDS = (0.25, 8.0)
 MAX_CATCH_UP = 64  # ticks stepped at once before the loop gives up on real time
+# How long another thread may hold the GIL before the clock gets it back. Python's 5 ms
+# default lets a viewer's redraw or a request delay ticks by tens of ms (a 2-minute soak:
+# worst lag 27 ms at 5 ms, 9 ms at 1 ms); the setting is per process.
+GIL_SWITCH_S = 0.001
 
 
 @dataclass
@@ -48,6 +57,7 @@ class Game(Protocol):
     """What the loop drives; it calls these holding the game's lock."""
 
     lock: threading.RLock
+    round: int  # changes when a new round starts
 
     def running(self) -> bool: ...  # the round is not over
 
@@ -57,7 +67,9 @@ class Game(Protocol):
 
     def housekeep(self) -> None: ...  # after every pass
 
-    def draw(self, now: float) -> None: ...
+    def frame(self, now: float) -> object: ...  # what the view shows now
+
+    def show(self, frame: object, now: float) -> None: ...  # called without the lock
 
 
 class GameLoop:
@@ -69,43 +81,65 @@ class GameLoop:
         self.error: str | None = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._drawer = threading.Thread(target=self._draw, name=f"{name}-draw", daemon=True)
+        self._frame: tuple[object, float] | None = None  # the latest one, not yet shown
+        self._frame_ready = threading.Event()
 
     def start(self) -> None:
+        sys.setswitchinterval(min(sys.getswitchinterval(), GIL_SWITCH_S))
         self._thread.start()
+        self._drawer.start()
 
     def stop(self) -> None:
         self._stop.set()
+        self._frame_ready.set()
         self._thread.join(timeout=2.0)
+        self._drawer.join(timeout=2.0)
 
     def _run(self) -> None:
-        start, done = time.perf_counter(), 0  # real-time schedule since the last (re)start
+        start, done, epoch = 0.0, 0, None  # tick `done` is due at start + done / rate
         last_draw, wait = 0.0, 0.0
         while not self._stop.is_set():
-            now = time.perf_counter()
             with self.game.lock, self._pause_on_error():
+                now = time.perf_counter()
                 if self.clock.paused or not self.game.running():
                     self.game.waiting(now)
-                    start, done = time.perf_counter(), 0  # a new round starts on time
+                    epoch = None  # the round goes on (or anew) on time
                 else:
-                    start, done = self._catch_up(now, start, done)
+                    if epoch != (self.game.round, self.clock.speed):
+                        # a new round or speed: a schedule from now (an edit that restarts
+                        # the round, however long it took, delays no tick of a running one)
+                        start, done, epoch = now, 0, (self.game.round, self.clock.speed)
+                    start, done = self._catch_up(start, done)
                 self.game.housekeep()
                 if now - last_draw >= 1.0 / DRAW_HZ:
-                    self.game.draw(now)
+                    self._frame = (self.game.frame(now), now)  # replaces one not yet shown
+                    self._frame_ready.set()
                     last_draw = now
-                wait = start + (done + 1) / (TICK_RATE * self.clock.speed) - time.perf_counter()
+                wait = start + done / (TICK_RATE * self.clock.speed) - time.perf_counter()
             time.sleep(min(max(wait, 0.0005), 0.01))
 
-    def _catch_up(self, now: float, start: float, done: int) -> tuple[float, int]:
+    def _catch_up(self, start: float, done: int) -> tuple[float, int]:
         """Step the ticks due by now; returns the (possibly restarted) schedule."""
         rate = TICK_RATE * self.clock.speed
-        due = int((now - start) * rate)
+        now = time.perf_counter()
+        due = int((now - start) * rate) + 1
         if due - done > MAX_CATCH_UP:  # fell far behind: restart the schedule
             start, done, due = now, 0, 1
         while done < due and self.game.running():
-            self.clock.record_lag((now - (start + done / rate)) * 1e3)
+            self.clock.record_lag((time.perf_counter() - (start + done / rate)) * 1e3)
             self.game.tick()
             done += 1
         return start, done
+
+    def _draw(self) -> None:
+        while not self._stop.is_set():
+            self._frame_ready.wait()
+            self._frame_ready.clear()
+            latest, self._frame = self._frame, None
+            if latest is not None:
+                with self._pause_on_error():
+                    self.game.show(*latest)
 
     @contextlib.contextmanager
     def _pause_on_error(self):

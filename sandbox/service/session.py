@@ -21,12 +21,11 @@ from simulator.scenario import RetakesConfig, Scenario, ScenarioError
 from simulator.sim import Simulator
 
 from ..view.guarded import guarded_server
-from ..view.scene import SessionScene, build_frame
+from ..view.scene import Frame, SessionScene, build_frame
 from .clips import ClipStore, session_key
 from .clock import Clock, GameLoop
 from .editor import edited_setup, player_changes
 from .errors import SessionError
-from .human_input import HeldKeys
 from .recording import Recorder
 from .responses import SessionState
 from .sources import check_source
@@ -63,6 +62,7 @@ class Session:
         self.clock = Clock(paused=paused)
         self.auto_restart = auto_restart
         self.kills: list[np.ndarray] = []
+        self.round = 0  # counts the rounds started (the clock restarts its schedule)
         self.sim = Simulator(world)
         self._start_round(start)  # a bad start fails here, before any server exists
         self.viser, self.viewer_secret = guarded_server()  # reachable through the proxy only
@@ -75,6 +75,7 @@ class Session:
         """A round from a scenario, or in random mode drawn exactly as Simulator.reset draws
         it for this seed (so the service and the Agent API give the same round)."""
         obs = self.sim.reset(start, seed=self.seed)
+        self.round += 1
         self.scenario = self.sim.scenario
         names = [n for n, ok in zip(obs.names, obs.present, strict=True) if ok]
         self.takeover.forget(set(self.takeover.humans) - set(names))
@@ -83,19 +84,16 @@ class Session:
             n: "human" if n in self.takeover.humans else self._wanted.get(n, self.default_source)
             for n in names
         }
-        self._rebuild_agents(obs)
+        self.agents = AgentSystem(self.world, dict(self.sources), seed=self.seed)
+        self.agents.reset(obs)
         self.kills = []
         self._ended_at: float | None = None
 
-    def _rebuild_agents(self, obs: Observation) -> None:
-        """New agents for a source change (their memories restart; the game does not)."""
-        self.agents = AgentSystem(self.world, dict(self.sources), seed=self.seed)
-        self.agents.reset(obs)
-
     def _switch(self, name: str, source: str) -> None:
+        """Another source for one player mid-round (the other agents play on undisturbed)."""
         if name in self.sources:
             self.sources[name] = source
-            self._rebuild_agents(self.sim.peek())
+            self.agents.set_source(name, source, self.sim.peek())
 
     def close(self) -> None:
         self.closed = True
@@ -131,12 +129,17 @@ class Session:
     def housekeep(self) -> None:
         self.takeover.expire()
 
-    def draw(self, now: float) -> None:
+    def frame(self, now: float) -> Frame:
         obs = self.sim.peek()
         status = hud_status(obs, self.sim.result, self.clock.paused, self.recorder.active)
-        self.scene.update(build_frame(obs, self.agents, self.sources, self.kills, status))
-        if self.recorder.active and self.recorder.frame(now):  # the clip size limit
-            self.stop_recording()
+        return build_frame(obs, self.agents, self.sources, self.kills, status)
+
+    def show(self, frame: Frame, now: float) -> None:
+        """On the drawing thread: the viewers get the frame, a clip records it."""
+        self.scene.update(frame)
+        with self.lock:
+            if self.recorder.active and self.recorder.frame(now):  # the clip size limit
+                self.stop_recording()
 
     # --- reading ----------------------------------------------------------------------------
     def state(self) -> SessionState:
@@ -187,11 +190,6 @@ class Session:
         with self.lock:
             self._player(name)
             return self.takeover.take(name, self.sources[name], socket)
-
-    def human_input(self, name: str, keys: HeldKeys) -> None:
-        """Held-key state from the control websocket (parsed and validated there)."""
-        with self.lock:
-            self.takeover.input(name, keys)
 
     def controls(self, name: str, human: Human) -> bool:
         """Whether this takeover still plays the player (not after the session closed, the

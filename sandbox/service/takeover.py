@@ -4,6 +4,7 @@ the movement source each goes back to when the person stops (1 s without input).
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -28,6 +29,17 @@ class Human:
     socket: bool = False  # a control websocket plays it (at most one at a time)
     applied_seq: int = -1  # the latest input sequence number applied in a tick
     applied_at: float = 0.0
+    inbox: deque = field(default_factory=deque)  # posted, not yet applied
+
+    def post(self, keys: HeldKeys) -> None:
+        """New input from the control socket's thread, without the session's lock (so the
+        socket never waits for a tick): the next tick applies it. deque appends are atomic."""
+        self.inbox.append(keys)
+        self.last_input = time.monotonic()
+
+    def _take_inbox(self) -> None:
+        while self.inbox:
+            self.keys.update(self.inbox.popleft())
 
 
 class Takeover:
@@ -51,13 +63,6 @@ class Takeover:
         human.socket = human.socket or socket
         return human
 
-    def input(self, name: str, keys: HeldKeys) -> None:
-        human = self.humans.get(name)
-        if human is None:
-            raise SessionError(f"{name} is not under human control")
-        human.keys.update(keys)
-        human.last_input = time.monotonic()
-
     def release(self, name: str) -> None:
         human = self.humans.pop(name, None)
         if human is not None:
@@ -79,6 +84,7 @@ class Takeover:
         """This tick's keys for each connected human whose player lives."""
         now = time.monotonic()
         for name, human in self.humans.items():
+            human._take_inbox()
             if human.connected and obs.alive[obs.slot(name)]:
                 agents.set_human_command(name, human.keys.command())
                 human.applied_seq, human.applied_at = human.keys.seq, now

@@ -67,7 +67,10 @@ class SessionScene:
         self._add_map()
         self._add_gui()
         self._add_players()
-        self._names = [""] * len(SLOT_NAMES)
+        # what the viewer shows now, so a frame only touches what changed: viser's own
+        # unchanged-value checks cost more than the drawing when run on every handle
+        self._label_at = np.tile(HIDDEN, (len(SLOT_NAMES), 1))
+        self._possible_shown: tuple = ()
 
     # --- static ---------------------------------------------------------------------------
     def _add_map(self) -> None:
@@ -188,19 +191,13 @@ class SessionScene:
             text = f"{obs.names[s]} {int(obs.health[s])}" if alive[s] else f"{obs.names[s]} ✝"
             if label.text != text:
                 label.text = text
-            label.position = (obs.position[s] + [0, 0, 90.0]) * SCALE if present[s] else HIDDEN
+        at = np.where(present[:, None], (obs.position + [0, 0, 90.0]) * SCALE, HIDDEN)
+        for s in np.flatnonzero(np.abs(at - self._label_at).max(axis=1) > 1e-3):  # 0.1 units
+            self.labels[s].position = self._label_at[s] = at[s]
 
     def _draw_overlays(self, frame: Frame) -> None:
         team = self.overlay_team.value
-        lines, colours = [], []
-        for k, (_enemy, areas) in enumerate(sorted(frame.possible.get(team, {}).items())):
-            segs = box_diagonals(self.world, areas) * SCALE
-            lines.append(segs)
-            colours.append(np.tile(ENEMY_COLOURS[k % len(ENEMY_COLOURS)], (len(segs), 2, 1)))
-        self.possible.visible = bool(lines)
-        if lines:
-            self.possible.points = np.concatenate(lines)
-            self.possible.colors = np.concatenate(colours).astype(np.uint8)
+        self._draw_possible(sorted(frame.possible.get(team, {}).items()))
         name = self.selected.value
         slot = SLOT_NAMES.index(name)
         danger = frame.danger.get(name, -1)
@@ -213,6 +210,23 @@ class SessionScene:
             eye = frame.obs.position[slot] + [0, 0, 64.0]
             self.aim.points = np.array([[eye, aim]]) * SCALE
         self._draw_movement(frame, slot, name)
+
+    def _draw_possible(self, possible: list[tuple[int, np.ndarray]]) -> None:
+        """The probability lines of each enemy's possible areas (they change every few
+        ticks, so most frames send nothing)."""
+        shown = tuple((enemy, areas.tobytes()) for enemy, areas in possible)
+        if shown == self._possible_shown:
+            return
+        self._possible_shown = shown
+        lines, colours = [], []
+        for k, (_enemy, areas) in enumerate(possible):
+            segs = box_diagonals(self.world, areas) * SCALE
+            lines.append(segs)
+            colours.append(np.tile(ENEMY_COLOURS[k % len(ENEMY_COLOURS)], (len(segs), 2, 1)))
+        self.possible.visible = bool(lines)
+        if lines:
+            self.possible.points = np.concatenate(lines)
+            self.possible.colors = np.concatenate(colours).astype(np.uint8)
 
     def _draw_movement(self, frame: Frame, slot: int, name: str) -> None:
         """Arrows for the model's most likely commands, length by probability; hidden for

@@ -133,6 +133,29 @@ def test_teams_mix_sources_and_humans_pass_through(dust2):
         agents.set_human_command("CT1", Command())
 
 
+def test_one_player_changes_source_mid_round_and_the_others_remember(dust2):
+    from simulator.api import Command
+
+    sim = Simulator(dust2)
+    obs = sim.reset(RetakesConfig(), seed=2)
+    agents = AgentSystem(dust2, seed=2)
+    agents.reset(obs)
+    for _ in range(40):
+        sim.step(agents.act(sim.observe()))
+    agents.set_memory("CT1", "T0", obs.position[5], 0.1)
+    possible = {e: a.copy() for e, a in agents.team_state("CT").possible.items()}
+    agents.set_source("CT0", "human", sim.observe())
+    agents.set_human_command("CT0", Command(forward=1.0))
+    assert agents.act(sim.observe())["CT0"] == Command(forward=1.0)
+    assert agents.inspect("CT1")["memory"]  # the teammate remembers
+    after = agents.team_state("CT").possible
+    assert all(np.array_equal(possible[e], after[e]) for e in possible)  # so does the team
+    agents.set_source("CT0", "gamebot", sim.observe())
+    assert agents.inspect("CT0")["source"] == "gamebot" and "CT0" in agents.act(sim.observe())
+    with pytest.raises(AgentError, match="unknown movement source"):
+        agents.set_source("CT0", "smart", sim.observe())
+
+
 def test_a_registered_source_moves_its_players(dust2):
     """A new movement source needs only the MovementSource interface and a name."""
     from model.movement import encode, one_hot

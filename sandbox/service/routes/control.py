@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import asyncio
-import contextlib
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
@@ -29,7 +28,7 @@ async def control(websocket: WebSocket, session_id: str, name: str, manager: Man
     goes back to its source when the socket closes."""
     try:
         s = manager.get(session_id)
-        human = s.take_control(name, socket=True)
+        human = await asyncio.to_thread(s.take_control, name, True)  # waits for the lock
     except ControllerBusy as exc:
         await websocket.close(code=BUSY, reason=str(exc)[:120])
         return
@@ -40,15 +39,15 @@ async def control(websocket: WebSocket, session_id: str, name: str, manager: Man
     throttle = Throttle()
     pump = asyncio.create_task(_pump(websocket, s, name, human, throttle))
     try:
-        await _receive(websocket, s, name, throttle)
-    except (WebSocketDisconnect, RuntimeError, SessionError):
+        await _receive(websocket, human, throttle)
+    except (WebSocketDisconnect, RuntimeError):
         pass
     finally:
         pump.cancel()
         human.connected = False  # the loop gives the player back to its agent
 
 
-async def _receive(websocket: WebSocket, s: Session, name: str, throttle: Throttle) -> None:
+async def _receive(websocket: WebSocket, human: Human, throttle: Throttle) -> None:
     while True:
         message = await websocket.receive()
         if message["type"] == "websocket.disconnect":
@@ -61,25 +60,24 @@ async def _receive(websocket: WebSocket, s: Session, name: str, throttle: Thrott
         except InputError as exc:
             await websocket.send_json(ControlError(error=str(exc)).model_dump())
             continue
-        _hand_over(s, name, throttle)
+        _hand_over(human, throttle)
 
 
-def _hand_over(s: Session, name: str, throttle: Throttle) -> None:
+def _hand_over(human: Human, throttle: Throttle) -> None:
     keys = throttle.due()
     if keys is not None:
-        s.human_input(name, keys)
+        human.post(keys)
 
 
 async def _pump(websocket: WebSocket, s: Session, name: str, human: Human, throttle) -> None:
     """Acks for applied input, the throttle's held-back update, and closing the socket once
     the session or the player is gone."""
     sent = -1
-    with contextlib.suppress(SessionError):  # the player was given back meanwhile
-        while s.controls(name, human):
-            _hand_over(s, name, throttle)
-            if human.applied_seq != sent:
-                sent = human.applied_seq
-                ack = ControlAck(applied=sent, at=human.applied_at)
-                await websocket.send_json(ack.model_dump())
-            await asyncio.sleep(0.002)
+    while s.controls(name, human):
+        _hand_over(human, throttle)
+        if human.applied_seq != sent:
+            sent = human.applied_seq
+            ack = ControlAck(applied=sent, at=human.applied_at)
+            await websocket.send_json(ack.model_dump())
+        await asyncio.sleep(0.002)
     await websocket.close(GOING_AWAY, "the session was deleted or the player given back")

@@ -24,13 +24,30 @@ def test_takeover_switches_a_player_to_human_and_back():
     takeover = Takeover(lambda name, source: switched.append((name, source)))
     human = takeover.take("CT0", "gamebot")
     assert takeover.take("CT0", "human") is human  # taking again keeps the first source
-    takeover.input("CT0", HeldKeys.parse({"seq": 3, "keys": ["w"]}))
-    assert human.keys.seq == 3
-    with pytest.raises(SessionError, match="T0 is not under human control"):
-        takeover.input("T0", HeldKeys())
+    human.post(HeldKeys.parse({"seq": 3, "keys": ["w"], "dyaw": 2.0}))
+    human.post(HeldKeys.parse({"seq": 4, "keys": ["w"], "dyaw": 1.0}))
+    assert human.keys.seq == -1  # posted input waits for a tick
+    takeover.apply(_Alive(), agents := _Agents())
+    assert human.keys.seq == human.applied_seq == 4 and not human.inbox
+    assert agents.commands["CT0"].forward == 1.0 and agents.commands["CT0"].yaw_delta == 3.0
     human.last_input -= 2 * HUMAN_TIMEOUT  # input stopped
     takeover.expire()
     assert switched == [("CT0", "human"), ("CT0", "gamebot")] and not takeover.humans
+
+
+class _Alive:
+    alive = [True]
+
+    def slot(self, name):
+        return 0
+
+
+class _Agents:
+    def __init__(self):
+        self.commands = {}
+
+    def set_human_command(self, name, command):
+        self.commands[name] = command
 
 
 def test_the_recorder_names_why_it_cannot_record():
