@@ -25,6 +25,7 @@ import websockets
 
 from sandbox.service.app import ServiceConfig, create_app
 from sandbox.service.proxy import SUBPROTOCOL
+from sandbox.service.server import uvicorn_config
 
 
 def _cpu_seconds() -> float:
@@ -85,7 +86,7 @@ def running_service():
         port = s.getsockname()[1]
     tmp = Path(tempfile.mkdtemp(prefix="bench-serve-"))
     app = create_app(ServiceConfig(clips_dir=tmp / "clips", scenarios_dir=tmp / "scenarios"))
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    server = uvicorn.Server(uvicorn_config(app, "127.0.0.1", port))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     while not server.started:

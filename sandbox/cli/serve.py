@@ -24,10 +24,9 @@ def serve(
     ),
 ) -> None:
     """Start the sandbox on http://HOST:PORT: the page, the API (/docs) and the viewers."""
-    import uvicorn
-
     from sandbox.service.app import ServiceConfig, create_app
     from sandbox.service.config import LOOPBACK_HOSTS
+    from sandbox.service.server import run_service
 
     folders = {"clips_dir": clips, "scenarios_dir": scenarios}
     config = ServiceConfig(
@@ -37,4 +36,4 @@ def serve(
     )
     app_ = create_app(config)
     typer.echo(f"MLMove sandbox on http://{host}:{port}/  (API docs: http://{host}:{port}/docs)")
-    uvicorn.run(app_, host=host, port=port, log_level="warning", ws="websockets-sansio")
+    run_service(app_, host, port)

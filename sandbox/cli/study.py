@@ -56,8 +56,7 @@ def serve(
     port: int = typer.Option(8090, min=1, max=65535),
 ) -> None:
     """Serve the study page on http://HOST:PORT/ (?participant=ID to name a participant)."""
-    import uvicorn
-
+    from sandbox.service.server import run_service
     from sandbox.study.app import create_study_app
 
     try:
@@ -65,7 +64,7 @@ def serve(
     except StudyError as exc:
         fail(str(exc))
     typer.echo(f"MLMove study on http://{host}:{port}/")
-    uvicorn.run(app, host=host, port=port, log_level="warning")
+    run_service(app, host, port)
 
 
 @study_app.command("results")

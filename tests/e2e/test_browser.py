@@ -5,19 +5,17 @@ player under human control, and a recorded clip plays from its standalone HTML p
 Screenshots go to build/screenshots/ (look at them)."""
 
 import json
-import threading
 import time
 import urllib.request
 from pathlib import Path
 
 import numpy as np
 import pytest
-import uvicorn
 from PIL import Image
 
-from sandbox.service.app import ServiceConfig, create_app
+from sandbox.bench.serve import running_service
 from sandbox.view.scene import SCALE
-from tests.e2e.browser import CHROMIUM, Browser, free_port
+from tests.e2e.browser import CHROMIUM, Browser
 from tests.simulator.helpers import open_ground
 
 SHOTS = Path(__file__).resolve().parents[2] / "build" / "screenshots"
@@ -30,18 +28,9 @@ pytestmark = [
 
 
 @pytest.fixture(scope="module")
-def service(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("service")
-    app = create_app(ServiceConfig(clips_dir=tmp / "clips", scenarios_dir=tmp / "scenarios"))
-    port = free_port()
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    while not server.started:
-        time.sleep(0.05)
-    yield f"http://127.0.0.1:{port}"
-    server.should_exit = True
-    thread.join(timeout=10)
+def service():
+    with running_service() as (_app, base):  # uvicorn as `mlmove serve` runs it
+        yield base
 
 
 @pytest.fixture(scope="module")

@@ -230,3 +230,44 @@ def test_the_viewer_server_refuses_whoever_lacks_the_session(client):
     with pytest.raises(websockets.exceptions.InvalidStatus, match="403"):
         asyncio.run(connect({SECRET_HEADER: "guess"}))
     assert asyncio.run(connect({SECRET_HEADER: session.viewer_secret})) > 0  # the proxy's way
+
+
+def _handshake(port: int, path: str) -> bytes:
+    """A websocket upgrade request for the path over a raw socket; the first bytes back."""
+    import socket
+
+    with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
+        s.sendall(
+            (
+                f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\n"
+                "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+                "Sec-WebSocket-Version: 13\r\n\r\n"
+            ).encode()
+        )
+        return s.recv(64)  # a TimeoutError if the server holds the connection unanswered
+
+
+def test_the_real_server_answers_overlong_handshakes_and_plays_on():
+    """Under uvicorn (not the test client): a 12 KB or 70 KB websocket path gets an HTTP
+    status at once, and a real control socket still plays."""
+    import asyncio
+    import json
+
+    import websockets
+
+    from sandbox.bench.serve import post_json, running_service
+
+    with running_service() as (app, base):
+        port = int(base.rsplit(":", 1)[1])
+        for size in (12_000, 70_000):
+            answer = _handshake(port, "/api/sessions/" + "a" * size + "/control/CT0")
+            assert answer.startswith(b"HTTP/1.1 4"), answer
+        sid = post_json(base, "/api/sessions", {"default_source": "idle"})["id"]
+
+        async def play() -> dict:
+            url = f"{base.replace('http', 'ws')}/api/sessions/{sid}/control/CT0"
+            async with websockets.connect(url) as ws:
+                await ws.send(json.dumps({"seq": 7, "keys": ["w"]}))
+                return json.loads(await asyncio.wait_for(ws.recv(), 5))
+
+        assert asyncio.run(play())["applied"] == 7
