@@ -207,14 +207,7 @@ class Trace:
             table = pq.read_table(path)
         except (OSError, pa.ArrowException) as exc:
             raise TraceError(f"{path} is not a readable Parquet trace: {exc}") from exc
-        raw = (table.schema.metadata or {}).get(_META_KEY)
-        if raw is None:
-            raise TraceError(f"{path} is Parquet but not an MLMove trace (no trace metadata)")
-        info = json.loads(raw)
-        if info.get("schema") != TRACE_SCHEMA:
-            raise TraceError(
-                f"{path} has trace schema {info.get('schema')}; this code reads {TRACE_SCHEMA}"
-            )
+        info = _trace_info(path, table.schema)
         t, p = info["ticks"], info["slots"]
         needed = ["tick", "slot", *PLAYER_FLOATS, *PLAYER_INTS, *COMMAND_FLOATS, *COMMAND_INTS]
         missing = [c for c in needed if c not in table.column_names]
@@ -237,3 +230,25 @@ class Trace:
             events=info["events"],
             result=info["result"],
         )
+
+
+def check_trace(path: Path) -> None:
+    """That a file is a whole MLMove trace, from its footer alone (a truncated or foreign file
+    is a TraceError naming it) without reading the rows."""
+    try:
+        schema = pq.read_schema(path)
+    except (OSError, pa.ArrowException) as exc:
+        raise TraceError(f"{path} is not a readable Parquet trace: {exc}") from exc
+    _trace_info(path, schema)
+
+
+def _trace_info(path: Path, schema: pa.Schema) -> dict:
+    raw = (schema.metadata or {}).get(_META_KEY)
+    if raw is None:
+        raise TraceError(f"{path} is Parquet but not an MLMove trace (no trace metadata)")
+    info = json.loads(raw)
+    if info.get("schema") != TRACE_SCHEMA:
+        raise TraceError(
+            f"{path} has trace schema {info.get('schema')}; this code reads {TRACE_SCHEMA}"
+        )
+    return info

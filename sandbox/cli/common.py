@@ -4,6 +4,7 @@ results as JSON (or `key: value` lines)."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import typer
 
@@ -15,3 +16,11 @@ def fail(message: str) -> None:
 
 def print_result(result: dict, as_json: bool) -> None:
     typer.echo(json.dumps(result) if as_json else "\n".join(f"{k}: {v}" for k, v in result.items()))
+
+
+def read_json(path: Path, what: str):
+    """A JSON file the user named; unreadable or malformed is a one-line error naming it."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        fail(f"{what} {path} is not readable JSON: {exc}")

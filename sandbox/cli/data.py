@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from .common import fail
+from .common import fail, read_json
 
 data_app = typer.Typer(help="Demonstrations and datasets: generate, inspect.", no_args_is_help=True)
 
@@ -148,7 +148,7 @@ def data_curate(
     from simulator.trace import TraceError
 
     try:
-        given = json.loads(labels.read_text()) if labels else {}
+        given = read_json(labels, "--labels") if labels else {}
         counts = build_dataset(traces, out, load_map(), given, split_seed=seed)
     except (OSError, ValueError, TraceError, CurationError) as exc:
         fail(str(exc))

@@ -10,7 +10,7 @@ import typer
 
 from sandbox.eval.agents import EvalError
 
-from .common import fail
+from .common import fail, read_json
 
 
 def eval_command(
@@ -48,7 +48,7 @@ def eval_command(
     (SPEC §7) and write OUT/metrics.json and OUT/report.html."""
     from model.train import CheckpointError
     from sandbox.eval import runner, scores
-    from sandbox.eval.agents import parse_agents, with_noise_floor
+    from sandbox.eval.agents import check_checkpoints, parse_agents, with_noise_floor
     from sandbox.eval.executor import local_executor
     from sandbox.eval.report import build_report
     from simulator.files import write_json
@@ -56,20 +56,21 @@ def eval_command(
 
     try:
         configs = parse_agents(agents)
+        check_checkpoints(configs)  # before any round is played
         floor = None
         if reference is None:  # the demonstrator is the reference: measure its noise floor
             configs, floor = with_noise_floor(configs)
         files = runner.scenario_files(scenarios, max_scenarios)
         run = runner.RunConfig(tuple(configs), iterations, seed, max_seconds, think_every)
-        given = latency and json.loads(Path(latency).read_text())
+        given = latency and read_json(latency, "--latency")
         runner.check_resume(run, out)
         tasks = runner.plan(run, files, out, with_reference=reference is None)
+        if reference is not None:
+            ref_paths = scores.reference_paths(reference)  # each one checked readable
         executor = local_executor(workers)
         played = runner.play(tasks, executor, progress)
         if reference is None:
             ref_paths = [t.out for t in tasks if t.iteration is None]
-        else:
-            ref_paths = scores.reference_paths(reference)
         runs = {
             a.label: [
                 [t.out for t in tasks if t.agent == a and t.iteration == i]

@@ -28,7 +28,7 @@ from model.data.store import DatasetWriter
 from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import DemonstratorConfig
 from simulator.map import load_map
-from simulator.scenario import RetakesConfig, Scenario, parse_scenario
+from simulator.scenario import RetakesConfig, Scenario, ScenarioError, parse_scenario
 from simulator.sim import Simulator
 
 THINK_EVERY = 4  # agents think at 32 Hz during data generation (the sim still runs at 128)
@@ -78,11 +78,8 @@ class StartMix:
                 name, weight = head, float(tail)
             if not name or not (weight > 0 and np.isfinite(weight)):
                 raise StartError(f"--starts item {item!r}: want SOURCE[:WEIGHT], weight > 0")
-            if name != RETAKES and not any(Path(name).glob("*.json")):
-                raise StartError(
-                    f"--starts source {name!r} is neither {RETAKES!r} nor a folder of "
-                    "scenario files (*.json)"
-                )
+            if name != RETAKES:
+                _check_scenarios(name)
             sources.append((name, weight))
         return cls(tuple(sources))
 
@@ -99,6 +96,21 @@ class StartMix:
         files = _scenario_files(name)
         path = files[int(rng.integers(len(files)))]
         return path.name, parse_scenario(path)
+
+
+def _check_scenarios(folder: str) -> None:
+    """A folder of scenario files that all load (a bad one fails the run before it starts)."""
+    files = _scenario_files(folder)
+    if not files:
+        raise StartError(
+            f"--starts source {folder!r} is neither {RETAKES!r} nor a folder of scenario "
+            "files (*.json)"
+        )
+    for path in files:
+        try:
+            parse_scenario(path)
+        except ScenarioError as exc:
+            raise StartError(f"--starts {path}: {exc}") from exc
 
 
 @functools.lru_cache(maxsize=16)

@@ -50,6 +50,15 @@ class AgentConfig:
         return {self.source: options} if options else {}
 
 
+def check_checkpoints(configs: list[AgentConfig]) -> None:
+    """Load every configuration's checkpoint once (a CheckpointError names a bad one), so a
+    damaged file fails the run before its rounds are played."""
+    from model.train import load_model
+
+    for path in {c.checkpoint for c in configs if c.checkpoint is not None}:
+        load_model(path)
+
+
 def parse_agent(item: str) -> AgentConfig:
     head, _, query = item.partition("?")
     label, sep, rest = head.partition("=")

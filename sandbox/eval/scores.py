@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from simulator.files import atomic_write
 from simulator.map import load_map
-from simulator.trace import Trace, TraceError
+from simulator.trace import Trace, TraceError, check_trace
 
 from . import combat, occupancy, trajectory
 from .agents import LEARNED, REFERENCE, AgentConfig, EvalError
@@ -74,15 +74,21 @@ def load_traces(paths: Sequence[Path], rate: int = METRIC_RATE) -> list[Trace]:
         try:
             out.append(resample(Trace.load(path), rate))
         except TraceError as exc:
-            raise EvalError(f"cannot read trace {path}: {exc}") from exc
+            raise EvalError(str(exc)) from exc  # it names the file
     return out
 
 
 def reference_paths(folder: Path) -> list[Path]:
-    """Every *.parquet under the folder (imported games or generated rounds), in order."""
+    """Every *.parquet under the folder (imported games or generated rounds), in order, each
+    checked to be a whole trace."""
     paths = sorted(Path(folder).rglob("*.parquet"))
     if not paths:
         raise EvalError(f"no traces (*.parquet) under reference folder {folder}")
+    for path in paths:
+        try:
+            check_trace(path)
+        except TraceError as exc:
+            raise EvalError(f"reference: {exc}") from exc
     return paths
 
 

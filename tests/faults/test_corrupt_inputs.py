@@ -7,6 +7,7 @@ from typer.testing import CliRunner
 from model.data.curate import curate
 from model.data.store import DatasetError, DatasetWriter
 from sandbox.cli import app
+from simulator.scenario import BUNDLED_DIR
 
 runner = CliRunner()
 
@@ -61,3 +62,94 @@ def test_a_truncated_checkpoint_is_a_one_line_error(tmp_path):
         "cut.pt",
     )
     one_line_error(runner.invoke(app, ["model", "evaluate", str(bad), str(tmp_path)]), "cut.pt")
+
+
+@pytest.fixture()
+def broken(dust2, scripted, tmp_path):
+    """One damaged file of every kind the commands read, a whole trace folder and dataset."""
+    from sandbox.agents.learned import DEFAULT_CHECKPOINT
+
+    writer = DatasetWriter(tmp_path / "dataset", source="test", test_fraction=0.5)
+    for i in range(2):
+        writer.add(f"r{i}", curate(scripted, dust2))
+    writer.close()
+    cut = '{"bombsite": "A", "players": ['
+    (tmp_path / "bad.json").write_text(cut)
+    (tmp_path / "scenarios").mkdir()
+    (tmp_path / "scenarios" / "cut.json").write_text(cut)
+    for folder in ("traces", "cut_traces"):
+        (tmp_path / folder).mkdir()
+        scripted.save(tmp_path / folder / "round.parquet")
+    trace = tmp_path / "cut_traces" / "round.parquet"
+    trace.write_bytes(trace.read_bytes()[: trace.stat().st_size // 2])
+    (tmp_path / "bad.dem").write_bytes(b"HL2DEMO\0" + b"\x01" * 500)
+    (tmp_path / "bad.hdf5").write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)
+    (tmp_path / "cut.pt").write_bytes(DEFAULT_CHECKPOINT.read_bytes()[:1000])
+    (tmp_path / "study").mkdir()
+    (tmp_path / "study" / "study.json").write_text("{")
+    return tmp_path
+
+
+EVAL = ["eval", "--scenarios", "SHIPPED", "--agents", "rulemove", "--iterations", "1",
+        "--workers", "1", "--max-seconds", "1", "--rollout-rounds", "0",
+        "--out", "OUT/eval"]  # fmt: skip
+# command (T: the broken files' folder, OUT: a fresh one, SHIPPED: the shipped scenarios) ->
+# the file its error names
+CORRUPT = {
+    "scenarios check": (["scenarios", "check", "T/bad.json"], "JSON"),
+    "scenarios import-csknow": (
+        ["scenarios", "import-csknow", "T/bad.hdf5", "--out", "OUT/s"],
+        "bad.hdf5",
+    ),
+    "eval --scenarios": ([*EVAL[:2], "T/scenarios", *EVAL[3:]], "cut.json"),
+    "eval --reference": ([*EVAL, "--reference", "T/cut_traces"], "round.parquet"),
+    "eval --latency": ([*EVAL, "--latency", "T/bad.json"], "bad.json"),
+    "eval --agents checkpoint": ([*EVAL[:4], "m=mlmove@T/cut.pt", *EVAL[5:]], "cut.pt"),
+    "data generate --starts": (
+        ["data", "generate", "--rounds", "1", "--out", "OUT/g", "--starts", "T/scenarios"],
+        "cut.json",
+    ),
+    "data dagger": (
+        ["data", "dagger", "--checkpoint", "T/cut.pt", "--rounds", "1", "--out", "OUT/d"],
+        "cut.pt",
+    ),
+    "data curate": (["data", "curate", "T/cut_traces", "--out", "OUT/c"], "round.parquet"),
+    "data curate --labels": (
+        ["data", "curate", "T/traces", "--out", "OUT/c", "--labels", "T/bad.json"],
+        "bad.json",
+    ),
+    "data import-awpy": (["data", "import-awpy", "T/bad.json", "--out", "OUT/a"], "bad.json"),
+    "data import-demo": (["data", "import-demo", "T/bad.dem", "--out", "OUT/m"], "bad.dem"),
+    "model train --init": (
+        ["model", "train", "T/dataset", "--out", "OUT/r", "--init", "T/cut.pt"],
+        "cut.pt",
+    ),
+    "model package": (["model", "package", "T/cut.pt", "--out", "OUT/p.pt"], "cut.pt"),
+    "study create": (
+        [
+            "study",
+            "create",
+            "--scenarios",
+            "T/scenarios",
+            "--agents",
+            "rulemove",
+            "--out",
+            "OUT/st",
+        ],
+        "cut.json",
+    ),
+    "study serve": (["study", "serve", "T/study"], "study.json"),
+    "study results": (["study", "results", "T/study", "--out", "OUT/sr"], "study.json"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CORRUPT))
+def test_every_command_names_the_broken_file_it_reads(name, broken, tmp_path_factory):
+    args, named = CORRUPT[name]
+    out = tmp_path_factory.mktemp("out")
+    folders = {"T/": f"{broken}/", "OUT/": f"{out}/", "SHIPPED": str(BUNDLED_DIR)}
+    for placeholder, folder in folders.items():
+        args = [a.replace(placeholder, folder) for a in args]
+    before = {p: p.read_bytes() for p in broken.rglob("*") if p.is_file()}
+    one_line_error(runner.invoke(app, args), named)
+    assert {p: p.read_bytes() for p in broken.rglob("*") if p.is_file()} == before
