@@ -8,15 +8,18 @@ every 10 s an edit (a player moved, the bombsite switched, a restart). The traff
 a child process, as a browser's would. Reports the service process's resident memory growth
 from the end of the warm-up, the worst and 99th-percentile tick lag (how late a tick of a
 running round started against its 128 Hz × speed schedule; a round an edit restarts is on a new
-schedule), and the errors: failed requests, dropped sockets and game-loop failures.
+schedule), and the errors: failed requests, dropped sockets and game-loop failures. A line a
+minute on stderr shows the growth and worst lag so far.
 """
 
 from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import contextlib
 import json
 import multiprocessing
+import sys
 import time
 import urllib.error
 import urllib.request
@@ -66,6 +69,10 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             time.sleep(max(begin - time.time(), 0.0))
             session.clock.reset_lag()
             rss0, ticks0, t0 = _rss_mib(), session.clock.ticks_run, time.monotonic()
+            while not traffic.done():  # a line a minute, so a cut-short run still tells
+                with contextlib.suppress(concurrent.futures.TimeoutError):
+                    traffic.result(timeout=60.0)
+                _progress(time.monotonic() - t0, rss0, session.clock)
             made = traffic.result()
         wall = time.monotonic() - t0
         rss1 = _rss_mib()
@@ -87,6 +94,15 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             "errors": len(errors),
             "first_errors": errors[:5],
         }
+
+
+def _progress(seconds: float, rss0: float, clock) -> None:
+    line = {
+        "minutes": round(seconds / 60.0, 1),
+        "rss_growth_percent": round((_rss_mib() - rss0) / rss0 * 100.0, 2),
+        "worst_tick_lag_ms": round(clock.worst_lag_ms, 2),
+    }
+    print(json.dumps(line), file=sys.stderr, flush=True)
 
 
 def make_traffic(base: str, sid: str, end: float) -> dict:

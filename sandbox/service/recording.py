@@ -40,10 +40,11 @@ class Recorder:
         self.current = Recording(new_serializer(), tick, now, now, max_seconds)
 
     def frame(self, now: float) -> bool:
-        """Mark a drawn frame; whether the clip has reached its length limit."""
+        """Mark a drawn frame (now: when it was gathered, which for the first frame may be
+        just before the recording started); whether the clip has reached its length limit."""
         rec = self.current
-        rec.serializer.insert_sleep(now - rec.last_frame)
-        rec.last_frame = now
+        rec.serializer.insert_sleep(max(now - rec.last_frame, 0.0))
+        rec.last_frame = max(now, rec.last_frame)
         return now - rec.started_wall > rec.max_seconds
 
     def stop(self, tick: int, trace, meta: dict) -> dict:

@@ -127,14 +127,19 @@ def test_watch_drag_play_and_record(service, browser, dust2):
     browser.js("document.querySelector('[data-take=CT0]').click()")
 
     # record a clip and open it offline
+    def tick() -> int:
+        return call(service, "GET", f"/api/sessions/{sid}")["tick"]
+
     record = "document.getElementById('record')"
     browser.js(f"{record}.click()")
     wait_for(lambda: browser.js(f"{record}.textContent") == "Stop recording")
-    time.sleep(1.0)
+    started = tick()
+    wait_for(lambda: tick() >= started + 128, timeout=30)  # a game second, however slow
     browser.js(f"{record}.click()")
     wait_for(lambda: call(service, "GET", f"/api/sessions/{sid}/clips"))
     clips = call(service, "GET", f"/api/sessions/{sid}/clips")
-    assert len(clips) == 1 and clips[0]["seconds"] > 0.5
+    state = call(service, "GET", f"/api/sessions/{sid}")
+    assert len(clips) == 1 and clips[0]["seconds"] > 0.5, (clips, state)
     browser.goto(f"{service}/api/clips/{clips[0]['id']}/clip.html", settle=10)
     assert browser.js("typeof window.__VISER_EMBED_DATA__") == "string"
     clip = np.asarray(Image.open(browser.screenshot(SHOTS / "clip.png")).convert("RGB"))

@@ -93,44 +93,44 @@ def broken(dust2, scripted, tmp_path):
 EVAL = ["eval", "--scenarios", "SHIPPED", "--agents", "rulemove", "--iterations", "1",
         "--workers", "1", "--max-seconds", "1", "--rollout-rounds", "0",
         "--out", "OUT/eval"]  # fmt: skip
-# command (T: the broken files' folder, OUT: a fresh one, SHIPPED: the shipped scenarios) ->
+# command (BROKEN: the broken files' folder, OUT: a fresh one, SHIPPED: the shipped scenarios) ->
 # the file its error names
 CORRUPT = {
-    "scenarios check": (["scenarios", "check", "T/bad.json"], "JSON"),
+    "scenarios check": (["scenarios", "check", "BROKEN/bad.json"], "JSON"),
     "scenarios import-csknow": (
-        ["scenarios", "import-csknow", "T/bad.hdf5", "--out", "OUT/s"],
+        ["scenarios", "import-csknow", "BROKEN/bad.hdf5", "--out", "OUT/s"],
         "bad.hdf5",
     ),
-    "eval --scenarios": ([*EVAL[:2], "T/scenarios", *EVAL[3:]], "cut.json"),
-    "eval --reference": ([*EVAL, "--reference", "T/cut_traces"], "round.parquet"),
-    "eval --latency": ([*EVAL, "--latency", "T/bad.json"], "bad.json"),
+    "eval --scenarios": ([*EVAL[:2], "BROKEN/scenarios", *EVAL[3:]], "cut.json"),
+    "eval --reference": ([*EVAL, "--reference", "BROKEN/cut_traces"], "round.parquet"),
+    "eval --latency": ([*EVAL, "--latency", "BROKEN/bad.json"], "bad.json"),
     "eval --agents checkpoint": ([*EVAL[:4], "m=mlmove@T/cut.pt", *EVAL[5:]], "cut.pt"),
     "data generate --starts": (
-        ["data", "generate", "--rounds", "1", "--out", "OUT/g", "--starts", "T/scenarios"],
+        ["data", "generate", "--rounds", "1", "--out", "OUT/g", "--starts", "BROKEN/scenarios"],
         "cut.json",
     ),
     "data dagger": (
-        ["data", "dagger", "--checkpoint", "T/cut.pt", "--rounds", "1", "--out", "OUT/d"],
+        ["data", "dagger", "--checkpoint", "BROKEN/cut.pt", "--rounds", "1", "--out", "OUT/d"],
         "cut.pt",
     ),
-    "data curate": (["data", "curate", "T/cut_traces", "--out", "OUT/c"], "round.parquet"),
+    "data curate": (["data", "curate", "BROKEN/cut_traces", "--out", "OUT/c"], "round.parquet"),
     "data curate --labels": (
-        ["data", "curate", "T/traces", "--out", "OUT/c", "--labels", "T/bad.json"],
+        ["data", "curate", "BROKEN/traces", "--out", "OUT/c", "--labels", "BROKEN/bad.json"],
         "bad.json",
     ),
-    "data import-awpy": (["data", "import-awpy", "T/bad.json", "--out", "OUT/a"], "bad.json"),
-    "data import-demo": (["data", "import-demo", "T/bad.dem", "--out", "OUT/m"], "bad.dem"),
+    "data import-awpy": (["data", "import-awpy", "BROKEN/bad.json", "--out", "OUT/a"], "bad.json"),
+    "data import-demo": (["data", "import-demo", "BROKEN/bad.dem", "--out", "OUT/m"], "bad.dem"),
     "model train --init": (
-        ["model", "train", "T/dataset", "--out", "OUT/r", "--init", "T/cut.pt"],
+        ["model", "train", "BROKEN/dataset", "--out", "OUT/r", "--init", "BROKEN/cut.pt"],
         "cut.pt",
     ),
-    "model package": (["model", "package", "T/cut.pt", "--out", "OUT/p.pt"], "cut.pt"),
+    "model package": (["model", "package", "BROKEN/cut.pt", "--out", "OUT/p.pt"], "cut.pt"),
     "study create": (
         [
             "study",
             "create",
             "--scenarios",
-            "T/scenarios",
+            "BROKEN/scenarios",
             "--agents",
             "rulemove",
             "--out",
@@ -138,8 +138,8 @@ CORRUPT = {
         ],
         "cut.json",
     ),
-    "study serve": (["study", "serve", "T/study"], "study.json"),
-    "study results": (["study", "results", "T/study", "--out", "OUT/sr"], "study.json"),
+    "study serve": (["study", "serve", "BROKEN/study"], "study.json"),
+    "study results": (["study", "results", "BROKEN/study", "--out", "OUT/sr"], "study.json"),
 }
 
 
@@ -147,7 +147,7 @@ CORRUPT = {
 def test_every_command_names_the_broken_file_it_reads(name, broken, tmp_path_factory):
     args, named = CORRUPT[name]
     out = tmp_path_factory.mktemp("out")
-    folders = {"T/": f"{broken}/", "OUT/": f"{out}/", "SHIPPED": str(BUNDLED_DIR)}
+    folders = {"BROKEN/": f"{broken}/", "OUT/": f"{out}/", "SHIPPED": str(BUNDLED_DIR)}
     for placeholder, folder in folders.items():
         args = [a.replace(placeholder, folder) for a in args]
     before = {p: p.read_bytes() for p in broken.rglob("*") if p.is_file()}

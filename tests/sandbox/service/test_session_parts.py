@@ -57,3 +57,18 @@ def test_the_recorder_names_why_it_cannot_record():
     with pytest.raises(SessionError, match="not recording"):
         recorder.stop(0, trace=lambda: None, meta={})
     assert not recorder.active
+
+
+def test_a_frame_gathered_just_before_the_recording_started_is_recorded(tmp_path):
+    """The drawing thread may show a frame gathered a moment before a recording started."""
+    from sandbox.service.clips import ClipStore
+    from sandbox.view.scene import local_server
+
+    server = local_server()
+    try:
+        recorder = Recorder(ClipStore(tmp_path))
+        recorder.start(server.get_scene_serializer, tick=0, now=10.0, max_seconds=1.0)
+        assert recorder.frame(9.99) is False  # no negative sleep (viser refuses one)
+        assert recorder.frame(11.5) is True  # past the clip's length
+    finally:
+        server.stop()
