@@ -37,7 +37,8 @@ class Human:
         self.inbox.append(keys)
         self.last_input = time.monotonic()
 
-    def _take_inbox(self) -> None:
+    def take_inbox(self) -> None:
+        """Apply what was posted (the tick does, holding the lock)."""
         while self.inbox:
             self.keys.update(self.inbox.popleft())
 
@@ -84,7 +85,7 @@ class Takeover:
         """This tick's keys for each connected human whose player lives."""
         now = time.monotonic()
         for name, human in self.humans.items():
-            human._take_inbox()
+            human.take_inbox()
             if human.connected and obs.alive[obs.slot(name)]:
                 agents.set_human_command(name, human.keys.command())
                 human.applied_seq, human.applied_at = human.keys.seq, now
