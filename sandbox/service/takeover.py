@@ -3,8 +3,8 @@ the movement source each goes back to when the person stops (1 s without input).
 
 from __future__ import annotations
 
+import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -29,18 +29,25 @@ class Human:
     socket: bool = False  # a control websocket plays it (at most one at a time)
     applied_seq: int = -1  # the latest input sequence number applied in a tick
     applied_at: float = 0.0
-    inbox: deque = field(default_factory=deque)  # posted, not yet applied
+    pending: HeldKeys | None = None  # posted, not yet applied (coalesced: bounded)
+    _posting: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def post(self, keys: HeldKeys) -> None:
         """New input from the control socket's thread, without the session's lock (so the
-        socket never waits for a tick): the next tick applies it. deque appends are atomic."""
-        self.inbox.append(keys)
+        socket never waits for a tick): the next tick applies it. Posts merge as the held keys
+        do, so a paused session holds one pending update, not every message."""
+        with self._posting:
+            if self.pending is None:
+                self.pending = HeldKeys()
+            self.pending.update(keys)
         self.last_input = time.monotonic()
 
     def take_inbox(self) -> None:
-        """Apply what was posted (the tick does, holding the lock)."""
-        while self.inbox:
-            self.keys.update(self.inbox.popleft())
+        """Apply what was posted (the tick does, holding the session's lock)."""
+        with self._posting:
+            pending, self.pending = self.pending, None
+        if pending is not None:
+            self.keys.update(pending)
 
 
 class Takeover:

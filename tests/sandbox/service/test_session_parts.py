@@ -28,7 +28,7 @@ def test_takeover_switches_a_player_to_human_and_back():
     human.post(HeldKeys.parse({"seq": 4, "keys": ["w"], "dyaw": 1.0}))
     assert human.keys.seq == -1  # posted input waits for a tick
     takeover.apply(_Alive(), agents := _Agents())
-    assert human.keys.seq == human.applied_seq == 4 and not human.inbox
+    assert human.keys.seq == human.applied_seq == 4 and human.pending is None
     assert agents.commands["CT0"].forward == 1.0 and agents.commands["CT0"].yaw_delta == 3.0
     human.last_input -= 2 * HUMAN_TIMEOUT  # input stopped
     takeover.expire()
