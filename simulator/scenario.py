@@ -78,6 +78,19 @@ def bundled_scenarios() -> dict[str, Path]:
     return {p.stem: p for p in sorted(BUNDLED_DIR.glob("*.json"))}
 
 
+def scenario_files(folder: Path | str, limit: int | None = None) -> list[Path]:
+    """A folder's scenario files (*.json) in name order (the first `limit`), each loaded once
+    so that a bad one fails before anything is played (a ScenarioError naming it); [] when
+    the folder holds none."""
+    files = sorted(Path(folder).glob("*.json"))[:limit]
+    for path in files:
+        try:
+            parse_scenario(path)
+        except ScenarioError as exc:
+            raise ScenarioError(f"scenario {path}: {exc}") from exc
+    return files
+
+
 def parse_scenario(data: dict | str | Path) -> Scenario:
     """A Scenario from a dict, JSON text or a JSON file; errors name the field."""
     if isinstance(data, Path):

@@ -28,7 +28,13 @@ from model.data.store import DatasetWriter
 from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import DemonstratorConfig
 from simulator.map import load_map
-from simulator.scenario import RetakesConfig, Scenario, ScenarioError, parse_scenario
+from simulator.scenario import (
+    RetakesConfig,
+    Scenario,
+    ScenarioError,
+    parse_scenario,
+    scenario_files,
+)
 from simulator.sim import Simulator
 
 THINK_EVERY = 4  # agents think at 32 Hz during data generation (the sim still runs at 128)
@@ -100,17 +106,15 @@ class StartMix:
 
 def _check_scenarios(folder: str) -> None:
     """A folder of scenario files that all load (a bad one fails the run before it starts)."""
-    files = _scenario_files(folder)
+    try:
+        files = scenario_files(folder)
+    except ScenarioError as exc:
+        raise StartError(f"--starts {exc}") from exc
     if not files:
         raise StartError(
             f"--starts source {folder!r} is neither {RETAKES!r} nor a folder of scenario "
             "files (*.json)"
         )
-    for path in files:
-        try:
-            parse_scenario(path)
-        except ScenarioError as exc:
-            raise StartError(f"--starts {path}: {exc}") from exc
 
 
 @functools.lru_cache(maxsize=16)

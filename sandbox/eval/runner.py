@@ -38,6 +38,7 @@ from simulator.constants import TICK_RATE
 from simulator.files import write_json
 from simulator.map import load_map
 from simulator.scenario import ScenarioError, parse_scenario
+from simulator.scenario import scenario_files as checked_scenario_files
 from simulator.sim import Simulator
 
 from .agents import REFERENCE, AgentConfig, EvalError
@@ -100,15 +101,12 @@ class RoundInfo:
 def scenario_files(folder: Path, max_scenarios: int | None = None) -> list[Path]:
     """The folder's scenario files in name order (the first max_scenarios), each validated
     here so a bad file fails before any round is played."""
-    files = sorted(Path(folder).glob("*.json"))
+    try:
+        files = checked_scenario_files(folder, max_scenarios)
+    except ScenarioError as exc:
+        raise EvalError(str(exc)) from exc
     if not files:
         raise EvalError(f"no scenario files (*.json) in {folder}")
-    files = files[:max_scenarios] if max_scenarios else files
-    for path in files:
-        try:
-            parse_scenario(path)
-        except ScenarioError as exc:
-            raise EvalError(f"scenario {path}: {exc}") from exc
     return files
 
 
