@@ -50,6 +50,35 @@ def _decode(cls: int) -> MoveClass:
 
 
 _DECODED = tuple(_decode(c) for c in range(N_CLASSES))
+_COMPASS = (
+    "E",
+    "ENE",
+    "NE",
+    "NNE",
+    "N",
+    "NNW",
+    "NW",
+    "WNW",
+    "W",
+    "WSW",
+    "SW",
+    "SSW",
+    "S",
+    "SSE",
+    "SE",
+    "ESE",
+)
+_STATURE_NAMES = ("run", "walk", "crouch")
+
+
+def describe(cls: int) -> str:
+    """A class in words, for people: "stand still", "run NE", "crouch W + jump" (north is
+    the map's +y)."""
+    move = decode(cls)
+    if not move.moving:
+        return "stand still"
+    words = f"{_STATURE_NAMES[move.stature]} {_COMPASS[move.direction]}"
+    return words + " + jump" if move.jump else words
 
 
 def decode(cls: int) -> MoveClass:

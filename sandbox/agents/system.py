@@ -266,6 +266,10 @@ class AgentSystem:
         bb["source"] = self.assignment[name][1]
         return bb
 
+    def movement_class(self, name: str) -> int:
+        """The movement class a player is carrying out (the latest decision)."""
+        return int(self._blackboard(name).get("move", STAND_STILL))
+
     def aim_point(self, name: str) -> tuple | None:
         """Where a player's aim is heading (world point), None when it has no target."""
         target = self._blackboard(name).get("target")

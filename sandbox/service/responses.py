@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import BaseModel, Field
 
 from simulator.scenario import Scenario
@@ -28,10 +30,34 @@ class PlayerState(BaseModel):
     source: Source
     alive: bool
     health: float
+    armor: float
+    helmet: bool
+    weapon: str
+    ammo: int = Field(description="rounds in the magazine")
     position: list[float] = Field(description="x, y, z")
     yaw: float
     pitch: float
     place: str = Field(description='the map place it stands in ("" where unnamed)')
+    intent: str = Field(
+        description='the movement it is carrying out, e.g. "run NE" ("" for a human)'
+    )
+
+
+class Kill(BaseModel):
+    tick: int
+    killer: PlayerName
+    victim: PlayerName
+    position: list[float] = Field(description="where the victim fell: x, y, z")
+
+
+class ViewState(BaseModel):
+    """What the session's viewers draw (PUT .../view changes it; clicking a player selects it)."""
+
+    selected: PlayerName
+    overlay_team: Literal["CT", "T", "none"]
+    place_labels: bool
+    hidden_enemies: list[PlayerName]
+    follow: bool
 
 
 class RoundOutcome(BaseModel):
@@ -42,12 +68,15 @@ class RoundOutcome(BaseModel):
 
 class SessionState(BaseModel):
     id: str
+    round: int = Field(description="rounds started in this session (a restart or edit counts)")
     tick: int
     seconds_to_explosion: float
     bombsite: Site
     bomb_position: list[float]
     players: list[PlayerState]
     result: RoundOutcome | None = Field(description="null while the round runs")
+    kills: list[Kill] = Field(description="this round's, in order")
+    view: ViewState
     speed: float
     paused: bool
     recording: bool

@@ -94,3 +94,17 @@ class SaveScenario(_Strict):
 
 class StartRecording(_Strict):
     max_seconds: float = Field(60.0, gt=0.0, le=300.0)
+
+
+class SetView(_Strict):
+    """What the session's viewers draw; fields left out stay as they are."""
+
+    selected: PlayerName | None = Field(None, description="whose danger box, aim and arrows")
+    overlay_team: Literal["CT", "T", "none"] | None = Field(
+        None, description="whose knowledge of the enemy is drawn (none: no overlays)"
+    )
+    place_labels: bool | None = None
+    hidden_enemies: list[PlayerName] | None = Field(
+        None, max_length=10, description="players whose probability lines are not drawn"
+    )
+    follow: bool | None = Field(None, description="the camera follows the selected player")

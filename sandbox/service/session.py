@@ -8,6 +8,7 @@ other half-done; a bad request raises before changing anything."""
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import threading
 import time
 
@@ -22,14 +23,15 @@ from simulator.sim import Simulator
 
 from ..view.guarded import guarded_server
 from ..view.scene import Frame, SessionScene, build_frame
+from ..view.settings import ViewSettings
 from .clips import ClipStore, session_key
 from .clock import Clock, GameLoop
 from .editor import edited_setup, player_changes
 from .errors import SessionError
 from .recording import Recorder
-from .responses import SessionState
+from .responses import Kill, SessionState
 from .sources import check_source
-from .state import hud_status, live_scenario, session_state, wiped_out
+from .state import live_scenario, session_state, wiped_out
 from .takeover import Human, Takeover
 
 RESTART_AFTER = 3.0  # s from a round's end to the next, with auto_restart
@@ -61,12 +63,13 @@ class Session:
         self.recorder = Recorder(clips)
         self.clock = Clock(paused=paused)
         self.auto_restart = auto_restart
-        self.kills: list[np.ndarray] = []
+        self.kills: list[Kill] = []
+        self.view = ViewSettings()
         self.round = 0  # counts the rounds started (the clock restarts its schedule)
         self.sim = Simulator(world)
         self._start_round(start)  # a bad start fails here, before any server exists
         self.viser, self.viewer_secret = guarded_server()  # reachable through the proxy only
-        self.scene = SessionScene(self.viser, world, self._dropped)
+        self.scene = SessionScene(self.viser, world, self._dropped, self._clicked)
         self.loop = GameLoop(self, self.clock, name=f"session-{session_id[:6]}")
         self.loop.start()
 
@@ -110,12 +113,18 @@ class Session:
 
     def tick(self) -> None:
         obs = self.sim.observe()
+        self._record_kills(obs)
         self.takeover.apply(obs, self.agents)
         self.sim.step(self.agents.act(obs))
         self.clock.ticks_run += 1
+        if self.sim.result is not None:  # no next tick reads the last step's events
+            self._record_kills(self.sim.observe())
+
+    def _record_kills(self, obs: Observation) -> None:
         for e in obs.events:
-            if e.kind == "elimination":
-                self.kills.append(obs.position[obs.slot(e.source)].copy())
+            if e.kind == "elimination" and e.target is not None:
+                at = obs.position[obs.slot(e.target)].round(1).tolist()  # where it fell
+                self.kills.append(Kill(tick=e.tick, killer=e.source, victim=e.target, position=at))
 
     def waiting(self, now: float) -> None:
         """A finished round restarts on its own (not while a clip records)."""
@@ -130,9 +139,8 @@ class Session:
         self.takeover.expire()
 
     def frame(self, now: float) -> Frame:
-        obs = self.sim.peek()
-        status = hud_status(obs, self.sim.result, self.clock.paused, self.recorder.active)
-        return build_frame(obs, self.agents, self.sources, self.kills, status)
+        kills = [np.asarray(k.position) for k in self.kills]
+        return build_frame(self.sim.peek(), self.agents, self.sources, kills, self.view)
 
     def show(self, frame: Frame, now: float) -> None:
         """On the drawing thread: the viewers get the frame, a clip records it."""
@@ -174,6 +182,19 @@ class Session:
                 self._start_round(self.random_mode)
             else:
                 self._start_round(self.scenario)
+
+    # --- the view ---------------------------------------------------------------------------
+    def set_view(self, **changes) -> None:
+        """Change what the viewers draw (ViewSettings' fields; None leaves one as it is)."""
+        with self.lock:
+            given = {k: v for k, v in changes.items() if v is not None}
+            if "hidden_enemies" in given:
+                given["hidden_enemies"] = frozenset(given["hidden_enemies"])
+            self.view = dataclasses.replace(self.view, **given)
+
+    def _clicked(self, name: str) -> None:
+        """A player clicked in the viewer becomes the selected one."""
+        self.set_view(selected=name)
 
     # --- movement sources and human takeover ------------------------------------------------
     def set_source(self, name: str, source: str) -> None:

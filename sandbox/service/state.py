@@ -1,5 +1,6 @@
-"""A session's live state in the shapes it is read in: the API's SessionState, a scenario file
-of where everyone stands now, and the viewer's HUD line."""
+"""A session's live state in the shapes it is read in: the API's SessionState (everything the
+page shows, from one read under the session's lock) and a scenario file of where everyone
+stands now."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from simulator.api import Observation, RoundResult
+from model.movement import describe
+from simulator.api import Observation
 from simulator.map import Map
 from simulator.scenario import (
     PlayerSpec,
@@ -18,7 +20,7 @@ from simulator.scenario import (
 )
 
 from .errors import SessionError
-from .responses import PlayerState, SessionState
+from .responses import PlayerState, SessionState, ViewState
 
 if TYPE_CHECKING:
     from .session import Session
@@ -28,12 +30,15 @@ def session_state(session: Session) -> SessionState:
     obs, result = session.sim.peek(), session.sim.result
     return SessionState(
         id=session.id,
+        round=session.round,
         tick=obs.tick,
         seconds_to_explosion=obs.seconds_to_explosion,
         bombsite=obs.bombsite,
         bomb_position=obs.bomb_position.round(2).tolist(),
-        players=[_player(session.world, obs, n, src) for n, src in session.sources.items()],
+        players=[_player(session, obs, n, src) for n, src in session.sources.items()],
         result=None if result is None else result.__dict__,
+        kills=list(session.kills),
+        view=ViewState(**session.view.as_dict()),
         speed=session.clock.speed,
         paused=session.clock.paused,
         recording=session.recorder.active,
@@ -43,18 +48,24 @@ def session_state(session: Session) -> SessionState:
     )
 
 
-def _player(world: Map, obs: Observation, name: str, source: str) -> PlayerState:
+def _player(session: Session, obs: Observation, name: str, source: str) -> PlayerState:
     s = obs.slot(name)
+    intent = "" if source == "human" else describe(session.agents.movement_class(name))
     return PlayerState(
         name=name,
         team=obs.team[s],
         source=source,
         alive=bool(obs.alive[s]),
         health=float(obs.health[s]),
+        armor=float(obs.armor[s]),
+        helmet=bool(obs.helmet[s]),
+        weapon=obs.weapon[s],
+        ammo=int(obs.ammo[s]),
         position=obs.position[s].round(2).tolist(),
         yaw=float(obs.yaw[s]),
         pitch=float(obs.pitch[s]),
-        place=world.place_of(obs.area[s])[0],
+        place=session.world.place_of(obs.area[s])[0],
+        intent=intent if obs.alive[s] else "",
     )
 
 
@@ -104,15 +115,3 @@ def _on_floor(world: Map, point: np.ndarray) -> np.ndarray:
         return snap_to_mesh(world, "position", point)
     except ScenarioError:
         return nearest_valid_point(world, point)
-
-
-def hud_status(obs: Observation, result: RoundResult | None, paused: bool, recording: bool) -> str:
-    result = obs.result or result
-    head = f"**{obs.seconds_to_explosion:4.1f} s** to explosion · site {obs.bombsite}"
-    if result is not None:
-        head += f" · **{result.winner} win** ({result.reason.replace('_', ' ')})"
-    if paused:
-        head += " · paused"
-    if recording:
-        head += " · ● recording"
-    return head

@@ -15,6 +15,7 @@ from simulator.sim import Simulator
 from simulator.trace import Trace
 
 from .scene import Frame, SessionScene, local_server
+from .settings import NO_OVERLAYS
 
 FRAME_TICKS = 4  # 32 frames per second of game time
 
@@ -53,13 +54,11 @@ def replay_trace(world: Map, trace: Trace, max_seconds: float | None = None) -> 
         server = local_server()
         try:
             scene = SessionScene(server, world, on_drop=lambda *_: None)
-            scene.overlay_team.value = "none"
             serializer = server.get_scene_serializer()
             for k, tick in enumerate(frame_ticks):
                 obs = frames.observation(k, world)
                 seen = [at for t, at in kills if t * TICK_RATE <= tick * rate]
-                status = f"**{obs.seconds_to_explosion:4.1f} s** to explosion"
-                scene.update(Frame(obs, {}, {}, {}, {}, {}, seen, status))
+                scene.update(Frame(obs, NO_OVERLAYS, kills=seen))
                 serializer.insert_sleep(FRAME_TICKS / TICK_RATE)
             return serializer.serialize()
         finally:

@@ -1,13 +1,15 @@
-"""The x-ray view of one session in viser: the map as one batched mesh of translucent nav-area
-boxes coloured by place, players as a batched, draggable mesh with view rays and labels, the
-bomb, a HUD, kill markers and the agents' internal state as toggleable overlays.
+"""The x-ray view of one session in viser: the radar image with the nav mesh's outlines,
+players as a batched, draggable, clickable mesh of team-coloured figures that point where
+they face, labels laid out so none covers another, the bomb, kill markers and the agents'
+internal state as overlays. What is drawn (selected player, whose knowledge, which enemies,
+place labels, a following camera) comes with each frame as ViewSettings; the session's
+status and the legend live on the page, not in the viewer.
 
 Scene units are world units × SCALE (about metres), z up, camera straight down, north up.
 """
 
 from __future__ import annotations
 
-import colorsys
 import contextlib
 import io
 from collections.abc import Callable
@@ -18,16 +20,40 @@ import viser
 
 from model.movement import decode
 from simulator.api import Observation
-from simulator.constants import SLOT_NAMES
+from simulator.constants import MAX_PLAYERS_PER_TEAM, SLOT_NAMES, TICK_RATE
 from simulator.map import Map
 
-from .shapes import BOX_FACES, BOX_VERTICES, box_diagonals, cross, ray_segments
+from . import labels
+from .radar import radar_layers
+from .settings import ViewSettings
+from .shapes import (
+    FIGURE_FACES,
+    FIGURE_VERTICES,
+    box_diagonals,
+    cross,
+    ray_segments,
+    yaw_quaternions,
+)
 
 SCALE = 0.01
-PLAYER_SIZE = np.array([56.0, 56.0, 72.0])  # wider than the 32-unit hull, to be seen from above
+# a narrow, high camera: close to the radar's straight-down projection, so figures at
+# different floor heights stay over their spot of the picture
+CAMERA_FOV = np.radians(20.0)
+CAMERA_HEIGHT = 160.0  # scene units above z = 0: the whole map in view
+PLAYER_SIZE = np.array([110.0, 110.0, 72.0])  # wider than the 32-unit hull, to be seen from above
 TEAM_COLOURS = {"CT": (70, 130, 255), "T": (240, 150, 40)}
 DEAD = (110, 110, 110)
-ENEMY_COLOURS = ((230, 60, 60), (60, 200, 90), (200, 80, 220), (240, 220, 50), (60, 210, 220))
+# one saturated colour per enemy slot of a team (none is a team's colour or the white and
+# yellow of the selected player's overlays)
+ENEMY_COLOURS = ((255, 50, 50), (150, 255, 0), (0, 225, 235), (255, 60, 230), (150, 100, 255))
+SELECTED = (255, 255, 255)  # the selected player's danger box and movement arrows
+AIM = (255, 230, 0)
+KILL = (190, 190, 190)
+BOMB = (255, 30, 30)
+FADE_AFTER = 20.0  # s unseen after which an enemy's lines are drawn at their dimmest
+DIMMEST = 0.3  # of the full colour
+FADE_STEPS = 8  # fading in steps, so most frames send no new lines
+LABEL_HEIGHT = 0.6  # scene units: player labels (they zoom with the map)
 HIDDEN = np.array([0.0, 0.0, -1e4])  # where absent players' instances wait
 
 
@@ -42,30 +68,38 @@ class Frame:
     """What one scene update shows (gathered by the session thread, drawn by update)."""
 
     obs: Observation
-    possible: dict[str, dict[int, np.ndarray]]  # team -> enemy slot -> area indices
-    danger: dict[str, int]  # player -> danger area index (-1 none)
-    aim: dict[str, tuple | None]  # player -> aim point (world) or None
-    movement: dict[str, np.ndarray | None]  # player -> (N_CLASSES,) model distribution at t
-    sources: dict[str, str]  # player -> movement source
+    view: ViewSettings
+    # team -> enemy slot -> its possible areas, and when the team last saw it (s)
+    possible: dict[str, dict[int, np.ndarray]] = field(default_factory=dict)
+    seen_at: dict[str, dict[int, float]] = field(default_factory=dict)
+    danger: dict[str, int] = field(default_factory=dict)  # player -> danger area (-1 none)
+    aim: dict[str, tuple | None] = field(default_factory=dict)  # player -> aim point or None
+    movement: dict[str, np.ndarray | None] = field(default_factory=dict)  # player -> (N_CLASSES,)
+    sources: dict[str, str] = field(default_factory=dict)  # player -> movement source
     kills: list[np.ndarray] = field(default_factory=list)  # world positions of kills
-    status: str = ""
 
 
 class SessionScene:
     """Builds the static map once, then update(frame) redraws what moves."""
 
     def __init__(
-        self, server: viser.ViserServer, world: Map, on_drop: Callable[[str, np.ndarray], None]
+        self,
+        server: viser.ViserServer,
+        world: Map,
+        on_drop: Callable[[str, np.ndarray], None],
+        on_select: Callable[[str], None] = lambda _name: None,
     ):
-        self.server, self.world, self.on_drop = server, world, on_drop
+        self.server, self.world = server, world
+        self.on_drop, self.on_select = on_drop, on_select
         server.scene.set_up_direction("+z")
-        server.gui.configure_theme(dark_mode=True)
+        server.gui.configure_theme(dark_mode=True, show_share_button=False)
+        server.gui.main_panel.minimize()  # nothing in it: the page holds the controls
         centre = world.centres.mean(axis=0) * SCALE
-        server.initial_camera.position = (centre[0], centre[1] - 0.01, 36.0)
+        server.initial_camera.fov = CAMERA_FOV
+        server.initial_camera.position = (centre[0], centre[1] - 0.01, CAMERA_HEIGHT)
         server.initial_camera.look_at = (centre[0], centre[1], 0.0)
         server.initial_camera.up = (0.0, 1.0, 0.0)
-        self._add_map()
-        self._add_gui()
+        self._add_radar()
         self._add_players()
         # what the viewer shows now, so a frame only touches what changed: viser's own
         # unchanged-value checks cost more than the drawing when run on every handle
@@ -73,94 +107,81 @@ class SessionScene:
         self._possible_shown: tuple = ()
 
     # --- static ---------------------------------------------------------------------------
-    def _add_map(self) -> None:
-        w = self.world
-        size = np.column_stack([w.nav.box_max - w.nav.box_min, np.full(w.n_areas, 4.0)])
-        colours = place_colours(w.nav.place, len(w.places))
-        self.server.scene.add_batched_meshes_simple(
-            "/map/areas",
-            BOX_VERTICES,
-            BOX_FACES,
-            batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (w.n_areas, 1)),
-            batched_positions=(w.centres - [0.0, 0.0, 2.0]) * SCALE,
-            batched_scales=size * SCALE,
-            batched_colors=colours,
-            opacity=0.6,
-            lod="off",
-            cast_shadow=False,
-            receive_shadow=False,
-        )
-        for site in ("A", "B"):
-            at = w.plant_position(site) * SCALE
-            self.server.scene.add_label(
-                f"/map/site_{site}", f"site {site}", position=at + [0, 0, 1.0]
-            )
-            self.server.scene.add_line_segments(
-                f"/map/site_{site}_mark", cross(at, 0.6), (255, 40, 40), thickness=0.08
-            )
-        self.place_labels = []
-        for p, name in enumerate(w.places):
-            areas = np.flatnonzero(w.nav.place == p)
-            if len(areas):
-                at = w.centres[areas].mean(axis=0) * SCALE + [0, 0, 0.5]
-                self.place_labels.append(
-                    self.server.scene.add_label(
-                        f"/map/places/{name}", name, position=at, font_screen_scale=0.7
-                    )
-                )
-
-    def _add_gui(self) -> None:
-        gui = self.server.gui
-        self.hud = gui.add_markdown("**MLMove sandbox**")
-        self.show_places = gui.add_checkbox("Place labels", initial_value=True)
-        self.show_places.on_update(lambda _: self._toggle_places())
-        self.overlay_team = gui.add_dropdown(
-            "Overlays for team", ("CT", "T", "none"), initial_value="CT"
-        )
-        self.selected = gui.add_dropdown("Selected player", SLOT_NAMES, initial_value="CT0")
-
-    def _toggle_places(self) -> None:
-        for label in self.place_labels:
-            label.visible = self.show_places.value
+    def _add_radar(self) -> None:
+        """The radar image players know, with the nav mesh's outlines and the place names
+        drawn in (radar.py), at the height of the lowest floor."""
+        nav = self.world.nav
+        picture, names, boxes = radar_layers(self.world)
+        self.place_boxes = boxes * SCALE
+        side = nav.radar_size * nav.radar_scale
+        ox, oy = nav.radar_origin
+        centre = np.array([ox + side / 2, oy - side / 2, self.world.centres[:, 2].min() - 20.0])
+        common = dict(render_width=side * SCALE, render_height=side * SCALE)
+        # viser shows an image's first row at -y; the pictures' first row is north (+y)
+        self.server.scene.add_image(
+            "/map/radar", np.flipud(picture), format="jpeg", jpeg_quality=85,
+            position=centre * SCALE, cast_shadow=False, receive_shadow=False, **common,
+        )  # fmt: skip
+        self.names_z = (centre[2] + 2.0) * SCALE  # player labels too: seen alike from above
+        self.place_names = self.server.scene.add_image(
+            "/map/places", np.flipud(names), format="png",
+            position=(*centre[:2] * SCALE, self.names_z), cast_shadow=False,
+            receive_shadow=False, **common,
+        )  # fmt: skip
 
     def _add_players(self) -> None:
         n = len(SLOT_NAMES)
         self.players = self.server.scene.add_batched_meshes_simple(
             "/players/bodies",
-            BOX_VERTICES,
-            BOX_FACES,
+            FIGURE_VERTICES,
+            FIGURE_FACES,
             batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)),
             batched_positions=np.tile(HIDDEN, (n, 1)),
             batched_scales=np.tile(PLAYER_SIZE * SCALE, (n, 1)),
             batched_colors=np.tile(DEAD, (n, 1)),
             lod="off",
+            material="toon3",  # flat bands of the team colour: lit from above, not washed out
         )
         self.players.on_drag(self._dragged)
+        self.players.on_click(self._clicked)
         self.rays = self.server.scene.add_line_segments(
             "/players/rays", np.zeros((n, 2, 3)), (255, 255, 255), thickness=0.05
         )
         self.labels = [
-            self.server.scene.add_label(f"/players/labels/{name}", name, position=HIDDEN)
+            self.server.scene.add_label(
+                f"/players/labels/{name}",
+                name,
+                position=HIDDEN,
+                font_size_mode="scene",
+                font_scene_height=LABEL_HEIGHT,
+                anchor="center-center",
+            )
             for name in SLOT_NAMES
         ]
         self.bomb = self.server.scene.add_box(
-            "/bomb", color=(255, 30, 30), dimensions=(0.25, 0.25, 0.15), position=HIDDEN
+            "/bomb", color=BOMB, dimensions=(0.3, 0.3, 0.15), position=HIDDEN
         )
         empty = np.zeros((1, 2, 3))
         self.kills = self.server.scene.add_line_segments(
-            "/kills", empty, (255, 0, 0), thickness=0.1
+            "/kills", empty, KILL, thickness=0.12, visible=False
         )
         self.possible = self.server.scene.add_line_segments(
-            "/overlay/possible", empty, (255, 0, 0), thickness=0.03
+            "/overlay/possible", empty, (255, 0, 0), thickness=0.07, visible=False
         )
         self.danger = self.server.scene.add_line_segments(
-            "/overlay/danger", empty, (255, 60, 60), thickness=0.06
+            "/overlay/danger", empty, SELECTED, thickness=0.1, visible=False
         )
         self.aim = self.server.scene.add_line_segments(
-            "/overlay/aim", empty, (255, 255, 0), thickness=0.04
+            "/overlay/aim", empty, AIM, thickness=0.05, visible=False
         )
         self.movement = self.server.scene.add_arrows(
-            "/overlay/movement", empty, (120, 255, 120), shaft_radius=0.04, visible=False
+            "/overlay/movement",
+            empty,
+            SELECTED,
+            shaft_radius=0.05,
+            head_radius=0.14,
+            head_length=0.22,
+            visible=False,
         )
 
     def _dragged(self, event) -> None:
@@ -169,89 +190,157 @@ class SessionScene:
         name = SLOT_NAMES[event.instance_index]
         self.on_drop(name, np.asarray(event.end_position) / SCALE - [0.0, 0.0, PLAYER_SIZE[2] / 2])
 
+    def _clicked(self, event) -> None:
+        if event.instance_index is not None:
+            self.on_select(SLOT_NAMES[event.instance_index])
+
     # --- per frame ------------------------------------------------------------------------
     def update(self, frame: Frame) -> None:
-        obs = frame.obs
+        obs, view = frame.obs, frame.view
         with self.server.atomic():
-            self._draw_players(obs)
+            self._draw_players(obs, view, frame.sources)
             self._draw_overlays(frame)
+            self.kills.visible = bool(frame.kills)
             if frame.kills:
-                self.kills.points = np.concatenate([cross(k * SCALE, 0.3) for k in frame.kills])
+                self.kills.points = np.concatenate([cross(k * SCALE, 0.5) for k in frame.kills])
             self.bomb.position = obs.bomb_position * SCALE + [0, 0, 0.08]
-            self.hud.content = frame.status
+            if view.place_labels != self.place_names.visible:
+                self.place_names.visible = view.place_labels
+            if view.follow:
+                self._follow(obs, view.selected)
 
-    def _draw_players(self, obs: Observation) -> None:
+    def _draw_players(self, obs: Observation, view: ViewSettings, sources: dict) -> None:
         present, alive = obs.present, obs.alive & obs.present
         centre = obs.position + [0.0, 0.0, PLAYER_SIZE[2] / 2]
         self.players.batched_positions = np.where(present[:, None], centre * SCALE, HIDDEN)
+        self.players.batched_wxyzs = yaw_quaternions(obs.yaw)
         colours = np.array([TEAM_COLOURS.get(t, DEAD) for t in obs.team], dtype=np.uint8)
-        self.players.batched_colors = np.where(alive[:, None], colours, np.array(DEAD, np.uint8))
+        colours = np.where(alive[:, None], colours, np.array(DEAD, np.uint8))
+        self.players.batched_colors = colours
         self.rays.points = ray_segments(obs, alive) * SCALE
+        self.rays.colors = np.repeat(colours[:, None, :], 2, axis=1)
+        self._draw_labels(obs, view, sources)
+
+    def _draw_labels(self, obs: Observation, view: ViewSettings, sources: dict) -> None:
+        texts = [player_label(obs, s, sources, view.selected) for s in range(len(SLOT_NAMES))]
+        anchors = np.where(obs.present[:, None], obs.position[:, :2] * SCALE, np.nan)
+        order = sorted(range(len(texts)), key=lambda s: obs.names[s] != view.selected)
+        taken = self.place_boxes if view.place_labels else None
+        centres, _ = labels.layout(anchors[order], [texts[s] for s in order], LABEL_HEIGHT, taken)
+        at = np.tile(HIDDEN, (len(texts), 1))
+        for k, s in enumerate(order):
+            if obs.present[s]:
+                at[s] = [*centres[k], self.names_z]
         for s, label in enumerate(self.labels):
-            text = f"{obs.names[s]} {int(obs.health[s])}" if alive[s] else f"{obs.names[s]} ✝"
-            if label.text != text:
-                label.text = text
-        at = np.where(present[:, None], (obs.position + [0, 0, 90.0]) * SCALE, HIDDEN)
+            if label.text != texts[s]:
+                label.text = texts[s]
         for s in np.flatnonzero(np.abs(at - self._label_at).max(axis=1) > 1e-3):  # 0.1 units
             self.labels[s].position = self._label_at[s] = at[s]
 
     def _draw_overlays(self, frame: Frame) -> None:
-        team = self.overlay_team.value
-        self._draw_possible(sorted(frame.possible.get(team, {}).items()))
-        name = self.selected.value
+        view = frame.view
+        team = view.overlay_team
+        shown = team != "none"  # study clips hide every overlay
+        self._draw_possible(frame, team)
+        name = view.selected
         slot = SLOT_NAMES.index(name)
         danger = frame.danger.get(name, -1)
-        self.danger.visible = danger >= 0 and team != "none"
+        self.danger.visible = shown and danger >= 0
         if danger >= 0:
             self.danger.points = box_diagonals(self.world, np.array([danger]), outline=True) * SCALE
         aim = frame.aim.get(name)
-        self.aim.visible = aim is not None and team != "none"
+        self.aim.visible = shown and aim is not None
         if aim is not None:
             eye = frame.obs.position[slot] + [0, 0, 64.0]
             self.aim.points = np.array([[eye, aim]]) * SCALE
-        self._draw_movement(frame, slot, name)
+        self._draw_movement(frame, slot, name, shown)
 
-    def _draw_possible(self, possible: list[tuple[int, np.ndarray]]) -> None:
-        """The probability lines of each enemy's possible areas (they change every few
-        ticks, so most frames send nothing)."""
-        shown = tuple((enemy, areas.tobytes()) for enemy, areas in possible)
+    def _draw_possible(self, frame: Frame, team: str) -> None:
+        """The probability lines of each enemy's possible areas, in the enemy's colour, dimmer
+        the longer it has gone unseen (they change every few ticks, so most frames send
+        nothing)."""
+        now = frame.obs.tick / TICK_RATE
+        seen = frame.seen_at.get(team, {})
+        possible = [
+            (enemy, areas, fade_level(now - seen.get(enemy, 0.0)))
+            for enemy, areas in sorted(frame.possible.get(team, {}).items())
+            if frame.obs.names[enemy] not in frame.view.hidden_enemies
+        ]
+        shown = tuple((enemy, areas.tobytes(), level) for enemy, areas, level in possible)
         if shown == self._possible_shown:
             return
         self._possible_shown = shown
         lines, colours = [], []
-        for k, (_enemy, areas) in enumerate(possible):
+        for enemy, areas, level in possible:
             segs = box_diagonals(self.world, areas) * SCALE
             lines.append(segs)
-            colours.append(np.tile(ENEMY_COLOURS[k % len(ENEMY_COLOURS)], (len(segs), 2, 1)))
+            colours.append(np.tile(enemy_colour(enemy, level), (len(segs), 2, 1)))
         self.possible.visible = bool(lines)
         if lines:
             self.possible.points = np.concatenate(lines)
             self.possible.colors = np.concatenate(colours).astype(np.uint8)
 
-    def _draw_movement(self, frame: Frame, slot: int, name: str) -> None:
-        """Arrows for the model's most likely commands, length by probability; hidden for
-        players whose movement does not come from the model."""
+    def _draw_movement(self, frame: Frame, slot: int, name: str, shown: bool) -> None:
+        """Arrows for the model's most likely commands, from the figure's edge, longer the
+        likelier; none for players whose movement does not come from the model."""
         dist = frame.movement.get(name)
-        shown = self.overlay_team.value != "none"  # study clips hide every overlay
-        self.movement.visible = shown and dist is not None and bool(frame.obs.alive[slot])
-        if dist is None:
+        moving = [] if dist is None else movement_arrows(frame.obs.position[slot], dist)
+        self.movement.visible = shown and bool(frame.obs.alive[slot]) and len(moving) > 0
+        if len(moving):
+            self.movement.points = np.asarray(moving) * SCALE
+
+    def _follow(self, obs: Observation, name: str) -> None:
+        """Every viewer's camera over the selected player, at the height it has."""
+        slot = SLOT_NAMES.index(name)
+        if not (obs.present[slot] and obs.alive[slot]):
             return
-        top = np.argsort(dist)[::-1][:5]
-        start = (frame.obs.position[slot] + [0, 0, 8.0]) * SCALE
-        segs = []
-        for cls in top:
-            move = decode(int(cls))
-            length = 1.5 * float(dist[cls])
-            d = (
-                np.array([np.cos(move.angle), np.sin(move.angle), 0.0])
-                if move.moving
-                else np.zeros(3)
-            )
-            segs.append([start, start + d * length + [0, 0, 0 if move.moving else length]])
-        self.movement.points = np.array(segs)
+        x, y = obs.position[slot, :2] * SCALE
+        for client in self.server.get_clients().values():
+            height = float(client.camera.position[2])
+            client.camera.look_at = (x, y, 0.0)
+            client.camera.position = (x, y - 0.01, height)
 
 
-def build_frame(obs: Observation, agents, sources: dict, kills: list, status: str) -> Frame:
+def player_label(obs: Observation, slot: int, sources: dict, selected: str) -> str:
+    """The selected player's label says its health and source; the others' name and health."""
+    name = obs.names[slot]
+    if not obs.alive[slot]:
+        return f"{name} ✝"
+    text = f"{name} {int(obs.health[slot])}"
+    return f"{text} · {sources.get(name, '')}" if name == selected else text
+
+
+def fade_level(unseen_for: float) -> int:
+    """0 (just seen) .. FADE_STEPS (unseen for FADE_AFTER s or more)."""
+    return int(np.clip(unseen_for / FADE_AFTER, 0.0, 1.0) * FADE_STEPS)
+
+
+def enemy_colour(enemy: int, level: int) -> np.ndarray:
+    """The colour of an enemy slot (T0 and CT0 share the first: one team's enemies are
+    drawn at a time), dimmed by its fade level."""
+    base = np.array(ENEMY_COLOURS[enemy % MAX_PLAYERS_PER_TEAM], dtype=float)
+    return base * (1.0 - (1.0 - DIMMEST) * level / FADE_STEPS)
+
+
+ARROW_FROM = PLAYER_SIZE[0] * 0.6  # world units from the figure's centre: outside it
+ARROW_LENGTH = 220.0  # world units at probability 1
+
+
+def movement_arrows(position: np.ndarray, dist: np.ndarray, top: int = 5) -> list:
+    """World segments for the most likely moving commands of a distribution, longer the
+    likelier (standing still has no direction; its share shortens the others)."""
+    segs = []
+    for cls in np.argsort(dist)[::-1][:top]:
+        move = decode(int(cls))
+        if not move.moving or dist[cls] < 0.02:
+            continue
+        d = np.array([np.cos(move.angle), np.sin(move.angle), 0.0])
+        start = position + [0.0, 0.0, PLAYER_SIZE[2] + 4.0] + d * ARROW_FROM
+        segs.append([start, start + d * (20.0 + ARROW_LENGTH * float(dist[cls]))])
+    return segs
+
+
+def build_frame(obs: Observation, agents, sources: dict, kills: list, view: ViewSettings) -> Frame:
     """What the agents know and intend, gathered for one update of the scene."""
     teams = {t: agents.team_state(t) for t in ("CT", "T")}
     danger, aim, movement = {}, {}, {}
@@ -263,19 +352,12 @@ def build_frame(obs: Observation, agents, sources: dict, kills: list, status: st
         movement[name] = None if dist is None else dist[0]
     return Frame(
         obs=obs,
+        view=view,
         possible={t: s.possible for t, s in teams.items()},
+        seen_at={t: {e: s.time for e, s in st.sightings.items()} for t, st in teams.items()},
         danger=danger,
         aim=aim,
         movement=movement,
         sources=dict(sources),
         kills=list(kills),
-        status=status,
     )
-
-
-def place_colours(place: np.ndarray, n_places: int) -> np.ndarray:
-    """(n, 3) uint8: a distinct hue per place (golden-ratio steps), grey for unnamed areas."""
-    hues = (np.arange(max(n_places, 1)) * 0.618034) % 1.0
-    table = np.array([colorsys.hsv_to_rgb(h, 0.6, 0.75) for h in hues]) * 255
-    out = np.where((place >= 0)[:, None], table[np.clip(place, 0, None)], 150.0)
-    return out.astype(np.uint8)

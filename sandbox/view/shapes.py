@@ -1,4 +1,5 @@
-"""Geometry for the view, in world units: a unit box mesh, crosses, area diagonals, view rays."""
+"""Geometry for the view, in world units: a unit box mesh, the player figure (a box with a nose
+that shows where the player faces), crosses, area diagonals, view rays."""
 
 from __future__ import annotations
 
@@ -16,6 +17,18 @@ BOX_FACES = np.array(
         [0, 4, 5], [0, 5, 1], [2, 3, 7], [2, 7, 6],  # -y, +y
         [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3],  # -z, +z
     ],
+    dtype=np.uint32,
+)  # fmt: skip
+# the figure: a unit pentagon (a square with a nose towards +x) extruded over z in [-0.5, 0.5]
+_OUTLINE = np.array([[0.6, 0.0], [0.1, 0.5], [-0.5, 0.5], [-0.5, -0.5], [0.1, -0.5]])
+FIGURE_VERTICES = np.array([[x, y, z] for z in (-0.5, 0.5) for x, y in _OUTLINE], dtype=np.float32)
+_N = len(_OUTLINE)
+FIGURE_FACES = np.array(
+    [[0, k + 1, k] for k in range(1, _N - 1)]  # bottom (fan, seen from below)
+    + [[_N, _N + k, _N + k + 1] for k in range(1, _N - 1)]  # top
+    + [f for k in range(_N) for f in (
+        [k, (k + 1) % _N, _N + (k + 1) % _N], [k, _N + (k + 1) % _N, _N + k]
+    )],  # sides
     dtype=np.uint32,
 )  # fmt: skip
 RAY_LENGTH = 160.0
@@ -53,3 +66,10 @@ def ray_segments(obs: Observation, alive: np.ndarray) -> np.ndarray:
     view = np.stack([np.cos(pitch) * np.cos(yaw), np.cos(pitch) * np.sin(yaw), -np.sin(pitch)], -1)
     end = eye + view * RAY_LENGTH * alive[:, None]
     return np.stack([eye, end], axis=1)
+
+
+def yaw_quaternions(yaw_degrees: np.ndarray) -> np.ndarray:
+    """(n, 4) wxyz rotations about +z by each yaw (0 = +x, counter-clockwise)."""
+    half = np.radians(np.asarray(yaw_degrees, dtype=float)) / 2
+    zero = np.zeros_like(half)
+    return np.stack([np.cos(half), zero, zero, np.sin(half)], axis=-1)

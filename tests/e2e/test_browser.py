@@ -14,12 +14,11 @@ import pytest
 from PIL import Image
 
 from sandbox.bench.serve import running_service
-from sandbox.view.scene import SCALE
+from sandbox.view.scene import CAMERA_FOV, CAMERA_HEIGHT, SCALE
 from tests.e2e.browser import CHROMIUM, Browser
 from tests.simulator.helpers import open_ground
 
 SHOTS = Path(__file__).resolve().parents[2] / "build" / "screenshots"
-CAMERA_HEIGHT, FOV = 36.0, np.radians(75.0)  # SessionScene's initial camera
 
 pytestmark = [
     pytest.mark.browser,
@@ -70,7 +69,7 @@ def screen_of(browser, world, point) -> tuple[float, float]:
     )
     left, top, width, height = box
     centre = world.centres.mean(axis=0)[:2]
-    half = (CAMERA_HEIGHT - point[2] * SCALE) * np.tan(FOV / 2)  # scene units, half the height
+    half = (CAMERA_HEIGHT - point[2] * SCALE) * np.tan(CAMERA_FOV / 2)  # scene units
     px = (point[:2] - centre) * SCALE / half * (height / 2)
     return left + width / 2 + px[0], top + height / 2 - px[1]
 

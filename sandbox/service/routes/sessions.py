@@ -58,6 +58,12 @@ def set_clock(s: SessionOf, body: S.SetClock) -> SessionState:
     return s.state()
 
 
+@router.put("/{session_id}/view")
+def set_view(s: SessionOf, body: S.SetView) -> SessionState:
+    s.set_view(**body.model_dump())
+    return s.state()
+
+
 @router.post("/{session_id}/step")
 def step(s: SessionOf, body: S.Step) -> SessionState:
     s.step(body.ticks)

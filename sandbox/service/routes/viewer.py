@@ -8,6 +8,7 @@ from pathlib import Path
 from fastapi import APIRouter, WebSocket
 from fastapi.responses import FileResponse, HTMLResponse
 
+from sandbox.view import scene
 from sandbox.view.guarded import SECRET_HEADER
 
 from ..clips import VISER_CLIENT
@@ -22,6 +23,25 @@ router = APIRouter(include_in_schema=False)
 @router.get("/", response_class=HTMLResponse)
 def page() -> FileResponse:
     return FileResponse(WEB_DIR / "index.html")
+
+
+@router.get("/favicon.ico")
+def favicon() -> FileResponse:
+    return FileResponse(WEB_DIR / "favicon.svg", media_type="image/svg+xml")
+
+
+@router.get("/api/legend")
+def legend() -> dict:
+    """The view's colours, for the page's legend (one definition: the scene's)."""
+    return {
+        "teams": scene.TEAM_COLOURS,
+        "dead": scene.DEAD,
+        "enemies": scene.ENEMY_COLOURS,
+        "selected": scene.SELECTED,
+        "aim": scene.AIM,
+        "kill": scene.KILL,
+        "bomb": scene.BOMB,
+    }
 
 
 @router.get("/viewer/{session_id}/", response_class=HTMLResponse)

@@ -368,3 +368,57 @@ def test_a_round_whose_offense_is_wiped_out_is_edited_from_its_start(client):
     assert [p["alive"] for p in after["players"]] == [True, True, True]
     r = client.post(f"/api/sessions/{sid}/players", json={"team": "T"})
     assert r.status_code == 200 and len(r.json()["players"]) == 4
+
+
+def test_the_view_is_part_of_the_session_state_and_checked(client):
+    sid = paused(client, random={"offense": 2, "defense": 2, "bombsite": "B"})
+    state = client.get(f"/api/sessions/{sid}").json()
+    assert state["view"] == {
+        "selected": "CT0",
+        "overlay_team": "CT",
+        "place_labels": True,
+        "hidden_enemies": [],
+        "follow": False,
+    }
+    assert state["round"] == 1 and state["kills"] == []
+    ct0 = player(state, "CT0")
+    assert ct0["armor"] >= 0 and ct0["weapon"] and ct0["ammo"] > 0 and "intent" in ct0
+    change = {"selected": "T1", "overlay_team": "T", "hidden_enemies": ["CT1"], "follow": True}
+    view = client.put(f"/api/sessions/{sid}/view", json=change).json()["view"]
+    assert view == {**change, "place_labels": True}
+    assert (
+        client.put(f"/api/sessions/{sid}/view", json={"place_labels": False}).json()["view"][
+            "selected"
+        ]
+        == "T1"
+    )  # fields left out stay
+    for bad in (
+        {"selected": "T9"},
+        {"overlay_team": "both"},
+        {"hidden_enemies": ["x"]},
+        {"zoom": 2},
+    ):
+        r = client.put(f"/api/sessions/{sid}/view", json=bad)
+        assert r.status_code == 422, bad
+    assert client.get(f"/api/sessions/{sid}").json()["view"]["overlay_team"] == "T"  # unchanged
+
+
+def test_kills_are_listed_with_who_and_where(client, dust2):
+    here = open_ground(dust2)
+    face_off = {  # in the open, 250 units apart, looking at each other
+        "bombsite": "A",
+        "players": [
+            {"team": "CT", "position": here.tolist(), "yaw": -90.0},
+            {"team": "T", "position": (here + [0.0, -250.0, 0.0]).tolist(), "yaw": 90.0},
+        ],
+    }
+    sid = paused(client, setup=face_off)
+    for _ in range(20):
+        state = client.post(f"/api/sessions/{sid}/step", json={"ticks": 64}).json()
+        if state["kills"]:
+            break
+    kill = state["kills"][0]
+    victim = player(state, kill["victim"])
+    assert not victim["alive"] and kill["killer"] != kill["victim"]
+    assert np.linalg.norm(np.array(kill["position"]) - victim["position"]) < 1.0
+    assert client.post(f"/api/sessions/{sid}/reset", json={}).json()["kills"] == []
