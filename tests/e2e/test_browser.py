@@ -55,6 +55,33 @@ def wait_for(condition, timeout: float = 10.0) -> None:
         time.sleep(0.1)
 
 
+def viewer_pixels(browser, path) -> np.ndarray:
+    """The viewer's part of a screenshot, as (h, w, 3) ints."""
+    left, top = browser.js(
+        "(() => { const r = document.getElementById('viewer').getBoundingClientRect();"
+        " return [r.left, r.top]; })()"
+    )
+    shot = np.asarray(Image.open(browser.screenshot(path)).convert("RGB")).astype(int)
+    return shot[int(top) :, int(left) :]
+
+
+def wait_drawn(browser, timeout: float = 120.0) -> float:
+    """Seconds until the viewer shows the map at full brightness (software WebGL starts
+    viser's client dim and takes a while)."""
+    start = time.time()
+    while time.time() - start < timeout:
+        if viewer_pixels(browser, SHOTS / "loading.png").mean() > 30:
+            return time.time() - start
+        time.sleep(0.5)
+    raise AssertionError("the map was not drawn")
+
+
+def bluish(pixels: np.ndarray) -> np.ndarray:
+    """Where the pixels are CT blue (lit figures are lighter than the team colour)."""
+    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    return (b > 150) & (b > r + 60) & (b > g + 25)
+
+
 def ct0(base, sid):
     return next(
         p for p in call(base, "GET", f"/api/sessions/{sid}")["players"] if p["name"] == "CT0"
@@ -88,17 +115,16 @@ def test_watch_drag_play_and_record(service, browser, dust2):
     body = {"setup": setup, "default_source": "idle", "auto_restart": False}
     sid = call(service, "POST", "/api/sessions", body)["id"]
     call(service, "PUT", f"/api/sessions/{sid}/clock", {"paused": True})
-    browser.goto(f"{service}/#session={sid}", settle=12)
+    browser.goto(f"{service}/#session={sid}", settle=1)
+    wait_drawn(browser)
     assert browser.js("localStorage.getItem('session')") == sid
     options = browser.js(
         "[...document.querySelectorAll('#default-source option')].map(o => o.value)"
     )
     assert options == [s for s in call(service, "GET", "/api/sources") if s != "human"]
-    shot = browser.screenshot(SHOTS / "page.png")
-    viewer = np.asarray(Image.open(shot).convert("RGB"))[:, 400:]
+    viewer = viewer_pixels(browser, SHOTS / "page.png")
     assert len(np.unique(viewer.reshape(-1, 3), axis=0)) > 200  # the map is drawn
-    blue = np.all(np.abs(viewer.astype(int) - [70, 130, 255]) < 40, axis=-1)
-    assert blue.sum() > 20  # the CT figure
+    assert bluish(viewer).sum() > 20  # the CT figure
     canvas = "document.getElementById('viewer').contentDocument.querySelector('canvas') !== null"
     assert browser.js(canvas)
 
