@@ -219,6 +219,10 @@ class Simulator:
         del self._states[snap.trace_len :]
         self._meta = copy.deepcopy(snap.meta)
 
+    def reseed(self, seed: int) -> None:
+        """New random draws from here on (a branch that should not replay the same dice)."""
+        self.games.rng.bit_generator.state = np.random.default_rng(seed).bit_generator.state
+
     # --- traces -----------------------------------------------------------------------------
     def _record(self) -> None:
         if self.record:

@@ -104,7 +104,8 @@ function openSession(id) {
   $("session-id").textContent = `id ${id}`;
   $("loading").hidden = false;
   $("viewer").src = `/viewer/${id}/`;
-  $("download-scenario").href = `/api/sessions/${id}/scenario`;
+  $("download-setup").href = `/api/sessions/${id}/scenario?what=setup`;
+  $("download-current").href = `/api/sessions/${id}/scenario?what=current`;
   $("clips").innerHTML = "";
   watchLoading();
 }
@@ -131,7 +132,13 @@ function show(fresh) {
   $("hud-clock").textContent = clock + (state.paused ? " · paused" : "") + (state.recording ? " · ● recording" : "");
   $("hud-result").textContent = state.result
     ? ` · ${state.result.winner} won (${state.result.reason.replaceAll("_", " ")})` : "";
-  $("pause").textContent = state.paused ? "Play" : "Pause";
+  $("pause").textContent = state.editing ? "Start" : state.paused ? "Play" : "Pause";
+  $("edit").textContent = state.editing ? "Start" : "Edit setup";
+  $("edit-status").textContent = state.editing
+    ? "editing the setup: drag players, set yaw and health below; Start plays it"
+    : "edits change the setup; the round starts again from it";
+  document.body.classList.toggle("editing", state.editing);
+  if (document.activeElement !== $("time-left")) $("time-left").value = state.setup_time_left;
   $("record").textContent = state.recording ? "Stop recording" : "Record clip";
   $("bombsite").value = state.bombsite;
   if (document.activeElement !== $("speed")) $("speed").value = String(state.speed);
@@ -143,6 +150,7 @@ function show(fresh) {
   drawPlayers();
   drawLegend();
   drawKills();
+  drawTimeline();
   if (clipsOfRound !== state.round) { clipsOfRound = state.round; listClips(); }
 }
 
@@ -155,14 +163,19 @@ function drawPlayers() {
       : `<select data-player="${p.name}" class="source">${sourceOptions(p.source)}</select>`;
     return `<tr data-select="${p.name}" class="${p.team} ${p.alive ? "" : "dead"} ${mine ? "controlling" : ""} ${p.name === selected ? "selected" : ""}">
       <td>${p.name}</td><td>${Math.round(p.health)} / ${Math.round(p.armor)}${p.helmet ? "+h" : ""}</td>
-      <td>${p.weapon} · ${p.ammo}<div class="small">${p.place || "–"}${p.intent ? " · " + p.intent : ""}</div></td>
+      <td>${state.editing ? setupInputs(p) : `${p.weapon} · ${p.ammo}<div class="small">${p.place || "–"}${p.intent ? " · " + p.intent : ""}</div>`}</td>
       <td>${controller}</td>
       <td><button data-take="${p.name}" ${p.alive ? "" : "disabled"}>${mine ? "Hand back" : "Take control"}</button></td>
       <td><button data-remove="${p.name}" title="remove">✕</button></td></tr>`;
   });
   const body = $("players").querySelector("tbody");
-  if (document.activeElement && body.contains(document.activeElement) && document.activeElement.tagName === "SELECT") return; // mid-choice
+  if (document.activeElement && body.contains(document.activeElement) && ["SELECT", "INPUT"].includes(document.activeElement.tagName)) return; // mid-choice
   body.innerHTML = rows.join("");
+}
+
+function setupInputs(p) {
+  return `yaw <input type="number" class="num" data-yaw="${p.name}" min="-180" max="180" step="5" value="${Math.round(((p.yaw + 540) % 360) - 180)}">
+    hp <input type="number" class="num" data-health="${p.name}" min="1" max="100" value="${Math.round(p.health)}">`;
 }
 
 function drawLegend() {
@@ -192,11 +205,34 @@ function drawKills() {
   $("killfeed").innerHTML = feed.join("");
 }
 
+// The round's timeline: from its first moment to the latest tick, kills marked.
+function drawTimeline() {
+  const { first, last } = state.timeline;
+  const scrub = $("scrub");
+  scrub.min = first; scrub.max = Math.max(last, first + 1);
+  if (document.activeElement !== scrub) scrub.value = state.tick;
+  const span = Math.max(last - first, 1);
+  $("kill-ticks").innerHTML = state.kills.map((k) =>
+    `<span title="${k.killer} ✕ ${k.victim}" style="left: ${(100 * (k.tick - first)) / span}%"></span>`).join("");
+  $("scrub-at").textContent = `${(state.tick / 128).toFixed(1)} s of ${(last / 128).toFixed(1)} s`;
+}
+
+$("scrub").onchange = async () => {
+  const tick = +$("scrub").value;
+  const reseed = !$("replay").checked;
+  await act("Rewind", "POST", `${base()}/rewind`, { tick, reseed },
+    (s) => `back at ${(s.tick / 128).toFixed(1)} s, paused: Play goes on from here${reseed ? " (new dice: a branch)" : " (as it went)"}`);
+  $("scrub").blur();
+};
+
 async function setView(change) {
   await act("View", "PUT", `/api/sessions/${sessionId}/view`, change);
 }
 
 $("players").addEventListener("change", async (event) => {
+  const { yaw, health } = event.target.dataset;
+  if (yaw) return act(`Yaw of ${yaw}`, "PUT", `/api/sessions/${sessionId}/players/${yaw}`, { yaw: +event.target.value }, `${yaw} faces ${event.target.value}°`);
+  if (health) return act(`Health of ${health}`, "PUT", `/api/sessions/${sessionId}/players/${health}`, { health: Math.round(+event.target.value) }, `${health} has ${event.target.value} hp`);
   const name = event.target.dataset.player;
   if (name) await act(`Controller of ${name}`, "PUT", `/api/sessions/${sessionId}/players/${name}/source`, { source: event.target.value }, `${name} now moves by ${event.target.value}`);
   event.target.blur();
@@ -338,26 +374,30 @@ $("delete-session").onclick = async () => {
 };
 const base = () => `/api/sessions/${sessionId}`;
 $("pause").onclick = () => act("Pause", "PUT", `${base()}/clock`, { paused: !state.paused });
+$("edit").onclick = () => act("Edit", "PUT", `${base()}/editing`, { editing: !state.editing },
+  state.editing ? "the setup plays" : "editing the setup: paused at its start");
+$("time-left").onchange = () => act("Round time", "PUT", `${base()}/time_left`, { seconds: +$("time-left").value }, `the setup's round time is ${$("time-left").value} s`);
 $("speed").onchange = () => act("Speed", "PUT", `${base()}/clock`, { speed: +$("speed").value }, `speed ${$("speed").value}×`);
 $("step").onclick = () => act("Step", "POST", `${base()}/step`, { ticks: 16 });
 $("reset").onclick = () => act("Restart", "POST", `${base()}/reset`, { new_random: true }, "round restarted");
 $("bombsite").onchange = () => act("Bombsite", "PUT", `${base()}/bombsite`, { bombsite: $("bombsite").value }, `bombsite ${$("bombsite").value}`);
 $("add-ct").onclick = () => act("+ CT", "POST", `${base()}/players`, { team: "CT" }, "a CT was added");
 $("add-t").onclick = () => act("+ T", "POST", `${base()}/players`, { team: "T" }, "a T was added");
-$("save-scenario").onclick = () => saveScenario(false);
+$("save-setup").onclick = () => saveScenario("setup", false);
+$("save-current").onclick = () => saveScenario("current", false);
 
-async function saveScenario(overwrite) {
+async function saveScenario(what, overwrite) {
   const name = $("scenario-name").value;
   try {
-    const saved = await request("POST", `${base()}/scenario`, { name, overwrite });
-    say(`saved as scenario "${saved.name}" (start a session from it under Start)`);
+    const saved = await request("POST", `${base()}/scenario`, { name, overwrite, what });
+    say(`saved the ${what === "setup" ? "setup" : "current state"} as scenario "${saved.name}" (start a session from it under Start)`);
     addStartOption(saved.name);
   } catch (e) {
     const box = say(`Save failed: ${e.message}`, "error");
     if (e.status === 409) {
       const again = document.createElement("button");
       again.textContent = `Overwrite "${name}"`;
-      again.onclick = () => { box.remove(); saveScenario(true); };
+      again.onclick = () => { box.remove(); saveScenario(what, true); };
       box.insertBefore(again, box.lastChild);
     }
   }

@@ -3,6 +3,7 @@ sources, driving a Simulator one tick at a time."""
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Mapping
 
@@ -258,6 +259,24 @@ class AgentSystem:
             return STAND_STILL
         index = int(np.searchsorted(cumulative, self.rng.random() * total, side="right"))
         return min(index, N_CLASSES - 1)
+
+    # --- branching --------------------------------------------------------------------------
+    def snapshot(self) -> AgentSystem:
+        """A copy of everything the agents remember and intend, to go back to (a session's
+        rewind). The map and the models are shared: nothing the agents do changes them."""
+        shared = {id(self.world): self.world}
+        for instance in self.instances.values():
+            model = getattr(instance, "model", None)
+            if model is not None:
+                shared[id(model)] = model
+        return copy.deepcopy(self, shared)
+
+    def reseed(self, seed: int) -> None:
+        """New random draws from here on (sampling, and each source's own generator)."""
+        self.rng = np.random.default_rng(seed)
+        for k, instance in enumerate(self.instances.values()):
+            if isinstance(getattr(instance, "rng", None), np.random.Generator):
+                instance.rng = np.random.default_rng([seed, k])
 
     # --- inspection -------------------------------------------------------------------------
     def inspect(self, name: str) -> dict:

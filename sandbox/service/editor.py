@@ -1,5 +1,6 @@
-"""Edits of a session's setup: where a player stands and looks, and the structural edits (add
-or remove a player, the bombsite) that restart the round from the current state. Each checks
+"""Edits of a session: where a player stands and looks (in the live round, or in the setup
+while editing), and the edits of the setup itself (add or remove a player, the bombsite, the
+round's time) after which the round starts again from the edited setup. Each checks
 everything before anything changes and names what was wrong."""
 
 from __future__ import annotations
@@ -31,21 +32,38 @@ def player_changes(world: Map, obs: Observation, name: str, position, yaw, pitch
     return changes
 
 
+def setup_names(setup: Scenario) -> list[str]:
+    """The players' names in a setup, in its order (CTs and Ts are numbered as they come)."""
+    counts = {"CT": 0, "T": 0}
+    names = []
+    for p in setup.players:
+        names.append(f"{p.team}{counts[p.team]}")
+        counts[p.team] += 1
+    return names
+
+
 def edited_setup(
-    world: Map, current: Scenario, living: list[str], bombsite, add_team, add_position, remove
-) -> Scenario:
-    """The current scenario with the edits made; living: the names of its players, in order."""
-    setup = current.model_dump()
+    world: Map, setup: Scenario, bombsite=None, add_team=None, add_position=None, remove=None,
+    time_left=None, player=None,
+) -> Scenario:  # fmt: skip
+    """The setup with the edits made; player: (name, PlayerSpec fields to change)."""
+    raw = setup.model_dump()
+    names = setup_names(setup)
     if bombsite is not None:
         if bombsite not in SITE_NAMES:
             raise SessionError(f"bombsite must be A or B, got {bombsite!r}")
-        setup["bombsite"], setup["bomb_position"] = bombsite, None
+        raw["bombsite"], raw["bomb_position"] = bombsite, None
+    if time_left is not None:
+        raw["time_left"] = time_left
+    if player is not None:
+        name, changes = player
+        raw["players"][names.index(name)].update(changes)
     if remove is not None:
-        setup["players"] = [p for p, n in zip(setup["players"], living, strict=True) if n != remove]
+        raw["players"] = [p for p, n in zip(raw["players"], names, strict=True) if n != remove]
     if add_team is not None:
-        setup["players"].append(_new_player(world, setup, add_team, add_position))
+        raw["players"].append(_new_player(world, raw, add_team, add_position))
     try:
-        return Scenario.model_validate(setup)
+        return Scenario.model_validate(raw)
     except ValueError as exc:
         raise SessionError(str(exc)) from exc
 

@@ -66,6 +66,14 @@ class RoundOutcome(BaseModel):
     end_tick: int
 
 
+class TimelineState(BaseModel):
+    """The ticks of this round one can rewind to (POST .../rewind), every `every` ticks."""
+
+    first: int
+    last: int = Field(description="the latest tick this round has reached")
+    every: int
+
+
 class SessionState(BaseModel):
     id: str
     round: int = Field(description="rounds started in this session (a restart or edit counts)")
@@ -76,12 +84,19 @@ class SessionState(BaseModel):
     players: list[PlayerState]
     result: RoundOutcome | None = Field(description="null while the round runs")
     kills: list[Kill] = Field(description="this round's, in order")
+    timeline: TimelineState
     view: ViewState
     speed: float
     paused: bool
     recording: bool
     worst_tick_lag_ms: float
     random_mode: bool
+    editing: bool = Field(
+        description="edit mode: paused at the setup's start; edits change the setup"
+    )
+    setup_time_left: float = Field(
+        description="the setup's round time (s), what a restart starts with"
+    )
     error: str | None = Field(description="the last failure inside the game loop (it pauses)")
 
 

@@ -87,9 +87,24 @@ class Step(_Strict):
     ticks: int = Field(1, ge=1, le=1280)
 
 
+Saved = Literal["setup", "current"]
+SAVED_HELP = "setup: the round's start (what restarts play); current: the live state now"
+
+
 class SaveScenario(_Strict):
     name: str = Field(..., pattern=r"^[A-Za-z0-9_-]{1,64}$")
     overwrite: bool = False
+    what: Saved = Field("setup", description=SAVED_HELP)
+
+
+class SetEditing(_Strict):
+    editing: bool = Field(
+        ..., description="true: edit the setup (paused at its start); false: play it"
+    )
+
+
+class SetTimeLeft(_Strict):
+    seconds: float = Field(..., gt=0.0, le=40.0, description="the setup's round time")
 
 
 class StartRecording(_Strict):
@@ -108,3 +123,8 @@ class SetView(_Strict):
         None, max_length=10, description="players whose probability lines are not drawn"
     )
     follow: bool | None = Field(None, description="the camera follows the selected player")
+
+
+class Rewind(_Strict):
+    tick: int = Field(..., ge=0, le=2**31 - 1, description="a tick of this round that has passed")
+    reseed: bool = Field(True, description="play on with new dice (false: replay as it went)")

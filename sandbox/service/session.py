@@ -31,8 +31,9 @@ from .errors import SessionError
 from .recording import Recorder
 from .responses import Kill, SessionState
 from .sources import check_source
-from .state import live_scenario, session_state, wiped_out
+from .state import live_scenario, session_state
 from .takeover import Human, Takeover
+from .timeline import Moment, Timeline
 
 RESTART_AFTER = 3.0  # s from a round's end to the next, with auto_restart
 
@@ -63,9 +64,12 @@ class Session:
         self.recorder = Recorder(clips)
         self.clock = Clock(paused=paused)
         self.auto_restart = auto_restart
+        self.editing = False
         self.kills: list[Kill] = []
         self.view = ViewSettings()
         self.round = 0  # counts the rounds started (the clock restarts its schedule)
+        self.timeline = Timeline()
+        self.branches = 0  # rewinds that rolled new dice
         self.sim = Simulator(world)
         self._start_round(start)  # a bad start fails here, before any server exists
         self.viser, self.viewer_secret = guarded_server()  # reachable through the proxy only
@@ -91,6 +95,13 @@ class Session:
         self.agents.reset(obs)
         self.kills = []
         self._ended_at: float | None = None
+        self.timeline.clear()
+        self._remember()
+
+    def _remember(self) -> None:
+        self.timeline.add(
+            Moment(self.sim.tick, self.sim.snapshot(), self.agents.snapshot(), len(self.kills))
+        )
 
     def _switch(self, name: str, source: str) -> None:
         """Another source for one player mid-round (the other agents play on undisturbed)."""
@@ -119,6 +130,8 @@ class Session:
         self.clock.ticks_run += 1
         if self.sim.result is not None:  # no next tick reads the last step's events
             self._record_kills(self.sim.observe())
+        if self.timeline.due(self.sim.tick):
+            self._remember()
 
     def _record_kills(self, obs: Observation) -> None:
         for e in obs.events:
@@ -128,7 +141,7 @@ class Session:
 
     def waiting(self, now: float) -> None:
         """A finished round restarts on its own (not while a clip records)."""
-        if self.running() or not self.auto_restart or self.recorder.active:
+        if self.running() or not self.auto_restart or self.recorder.active or self.editing:
             return
         if self._ended_at is None:
             self._ended_at = now
@@ -155,14 +168,23 @@ class Session:
             return session_state(self)
 
     def current_scenario(self) -> Scenario:
-        """The live state as a scenario file (living players where they stand now)."""
+        """The live state as a scenario file (living players where they stand now, the time
+        left on the clock)."""
         with self.lock:
             return live_scenario(self.sim.peek(), self.world)
 
+    def setup(self) -> Scenario:
+        """The round's setup: what every restart starts from (a scenario file)."""
+        with self.lock:
+            return self.scenario
+
     # --- the clock --------------------------------------------------------------------------
     def set_clock(self, speed: float | None = None, paused: bool | None = None) -> None:
+        """Playing while editing starts the setup (edit mode ends)."""
         with self.lock:
             self.clock.set(speed, paused)
+            if paused is False:
+                self.editing = False
 
     def step(self, ticks: int) -> None:
         """Advance a paused session by whole ticks."""
@@ -196,6 +218,30 @@ class Session:
         """A player clicked in the viewer becomes the selected one."""
         self.set_view(selected=name)
 
+    # --- the timeline -----------------------------------------------------------------------
+    def rewind(self, tick: int, reseed: bool = True) -> None:
+        """Go back to the moment of this round at or before a tick, paused; with reseed the
+        round then plays on with new dice (a branch), else it replays as it went."""
+        with self.lock:
+            if self.recorder.active:
+                raise SessionError("stop the recording before rewinding (a clip is one take)")
+            if tick > self.sim.tick:
+                raise SessionError(f"tick {tick} has not happened yet (now: tick {self.sim.tick})")
+            moment = self.timeline.at(tick)
+            self.sim.restore(moment.sim)
+            self.agents = moment.agents.snapshot()
+            for name, source in self.sources.items():  # who plays whom is as it is now
+                if self.agents.assignment[name][1] != source:
+                    self.agents.set_source(name, source, self.sim.peek())
+            self.kills = self.kills[: moment.kills]
+            self.timeline.cut_after(moment.tick)
+            self._ended_at = None
+            if reseed:
+                self.branches += 1
+                self.sim.reseed(hash((self.seed, self.branches, 0)) & 0x7FFFFFFF)
+                self.agents.reseed(hash((self.seed, self.branches, 1)) & 0x7FFFFFFF)
+            self.clock.set(paused=True)
+
     # --- movement sources and human takeover ------------------------------------------------
     def set_source(self, name: str, source: str) -> None:
         check_source(source)
@@ -223,11 +269,22 @@ class Session:
             self.takeover.release(name)
 
     # --- editing ----------------------------------------------------------------------------
+    def set_editing(self, editing: bool) -> None:
+        """Edit mode: the round waits at the setup's first tick, paused, and every edit changes
+        the setup; leaving it ("Start") plays the setup from there."""
+        with self.lock:
+            if editing:
+                self._start_round(self.scenario)
+                self.random_mode = None
+            self.editing = editing
+            self.clock.set(paused=editing)
+
     def move_player(
         self, name: str, position=None, yaw=None, pitch=None, health=None
     ) -> np.ndarray:
         """Place a player (snapped to the nav mesh: the nearest valid point when off it) and
-        set its view or health; returns where it stands."""
+        set its view or health, in the live round or, while editing, in the setup; returns
+        where it stands."""
         with self.lock:
             self._player(name)
             changes = player_changes(
@@ -237,41 +294,35 @@ class Session:
                 self.sim.set_state(players={name: changes})
             except (ScenarioError, ValueError) as exc:
                 raise SessionError(str(exc)) from exc
-            self.agents.reset_player(name, self.sim.peek())
-            return self.sim.peek().position[SLOT_NAMES.index(name)].copy()
+            slot = SLOT_NAMES.index(name)
+            if self.editing:
+                obs = self.sim.peek()  # the setup's first tick: everyone alive, in slot order
+                spec = live_scenario(obs, self.world).players[int(obs.present[:slot].sum())]
+                fields = {k: getattr(spec, k) for k in ("position", "yaw", "pitch", "health")}
+                self._start_round(edited_setup(self.world, self.scenario, player=(name, fields)))
+            else:
+                self.agents.reset_player(name, self.sim.peek())
+            return self.sim.peek().position[slot].copy()
 
     def _dropped(self, name: str, point: np.ndarray) -> None:
         """A player dragged in the viewer and dropped (errors only make it stay)."""
         with contextlib.suppress(SessionError):
             self.move_player(name, position=point)
 
-    def edit_setup(self, bombsite=None, add_team=None, add_position=None, remove=None) -> None:
-        """Structural edits restart the round from the current state with the change made."""
+    def edit_setup(
+        self, bombsite=None, add_team=None, add_position=None, remove=None, time_left=None
+    ) -> None:
+        """Edits of the setup (the round's start, every player in it, its full time), after
+        which the round starts again from the edited setup (paused while editing)."""
         with self.lock:
             if remove is not None:
                 self._player(remove)
-            obs = self._edit_base()
-            living = [n for s, n in enumerate(obs.names) if obs.present[s] and obs.alive[s]]
             scenario = edited_setup(
-                self.world,
-                live_scenario(obs, self.world),
-                living,
-                bombsite,
-                add_team,
-                add_position,
-                remove,
+                self.world, self.scenario, bombsite, add_team, add_position, remove, time_left
             )
             self._start_round(scenario)  # nothing changes unless the edited round starts
             self._wanted.pop(remove, None)
             self.random_mode = None
-
-    def _edit_base(self) -> Observation:
-        """What a structural edit changes: the live state, or once a team is wiped out (the
-        round is over for good) the round's start, as a restart would begin it."""
-        obs = self.sim.peek()
-        if wiped_out(obs) is None:
-            return obs
-        return Simulator(self.world).reset(self.scenario, seed=self.seed)
 
     def _player(self, name: str) -> None:
         if name not in self.sources:

@@ -20,7 +20,8 @@ from simulator.scenario import (
 )
 
 from .errors import SessionError
-from .responses import PlayerState, SessionState, ViewState
+from .responses import PlayerState, SessionState, TimelineState, ViewState
+from .timeline import SNAP_EVERY
 
 if TYPE_CHECKING:
     from .session import Session
@@ -38,12 +39,15 @@ def session_state(session: Session) -> SessionState:
         players=[_player(session, obs, n, src) for n, src in session.sources.items()],
         result=None if result is None else result.__dict__,
         kills=list(session.kills),
+        timeline=TimelineState(first=session.timeline.first, last=obs.tick, every=SNAP_EVERY),
         view=ViewState(**session.view.as_dict()),
         speed=session.clock.speed,
         paused=session.clock.paused,
         recording=session.recorder.active,
         worst_tick_lag_ms=session.clock.worst_lag_ms,
         random_mode=session.random_mode is not None,
+        editing=session.editing,
+        setup_time_left=session.scenario.time_left,
         error=session.loop.error,
     )
 

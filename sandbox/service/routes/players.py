@@ -1,5 +1,6 @@
-"""Players of a session: their movement source, where they stand, adding and removing them,
-and the bombsite (edits that restart the round from the current state)."""
+"""Players of a session and its setup: their movement source, where they stand, adding and
+removing them, the bombsite and the round time (edits of the setup: the round starts again
+from it), and edit mode."""
 
 from __future__ import annotations
 
@@ -50,4 +51,16 @@ def remove_player(s: SessionOf, name: S.PlayerName) -> SessionState:
 @router.put("/api/sessions/{session_id}/bombsite")
 def set_bombsite(s: SessionOf, body: S.SetBombsite) -> SessionState:
     s.edit_setup(bombsite=body.bombsite)
+    return s.state()
+
+
+@router.put("/api/sessions/{session_id}/time_left")
+def set_time_left(s: SessionOf, body: S.SetTimeLeft) -> SessionState:
+    s.edit_setup(time_left=body.seconds)
+    return s.state()
+
+
+@router.put("/api/sessions/{session_id}/editing")
+def set_editing(s: SessionOf, body: S.SetEditing) -> SessionState:
+    s.set_editing(body.editing)
     return s.state()

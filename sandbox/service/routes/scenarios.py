@@ -1,9 +1,11 @@
 """Scenarios: the shipped ones (read-only), the ones users saved (in the data folder), and a
-session's current state downloaded or saved as one."""
+session's setup or its current state downloaded or saved as one."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException, Response
+from typing import Annotated
+
+from fastapi import APIRouter, HTTPException, Query, Response
 
 from simulator.files import write_json
 from simulator.scenario import Scenario, bundled_scenarios
@@ -17,9 +19,17 @@ router = APIRouter(tags=["scenarios"])
 
 
 @router.get("/api/sessions/{session_id}/scenario")
-def download_scenario(s: SessionOf, response: Response) -> Scenario:
-    response.headers["Content-Disposition"] = 'attachment; filename="scenario.json"'
-    return s.current_scenario()
+def download_scenario(
+    s: SessionOf,
+    response: Response,
+    what: Annotated[S.Saved, Query(description=S.SAVED_HELP)] = "setup",
+) -> Scenario:
+    response.headers["Content-Disposition"] = f'attachment; filename="{what}.json"'
+    return _scenario(s, what)
+
+
+def _scenario(s, what: str) -> Scenario:
+    return s.setup() if what == "setup" else s.current_scenario()
 
 
 @router.post("/api/sessions/{session_id}/scenario", status_code=201)
@@ -37,7 +47,7 @@ def save_scenario(s: SessionOf, body: S.SaveScenario, config: Config) -> SavedSc
         raise HTTPException(409, f"at most {config.max_scenarios} saved scenarios; delete some")
     write_json(
         config.scenarios_dir / f"{body.name}.json",
-        s.current_scenario().model_dump(mode="json"),
+        _scenario(s, body.what).model_dump(mode="json"),
         indent=2,
     )
     return SavedScenario(name=body.name)

@@ -70,6 +70,13 @@ def step(s: SessionOf, body: S.Step) -> SessionState:
     return s.state()
 
 
+@router.post("/{session_id}/rewind")
+def rewind(s: SessionOf, body: S.Rewind) -> SessionState:
+    """Back to a moment of this round (every half second), paused, to play on from there."""
+    s.rewind(body.tick, reseed=body.reseed)
+    return s.state()
+
+
 @router.post("/{session_id}/reset")
 def reset(s: SessionOf, body: S.Restart) -> SessionState:
     s.restart(new_random=body.new_random)

@@ -353,13 +353,16 @@ def test_edits_of_a_live_round_load_again_and_a_failed_one_changes_nothing(clien
 
 
 def test_a_round_whose_offense_is_wiped_out_is_edited_from_its_start(client):
-    """The live state with no CT alive is no round: saving it is a 400 naming why, a bombsite
-    switch or a new player starts from the round's start instead of failing."""
+    """The live state with no CT alive is no round: saving it is a 400 naming why (its setup
+    saves), a bombsite switch or a new player edits the setup instead of failing."""
     state = new_session(client, paused=True, random={"offense": 2, "defense": 1})
     sid, session = state["id"], client.app.state.manager.get(state["id"])
     session.sim.set_state(players={"CT0": {"alive": False}, "CT1": {"alive": False}})
-    r = client.get(f"/api/sessions/{sid}/scenario")
+    r = client.get(f"/api/sessions/{sid}/scenario", params={"what": "current"})
     assert r.status_code == 400 and "no CT is alive" in r.json()["detail"]
+    r = client.post(f"/api/sessions/{sid}/scenario", json={"name": "dead", "what": "current"})
+    assert r.status_code == 400 and "no CT is alive" in r.json()["detail"]
+    assert len(client.get(f"/api/sessions/{sid}/scenario").json()["players"]) == 3  # the setup
     site = "B" if state["bombsite"] == "A" else "A"
     r = client.put(f"/api/sessions/{sid}/bombsite", json={"bombsite": site})
     assert r.status_code == 200, r.text
@@ -422,3 +425,74 @@ def test_kills_are_listed_with_who_and_where(client, dust2):
     assert not victim["alive"] and kill["killer"] != kill["victim"]
     assert np.linalg.norm(np.array(kill["position"]) - victim["position"]) < 1.0
     assert client.post(f"/api/sessions/{sid}/reset", json={}).json()["kills"] == []
+
+
+def test_rewind_replays_or_branches_from_a_past_moment(client, dust2):
+    start = {"random": {"offense": 3, "defense": 2, "bombsite": "A"}, "default_source": "mlmove"}
+    sid = new_session(client, **start, paused=True)["id"]  # at tick 0
+
+    def positions(state):
+        return np.array([p["position"] for p in state["players"]])
+
+    at = {}
+    for _ in range(6):
+        state = client.post(f"/api/sessions/{sid}/step", json={"ticks": 64}).json()
+        at[state["tick"]] = positions(state)
+    assert state["timeline"] == {"first": 0, "last": 384, "every": 64}
+    # replay: back to tick 128 (a moment), then on to 384 exactly as it went
+    back = client.post(f"/api/sessions/{sid}/rewind", json={"tick": 150, "reseed": False}).json()
+    assert back["tick"] == 128 and back["paused"] and back["timeline"]["last"] == 128
+    assert np.allclose(positions(back), at[128])
+    for _ in range(4):
+        state = client.post(f"/api/sessions/{sid}/step", json={"ticks": 64}).json()
+    assert state["tick"] == 384 and np.allclose(positions(state), at[384])
+    # branch: new dice from tick 128 give another, valid continuation
+    client.post(f"/api/sessions/{sid}/rewind", json={"tick": 128})
+    for _ in range(4):
+        state = client.post(f"/api/sessions/{sid}/step", json={"ticks": 64}).json()
+    branched = positions(state)
+    assert state["tick"] == 384 and not np.allclose(branched, at[384])
+    assert all(dust2.area_at(p)[0] >= 0 for p in branched)  # on the nav mesh
+    # errors name what is allowed
+    r = client.post(f"/api/sessions/{sid}/rewind", json={"tick": 10_000})
+    assert r.status_code == 400 and "has not happened yet" in r.json()["detail"]
+    assert client.post(f"/api/sessions/{sid}/rewind", json={"tick": -1}).status_code == 422
+
+
+def test_edit_mode_changes_the_setup_and_start_plays_it(client, dust2, tmp_path):
+    sid = new_session(client, random={"offense": 2, "defense": 1, "bombsite": "A"})["id"]
+    time.sleep(0.5)  # the round runs a little
+    state = client.put(f"/api/sessions/{sid}/editing", json={"editing": True}).json()
+    assert state["editing"] and state["paused"] and state["tick"] == 0
+    spot = (open_ground(dust2) + [0.0, -150.0, 0.0]).tolist()
+    client.put(f"/api/sessions/{sid}/players/CT1", json={"position": spot, "yaw": 45.0})
+    client.post(f"/api/sessions/{sid}/players", json={"team": "T"})
+    state = client.put(f"/api/sessions/{sid}/time_left", json={"seconds": 25.0}).json()
+    assert state["tick"] == 0 and state["paused"] and state["editing"]
+    assert state["setup_time_left"] == 25.0 and state["seconds_to_explosion"] == 25.0
+    setup = client.get(f"/api/sessions/{sid}/scenario").json()
+    assert len(setup["players"]) == 4 and setup["time_left"] == 25.0
+    ct1 = [p for p in setup["players"] if p["team"] == "CT"][1]
+    assert np.linalg.norm(np.array(ct1["position"][:2]) - spot[:2]) < 1.0 and ct1["yaw"] == 45.0
+    # Start plays the setup; saving writes the setup, not the clock
+    state = client.put(f"/api/sessions/{sid}/clock", json={"paused": False}).json()
+    assert not state["editing"] and not state["paused"]
+    time.sleep(0.5)
+    client.post(f"/api/sessions/{sid}/scenario", json={"name": "edited"})
+    client.post(f"/api/sessions/{sid}/scenario", json={"name": "now", "what": "current"})
+    saved = json.loads((tmp_path / "scenarios" / "edited.json").read_text())
+    now = json.loads((tmp_path / "scenarios" / "now.json").read_text())
+    assert saved["time_left"] == 25.0 and len(saved["players"]) == 4
+    assert now["time_left"] < 25.0
+
+
+def test_edits_outside_edit_mode_change_the_setup_too(client):
+    state = new_session(client, paused=True, random={"offense": 2, "defense": 2, "bombsite": "A"})
+    sid, session = state["id"], client.app.state.manager.get(state["id"])
+    client.post(f"/api/sessions/{sid}/step", json={"ticks": 256})
+    session.sim.set_state(players={"T0": {"alive": False}})  # a T fell
+    state = client.post(f"/api/sessions/{sid}/players", json={"team": "T"}).json()
+    names = [p["name"] for p in state["players"]]
+    assert names == ["CT0", "CT1", "T0", "T1", "T2"]  # added, not a replacement for T0
+    assert all(p["alive"] for p in state["players"]) and state["tick"] == 0
+    assert state["seconds_to_explosion"] == 40.0  # the setup's full time, not the clock's
