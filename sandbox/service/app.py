@@ -9,11 +9,13 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.openapi.docs import get_swagger_ui_html
+from fastapi.responses import HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.middleware.trustedhost import TrustedHostMiddleware
 from starlette.routing import Match
+from swagger_ui_bundle import swagger_ui_path
 
 from simulator.map import load_map
 from simulator.scenario import ScenarioError
@@ -44,6 +46,8 @@ def create_app(config: ServiceConfig | None = None) -> FastAPI:
         version="1",
         description="Watch, edit, play with and record retakes rounds of MLMove and baselines.",
         lifespan=lifespan,
+        docs_url=None,  # served below from local files: FastAPI's pages load from a CDN
+        redoc_url=None,
     )
     app.add_middleware(TrustedHostMiddleware, allowed_hosts=list(config.allowed_hosts))
     app.state.config, app.state.manager = config, manager
@@ -52,7 +56,23 @@ def create_app(config: ServiceConfig | None = None) -> FastAPI:
     for router in ROUTERS:
         app.include_router(router)
     app.mount("/web", StaticFiles(directory=WEB_DIR), name="web")
+    _add_docs(app)
     return app
+
+
+def _add_docs(app: FastAPI) -> None:
+    """Swagger UI at /docs from the swagger-ui-bundle package's files (no network needed)."""
+    app.mount("/docs-assets", StaticFiles(directory=swagger_ui_path), name="docs-assets")
+
+    @app.get("/docs", include_in_schema=False)
+    def docs() -> HTMLResponse:
+        return get_swagger_ui_html(
+            openapi_url=app.openapi_url,
+            title=f"{app.title}: API",
+            swagger_js_url="/docs-assets/swagger-ui-bundle.js",
+            swagger_css_url="/docs-assets/swagger-ui.css",
+            swagger_favicon_url="/favicon.ico",
+        )
 
 
 def _add_error_handlers(app: FastAPI) -> None:

@@ -496,3 +496,14 @@ def test_edits_outside_edit_mode_change_the_setup_too(client):
     assert names == ["CT0", "CT1", "T0", "T1", "T2"]  # added, not a replacement for T0
     assert all(p["alive"] for p in state["players"]) and state["tick"] == 0
     assert state["seconds_to_explosion"] == 40.0  # the setup's full time, not the clock's
+
+
+def test_the_api_docs_and_the_favicon_need_no_network(client):
+    page = client.get("/docs")
+    assert page.status_code == 200 and "swagger-ui" in page.text
+    assert "http://" not in page.text and "https://" not in page.text  # no CDN
+    for asset in ("/docs-assets/swagger-ui-bundle.js", "/docs-assets/swagger-ui.css"):
+        assert client.get(asset).status_code == 200
+    assert client.get("/openapi.json").json()["info"]["title"] == "MLMove sandbox"
+    icon = client.get("/favicon.ico")
+    assert icon.status_code == 200 and icon.headers["content-type"].startswith("image/svg+xml")
