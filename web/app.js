@@ -191,7 +191,7 @@ function drawLegend() {
     `${swatch(legend.teams.CT, "figure")} CT ${swatch(legend.teams.T, "figure")} T ${swatch(legend.dead, "figure")} dead; the nose points where a player faces`,
     `${swatch(legend.bomb, "figure")} bomb · ${swatch(legend.kill, "cross")} where a player fell (this round)`,
     ...(team === "none" ? [] : [
-      `${swatch(legend.selected, "box")} the selected player's danger area · ${swatch(legend.aim)} its aim · ${swatch(legend.selected, "arrow")} its likeliest moves (model players)`,
+      `${swatch(legend.selected, "box")} the selected player's danger area · ${swatch(legend.aim)} its aim · ${swatch(legend.arrows, "arrow")} its likeliest moves (model players)`,
       `probability lines: where ${team} thinks each enemy may be, dimmer the longer unseen:`,
       ...enemies.map((p) => `<label class="enemy">${swatch(legend.enemies[SLOTS.indexOf(p.name) % 5])}
         <input type="checkbox" data-enemy="${p.name}" ${hidden.has(p.name) ? "" : "checked"}> ${p.name}</label>`),

@@ -43,10 +43,11 @@ CAMERA_HEIGHT = 160.0  # scene units above z = 0: the whole map in view
 PLAYER_SIZE = np.array([110.0, 110.0, 72.0])  # wider than the 32-unit hull, to be seen from above
 TEAM_COLOURS = {"CT": (70, 130, 255), "T": (240, 150, 40)}
 DEAD = (110, 110, 110)
-# one saturated colour per enemy slot of a team (none is a team's colour or the white and
-# yellow of the selected player's overlays)
+# one saturated colour per enemy slot of a team (none is a team's colour or a colour of the
+# selected player's overlays)
 ENEMY_COLOURS = ((255, 50, 50), (150, 255, 0), (0, 225, 235), (255, 60, 230), (150, 100, 255))
-SELECTED = (255, 255, 255)  # the selected player's danger box and movement arrows
+SELECTED = (255, 255, 255)  # the selected player's danger box
+ARROWS = (110, 255, 170)  # its likeliest moves (model players)
 AIM = (255, 230, 0)
 KILL = (190, 190, 190)
 BOMB = (255, 30, 30)
@@ -177,10 +178,10 @@ class SessionScene:
         self.movement = self.server.scene.add_arrows(
             "/overlay/movement",
             empty,
-            SELECTED,
-            shaft_radius=0.05,
-            head_radius=0.14,
-            head_length=0.22,
+            ARROWS,
+            shaft_radius=0.09,
+            head_radius=0.25,
+            head_length=0.4,
             visible=False,
         )
 
@@ -323,7 +324,7 @@ def enemy_colour(enemy: int, level: int) -> np.ndarray:
 
 
 ARROW_FROM = PLAYER_SIZE[0] * 0.6  # world units from the figure's centre: outside it
-ARROW_LENGTH = 220.0  # world units at probability 1
+ARROW_LENGTH = 600.0  # world units at probability 1 (plus 60: visible at the map's zoom)
 
 
 def movement_arrows(position: np.ndarray, dist: np.ndarray, top: int = 5) -> list:
@@ -336,7 +337,7 @@ def movement_arrows(position: np.ndarray, dist: np.ndarray, top: int = 5) -> lis
             continue
         d = np.array([np.cos(move.angle), np.sin(move.angle), 0.0])
         start = position + [0.0, 0.0, PLAYER_SIZE[2] + 4.0] + d * ARROW_FROM
-        segs.append([start, start + d * (20.0 + ARROW_LENGTH * float(dist[cls]))])
+        segs.append([start, start + d * (60.0 + ARROW_LENGTH * float(dist[cls]))])
     return segs
 
 

@@ -6,6 +6,7 @@ Screenshots go to build/screenshots/ (look at them)."""
 
 import json
 import time
+import urllib.error
 import urllib.request
 from pathlib import Path
 
@@ -27,9 +28,14 @@ pytestmark = [
 
 
 @pytest.fixture(scope="module")
-def service():
-    with running_service() as (_app, base):  # uvicorn as `mlmove serve` runs it
-        yield base
+def served():
+    with running_service() as (app, base):  # uvicorn as `mlmove serve` runs it
+        yield app, base
+
+
+@pytest.fixture(scope="module")
+def service(served):
+    return served[1]
 
 
 @pytest.fixture(scope="module")
@@ -55,12 +61,17 @@ def wait_for(condition, timeout: float = 10.0) -> None:
         time.sleep(0.1)
 
 
+def rect(browser, selector: str) -> list[float]:
+    """left, top, width, height of an element of the page."""
+    return browser.js(
+        f"(() => {{ const r = document.querySelector({json.dumps(selector)})"
+        ".getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; })()"
+    )
+
+
 def viewer_pixels(browser, path) -> np.ndarray:
     """The viewer's part of a screenshot, as (h, w, 3) ints."""
-    left, top = browser.js(
-        "(() => { const r = document.getElementById('viewer').getBoundingClientRect();"
-        " return [r.left, r.top]; })()"
-    )
+    left, top, _, _ = rect(browser, "#viewer")
     shot = np.asarray(Image.open(browser.screenshot(path)).convert("RGB")).astype(int)
     return shot[int(top) :, int(left) :]
 
@@ -68,10 +79,13 @@ def viewer_pixels(browser, path) -> np.ndarray:
 def wait_drawn(browser, timeout: float = 120.0) -> float:
     """Seconds until the viewer shows the map at full brightness (software WebGL starts
     viser's client dim and takes a while)."""
-    start = time.time()
+    start, before = time.time(), 0.0
     while time.time() - start < timeout:
-        if viewer_pixels(browser, SHOTS / "loading.png").mean() > 30:
+        now = viewer_pixels(browser, SHOTS / "loading.png").mean()
+        # a blank page is white, a dim start-up below 30; the drawn map stays where it is
+        if 30 < now < 150 and abs(now - before) < 2:
             return time.time() - start
+        before = now
         time.sleep(0.5)
     raise AssertionError("the map was not drawn")
 
@@ -90,11 +104,7 @@ def ct0(base, sid):
 
 def screen_of(browser, world, point) -> tuple[float, float]:
     """Page pixel of a world point under the viewer's initial top-down camera."""
-    box = browser.js(
-        "(() => { const r = document.getElementById('viewer').getBoundingClientRect();"
-        " return [r.left, r.top, r.width, r.height]; })()"
-    )
-    left, top, width, height = box
+    left, top, width, height = rect(browser, "#viewer")
     centre = world.centres.mean(axis=0)[:2]
     half = (CAMERA_HEIGHT - point[2] * SCALE) * np.tan(CAMERA_FOV / 2)  # scene units
     px = (point[:2] - centre) * SCALE / half * (height / 2)
@@ -169,3 +179,156 @@ def test_watch_drag_play_and_record(service, browser, dust2):
     assert browser.js("typeof window.__VISER_EMBED_DATA__") == "string"
     clip = np.asarray(Image.open(browser.screenshot(SHOTS / "clip.png")).convert("RGB"))
     assert len(np.unique(clip.reshape(-1, 3), axis=0)) > 200
+
+
+def text(browser, selector: str) -> str:
+    return browser.js(f"document.querySelector({json.dumps(selector)}).textContent")
+
+
+def click(browser, selector: str) -> None:
+    browser.js(f"document.querySelector({json.dumps(selector)}).click()")
+
+
+def set_input(browser, selector: str, value) -> None:
+    """Set a form field and fire its change event, as a person's edit would."""
+    browser.js(
+        f"(() => {{ const e = document.querySelector({json.dumps(selector)});"
+        f" e.value = {json.dumps(str(value))}; e.dispatchEvent(new Event('change')); }})()"
+    )
+
+
+def messages(browser) -> list[str]:
+    return browser.js(
+        "[...document.querySelectorAll('#messages .message span')].map(s => s.textContent)"
+    )
+
+
+def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser, dust2):
+    app, base = served
+    here = open_ground(dust2)
+    setup = {
+        "bombsite": "A",
+        "players": [
+            {"team": "CT", "position": here.tolist(), "yaw": 90.0},
+            {"team": "T", "position": dust2.centres[dust2.areas_of_place("TSpawn")[0]].tolist()},
+        ],
+    }
+    body = {"setup": setup, "default_source": "mlmove", "auto_restart": False, "paused": True}
+    sid = call(base, "POST", "/api/sessions", body)["id"]
+    browser.goto(f"{base}/#session={sid}", settle=1)
+    wait_drawn(browser)
+    api = lambda: call(base, "GET", f"/api/sessions/{sid}")  # noqa: E731
+
+    # one state: the HUD over the view and the player table show the session as it is
+    state = api()
+    wait_for(lambda: f"tick {state['tick']}" in text(browser, "#hud-clock"))
+    rows = browser.js(
+        "[...document.querySelectorAll('#players tbody tr')].map(r => r.dataset.select)"
+    )
+    assert rows == [p["name"] for p in state["players"]] == ["CT0", "T0"]
+
+    # the model's arrows for the selected MLMove player, the legend's swatches
+    call(base, "POST", f"/api/sessions/{sid}/step", {"ticks": 32})
+    time.sleep(1.5)
+    pixels = viewer_pixels(browser, SHOTS / "arrows.png")
+    cx, cy = screen_of(browser, dust2, here + [0.0, 0.0, 76.0])
+    left, top, _, _ = rect(browser, "#viewer")
+    # the arrows' mint, lit from above: bright, green over red (the white label is neither)
+    mint = lambda px: ((px[:, 1] > 220) & (px[:, 1] - px[:, 0] >= 8)).sum()  # noqa: E731
+    shown = mint(ring_pixels(pixels, cx - left, cy - top, 6, 60))
+    call(base, "PUT", f"/api/sessions/{sid}/view", {"overlay_team": "none"})
+    time.sleep(1.5)
+    bare = viewer_pixels(browser, SHOTS / "no-arrows.png")
+    assert shown > 10 and shown > 5 * mint(ring_pixels(bare, cx - left, cy - top, 6, 60))
+    call(base, "PUT", f"/api/sessions/{sid}/view", {"overlay_team": "CT"})
+    wait_for(lambda: browser.js("document.querySelectorAll('#legend .swatch').length") > 5)
+    browser.js("document.querySelector('#legend label.enemy').scrollIntoView()")
+    left, top, width, height = rect(browser, "#legend label.enemy .swatch")
+    swatch = (left + width / 2, top + height / 2)
+    page = np.asarray(Image.open(browser.screenshot(SHOTS / "legend.png")).convert("RGB")).astype(
+        int
+    )
+    t0_colour = call(base, "GET", "/api/legend")["enemies"][0]
+    assert np.abs(page[int(swatch[1]), int(swatch[0])] - t0_colour).max() < 30
+
+    # click a player to select it
+    t_spawn = np.array(state["players"][1]["position"])
+    x, y = screen_of(browser, dust2, t_spawn + [0.0, 0.0, 72.0])
+    browser.mouse("mouseMoved", x, y, button="none", buttons=0)
+    browser.mouse("mousePressed", x, y)
+    browser.mouse("mouseReleased", x, y)
+    wait_for(lambda: api()["view"]["selected"] == "T0")
+    wait_for(
+        lambda: browser.js("document.querySelector('#players tr.selected').dataset.select") == "T0"
+    )
+
+    # feedback stays: an error survives many refreshes until dismissed
+    set_input(browser, "#scenario-name", "")
+    click(browser, "#save-setup")
+    wait_for(lambda: any("Save failed" in m for m in messages(browser)))
+    time.sleep(2.5)  # five refreshes of the page
+    assert any("Save failed" in m for m in messages(browser))
+    click(browser, "#messages .error .dismiss")
+    assert not any("Save failed" in m for m in messages(browser))
+
+    # edit mode: the saved setup has the setup's clock, not the live one
+    call(base, "POST", f"/api/sessions/{sid}/step", {"ticks": 256})
+    click(browser, "#edit")
+    wait_for(lambda: api()["editing"] and api()["tick"] == 0)
+    set_input(browser, "#time-left", 25)
+    wait_for(lambda: api()["setup_time_left"] == 25.0)
+    set_input(browser, "#scenario-name", "e2e-setup")
+    click(browser, "#save-setup")
+    saved = app.state.config.scenarios_dir / "e2e-setup.json"
+    wait_for(lambda: saved.exists())
+    assert json.loads(saved.read_text())["time_left"] == 25.0
+    browser.screenshot(SHOTS / "editing.png")
+    click(browser, "#edit")  # Start
+    wait_for(lambda: not api()["editing"] and not api()["paused"])
+    call(base, "PUT", f"/api/sessions/{sid}/clock", {"paused": True})
+
+    # rewind on the timeline, then play on: another, valid continuation
+    start = api()["tick"]
+    call(base, "POST", f"/api/sessions/{sid}/step", {"ticks": 384})
+    first = api()
+    set_input(browser, "#scrub", start + 128)
+    wait_for(lambda: api()["tick"] <= start + 128)
+    back = api()
+    assert back["paused"] and back["timeline"]["last"] == back["tick"]
+    call(base, "POST", f"/api/sessions/{sid}/step", {"ticks": first["tick"] - back["tick"]})
+    again = api()
+    assert again["tick"] == first["tick"]
+    moved = [np.array(p["position"]) for p in again["players"]]
+    assert any(
+        np.linalg.norm(a - np.array(p["position"])) > 1.0
+        for a, p in zip(moved, first["players"], strict=True)
+    )
+    assert all(dust2.area_at(p)[0] >= 0 for p in moved)
+    browser.screenshot(SHOTS / "timeline.png")
+
+    # "New session" replaces this one; nothing of it stays on the page
+    click(browser, "#new-session")
+    wait_for(lambda: browser.js("location.hash") != f"#session={sid}", timeout=30)
+    new = browser.js("location.hash").split("=")[1]
+    with pytest.raises(urllib.error.HTTPError):
+        call(base, "GET", f"/api/sessions/{sid}")
+    wait_drawn(browser)
+    fresh = call(base, "GET", f"/api/sessions/{new}")
+    wait_for(
+        lambda: (
+            len(browser.js("[...document.querySelectorAll('#players tbody tr')]"))
+            == len(fresh["players"])
+        )
+    )
+    names = browser.js(
+        "[...document.querySelectorAll('#players tbody tr')].map(r => r.dataset.select)"
+    )
+    assert names == [p["name"] for p in call(base, "GET", f"/api/sessions/{new}")["players"]]
+    assert browser.js("document.getElementById('clips').children.length") == 0
+
+
+def ring_pixels(pixels: np.ndarray, cx: float, cy: float, inner: float, outer: float) -> np.ndarray:
+    """The pixels between two radii around a point."""
+    ys, xs = np.mgrid[: pixels.shape[0], : pixels.shape[1]]
+    d = np.hypot(xs - cx, ys - cy)
+    return pixels[(d >= inner) & (d <= outer)]

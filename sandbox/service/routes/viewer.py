@@ -38,6 +38,7 @@ def legend() -> dict:
         "dead": scene.DEAD,
         "enemies": scene.ENEMY_COLOURS,
         "selected": scene.SELECTED,
+        "arrows": scene.ARROWS,
         "aim": scene.AIM,
         "kill": scene.KILL,
         "bomb": scene.BOMB,
