@@ -10,6 +10,11 @@ import typer
 def serve(
     host: str = typer.Option("127.0.0.1", help="Interface to bind (loopback by default)."),
     port: int = typer.Option(8080, min=1, max=65535),
+    data_dir: Path = typer.Option(
+        None,
+        help="Folder for everything the sandbox writes: clips/ and scenarios/ in it (default: "
+        "the data folder, $MLMOVE_DATA or ~/.local/share/mlmove).",
+    ),
     clips: Path = typer.Option(
         None, help="Folder for recorded clips (default: clips/ in the data folder)."
     ),
@@ -28,6 +33,8 @@ def serve(
     from sandbox.service.config import LOOPBACK_HOSTS
     from sandbox.service.server import run_service
 
+    if data_dir is not None:
+        clips, scenarios = clips or data_dir / "clips", scenarios or data_dir / "scenarios"
     folders = {"clips_dir": clips, "scenarios_dir": scenarios}
     config = ServiceConfig(
         max_sessions=max_sessions,

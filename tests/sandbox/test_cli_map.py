@@ -79,7 +79,7 @@ def test_serve_starts_the_sandbox_on_loopback(tmp_path):
     port = free_port()
     mlmove = Path(sys.executable).with_name("mlmove")
     proc = subprocess.Popen(
-        [str(mlmove), "serve", "--port", str(port), "--clips", str(tmp_path / "clips")],
+        [str(mlmove), "serve", "--port", str(port), "--data-dir", str(tmp_path / "data")],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
     )
@@ -94,6 +94,17 @@ def test_serve_starts_the_sandbox_on_loopback(tmp_path):
         assert page is not None and b"MLMove sandbox" in page
         spec = json.loads(urllib.request.urlopen(f"http://127.0.0.1:{port}/openapi.json").read())
         assert "/api/sessions" in spec["paths"]
+
+        def post(path, body):
+            req = urllib.request.Request(
+                f"http://127.0.0.1:{port}{path}", json.dumps(body).encode(), method="POST",
+                headers={"Content-Type": "application/json"},
+            )  # fmt: skip
+            return json.loads(urllib.request.urlopen(req, timeout=30).read())
+
+        sid = post("/api/sessions", {"default_source": "idle"})["id"]
+        post(f"/api/sessions/{sid}/scenario", {"name": "kept"})
+        assert (tmp_path / "data" / "scenarios" / "kept.json").exists()  # under --data-dir
     finally:
         proc.terminate()
         proc.wait(timeout=20)
