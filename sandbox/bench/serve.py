@@ -20,12 +20,11 @@ import time
 import urllib.request
 
 import numpy as np
-import uvicorn
 import websockets
 
 from sandbox.service.app import ServiceConfig, create_app
 from sandbox.service.proxy import SUBPROTOCOL
-from sandbox.service.server import uvicorn_config
+from sandbox.service.server import server as service_server
 
 
 def _cpu_seconds() -> float:
@@ -86,7 +85,7 @@ def running_service():
         port = s.getsockname()[1]
     tmp = Path(tempfile.mkdtemp(prefix="bench-serve-"))
     app = create_app(ServiceConfig(clips_dir=tmp / "clips", scenarios_dir=tmp / "scenarios"))
-    server = uvicorn.Server(uvicorn_config(app, "127.0.0.1", port))
+    server = service_server(app, "127.0.0.1", port)
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     while not server.started:

@@ -8,8 +8,8 @@ every 10 s an edit (a player moved, the bombsite switched, a restart). The traff
 a child process, as a browser's would. Reports the service process's resident memory growth
 from the end of the warm-up, the worst and 99th-percentile tick lag (how late a tick of a
 running round started against its 128 Hz × speed schedule; a round an edit restarts is on a new
-schedule), and the errors: failed requests, dropped sockets and game-loop failures. A line a
-minute on stderr shows the growth and worst lag so far.
+schedule), the garbage collector's pauses per generation, and the errors: failed requests,
+dropped sockets and game-loop failures. A line a minute on stderr shows them so far.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from __future__ import annotations
 import asyncio
 import concurrent.futures
 import contextlib
+import gc
 import json
 import multiprocessing
 import sys
@@ -54,6 +55,30 @@ def _request(base: str, method: str, path: str, body: dict | None = None) -> int
         return exc.code
 
 
+class GcPauses:
+    """How long Python's garbage collections stop the service, per generation (gc.callbacks):
+    the suspect for rare late ticks."""
+
+    def __init__(self):
+        self.started = 0.0
+        self.count = [0, 0, 0]
+        self.worst_ms = [0.0, 0.0, 0.0]
+
+    def __call__(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self.started = time.perf_counter()
+            return
+        g = info["generation"]
+        self.count[g] += 1
+        self.worst_ms[g] = max(self.worst_ms[g], (time.perf_counter() - self.started) * 1e3)
+
+    def summary(self) -> dict:
+        return {
+            "gc_collections": list(self.count),
+            "gc_worst_ms": [round(w, 2) for w in self.worst_ms],
+        }
+
+
 def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -> dict:
     """The service runs here; the traffic comes from a child process, as a browser's would,
     so what is measured (memory, tick lag) is the service's alone."""
@@ -69,11 +94,16 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             time.sleep(max(begin - time.time(), 0.0))
             session.clock.reset_lag()
             rss0, ticks0, t0 = _rss_mib(), session.clock.ticks_run, time.monotonic()
-            while not traffic.done():  # a line a minute, so a cut-short run still tells
-                with contextlib.suppress(concurrent.futures.TimeoutError):
-                    traffic.result(timeout=60.0)
-                _progress(time.monotonic() - t0, rss0, session.clock)
-            made = traffic.result()
+            pauses = GcPauses()
+            gc.callbacks.append(pauses)
+            try:
+                while not traffic.done():  # a line a minute, so a cut-short run still tells
+                    with contextlib.suppress(concurrent.futures.TimeoutError):
+                        traffic.result(timeout=60.0)
+                    _progress(time.monotonic() - t0, rss0, session.clock, pauses)
+                made = traffic.result()
+            finally:
+                gc.callbacks.remove(pauses)
         wall = time.monotonic() - t0
         rss1 = _rss_mib()
         errors = made["errors"] + (
@@ -89,6 +119,7 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             "p99_tick_lag_ms": float(np.percentile(session.clock.lags_ms, 99)),
             "ticks_run": session.clock.ticks_run - ticks0,
             "ticks_per_second": (session.clock.ticks_run - ticks0) / wall,  # 128 × speed
+            **pauses.summary(),
             "cycles": made["cycles"],
             "edits": made["edits"],
             "errors": len(errors),
@@ -96,11 +127,12 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
         }
 
 
-def _progress(seconds: float, rss0: float, clock) -> None:
+def _progress(seconds: float, rss0: float, clock, pauses: GcPauses) -> None:
     line = {
         "minutes": round(seconds / 60.0, 1),
         "rss_growth_percent": round((_rss_mib() - rss0) / rss0 * 100.0, 2),
         "worst_tick_lag_ms": round(clock.worst_lag_ms, 2),
+        **pauses.summary(),
     }
     print(json.dumps(line), file=sys.stderr, flush=True)
 

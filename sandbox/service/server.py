@@ -4,9 +4,15 @@ Websockets go through wsproto: uvicorn's default websockets-sansio layer never a
 handshake whose request line is over 8 KB (its parser error hits an assertion), so a 12 KB path
 held the connection open; wsproto answers every malformed or refused handshake with an HTTP
 status and closes.
+
+Before serving, everything loaded so far (the libraries, the map) is frozen out of Python's
+garbage collector: its full collections then scan only what the sessions make, instead of
+stopping every thread for tens of ms over the whole heap (a session's ticks included).
 """
 
 from __future__ import annotations
+
+import gc
 
 import uvicorn
 
@@ -17,6 +23,13 @@ def uvicorn_config(app, host: str, port: int) -> uvicorn.Config:
     return uvicorn.Config(app, host=host, port=port, log_level="warning", ws=WEBSOCKETS)
 
 
+def server(app, host: str, port: int) -> uvicorn.Server:
+    """A uvicorn server for the app, with the heap loaded so far frozen (see above)."""
+    gc.collect()
+    gc.freeze()
+    return uvicorn.Server(uvicorn_config(app, host, port))
+
+
 def run_service(app, host: str, port: int) -> None:
     """Run until interrupted."""
-    uvicorn.Server(uvicorn_config(app, host, port)).run()
+    server(app, host, port).run()
