@@ -351,9 +351,30 @@ function onMouse(event) {
 
 function capture(target) {
   for (const type of ["keydown", "keyup"]) target.addEventListener(type, onKey, true);
-  for (const type of ["mousedown", "mouseup", "mousemove", "pointerdown", "pointerup", "pointermove", "wheel"]) {
+  for (const type of ["mousedown", "mouseup", "mousemove", "pointerdown", "pointerup", "pointermove"]) {
     target.addEventListener(type, (e) => (e.type.startsWith("mouse") ? onMouse(e) : control.name && e.stopImmediatePropagation()), true);
   }
+  target.addEventListener("wheel", onWheel, { capture: true, passive: false });
+}
+
+// The wheel zooms about the pointer (viser's own zooms about the view's centre): turns are
+// summed and sent at most every 60 ms; the service moves the viewer's camera.
+let zoomPending = null;
+function onWheel(event) {
+  event.preventDefault();
+  event.stopImmediatePropagation();
+  if (control.name || !sessionId) return;
+  const view = $("viewer").contentWindow;
+  const at = { x: (event.clientX / view.innerWidth) * 2 - 1, y: 1 - (event.clientY / view.innerHeight) * 2 };
+  const factor = Math.exp(event.deltaY * 0.002);
+  if (zoomPending) { Object.assign(zoomPending, at); zoomPending.factor *= factor; return; }
+  zoomPending = { ...at, factor };
+  setTimeout(async () => {
+    const zoom = zoomPending;
+    zoomPending = null;
+    zoom.factor = Math.min(5, Math.max(0.2, zoom.factor));
+    try { await request("POST", `${base()}/zoom`, zoom); } catch (e) { say(`Zoom failed: ${e.message}`, "error"); }
+  }, 60);
 }
 
 function viewerDocument() {

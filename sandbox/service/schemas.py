@@ -128,3 +128,13 @@ class SetView(_Strict):
 class Rewind(_Strict):
     tick: int = Field(..., ge=0, le=2**31 - 1, description="a tick of this round that has passed")
     reseed: bool = Field(True, description="play on with new dice (false: replay as it went)")
+
+
+class Zoom(_Strict):
+    """A wheel turn over the view: zoom about the point under the pointer."""
+
+    x: float = Field(
+        ..., ge=-1.0, le=1.0, description="the pointer across the view, left -1, right 1"
+    )
+    y: float = Field(..., ge=-1.0, le=1.0, description="bottom -1, top 1")
+    factor: float = Field(..., ge=0.2, le=5.0, description="the camera's height × factor")

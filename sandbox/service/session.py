@@ -214,6 +214,10 @@ class Session:
                 given["hidden_enemies"] = frozenset(given["hidden_enemies"])
             self.view = dataclasses.replace(self.view, **given)
 
+    def zoom(self, x: float, y: float, factor: float) -> None:
+        """Zoom the viewers about the pointer at (x, y) in [-1, 1] of the view."""
+        self.scene.zoom(x, y, factor)
+
     def _clicked(self, name: str) -> None:
         """A player clicked in the viewer becomes the selected one."""
         self.set_view(selected=name)

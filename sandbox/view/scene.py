@@ -24,6 +24,7 @@ from simulator.constants import MAX_PLAYERS_PER_TEAM, SLOT_NAMES, TICK_RATE
 from simulator.map import Map
 
 from . import labels
+from .camera import zoom_about
 from .radar import radar_layers
 from .settings import ViewSettings
 from .shapes import (
@@ -289,6 +290,17 @@ class SessionScene:
         self.movement.visible = shown and bool(frame.obs.alive[slot]) and len(moving) > 0
         if len(moving):
             self.movement.points = np.asarray(moving) * SCALE
+
+    def zoom(self, x: float, y: float, factor: float) -> None:
+        """Every viewer's camera zoomed about the point under (x, y) of its view."""
+        for client in self.server.get_clients().values():
+            cam = client.camera
+            position, look_at = zoom_about(
+                cam.position, cam.look_at, cam.fov, cam.aspect, x, y, factor
+            )
+            with client.atomic():
+                client.camera.look_at = tuple(look_at)
+                client.camera.position = tuple(position)
 
     def _follow(self, obs: Observation, name: str) -> None:
         """Every viewer's camera over the selected player, at the height it has."""

@@ -64,6 +64,11 @@ def set_view(s: SessionOf, body: S.SetView) -> SessionState:
     return s.state()
 
 
+@router.post("/{session_id}/zoom", status_code=204)
+def zoom(s: SessionOf, body: S.Zoom) -> None:
+    s.zoom(body.x, body.y, body.factor)
+
+
 @router.post("/{session_id}/step")
 def step(s: SessionOf, body: S.Step) -> SessionState:
     s.step(body.ticks)

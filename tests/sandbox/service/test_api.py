@@ -507,3 +507,15 @@ def test_the_api_docs_and_the_favicon_need_no_network(client):
     assert client.get("/openapi.json").json()["info"]["title"] == "MLMove sandbox"
     icon = client.get("/favicon.ico")
     assert icon.status_code == 200 and icon.headers["content-type"].startswith("image/svg+xml")
+
+
+def test_zoom_about_the_pointer_is_checked(client):
+    sid = paused(client)
+    assert (
+        client.post(
+            f"/api/sessions/{sid}/zoom", json={"x": 0.5, "y": -0.2, "factor": 0.8}
+        ).status_code
+        == 204
+    )
+    for bad in ({"x": 2, "y": 0, "factor": 1}, {"x": 0, "y": 0, "factor": 0}, {"x": 0, "y": 0}):
+        assert client.post(f"/api/sessions/{sid}/zoom", json=bad).status_code == 422, bad

@@ -8,6 +8,7 @@ import pytest
 from model.movement import N_CLASSES, STAND_STILL, encode
 from sandbox.agents import AgentSystem
 from sandbox.view import labels, radar
+from sandbox.view.camera import LOWEST, zoom_about
 from sandbox.view.scene import (
     ARROW_FROM,
     DIMMEST,
@@ -127,3 +128,20 @@ def test_a_scene_draws_the_model_arrows_of_a_selected_mlmove_player(dust2):
         assert not scene.possible.visible
     finally:
         server.stop()
+
+
+def test_zooming_keeps_the_point_under_the_pointer():
+    fov, aspect = np.radians(20.0), 1.5
+    position, look_at = np.array([10.0, 19.99, 160.0]), np.array([10.0, 20.0, 0.0])
+
+    def under(pos, look, x, y):
+        half = (pos[2] - look[2]) * np.tan(fov / 2)
+        return look[:2] + [x * half * aspect, y * half]
+
+    for x, y, factor in ((0.0, 0.0, 0.5), (0.8, -0.6, 0.5), (-1.0, 1.0, 1.7)):
+        pos, look = zoom_about(position, look_at, fov, aspect, x, y, factor)
+        assert pos[2] - look[2] == pytest.approx(160.0 * factor)
+        assert np.allclose(under(pos, look, x, y), under(position, look_at, x, y))
+        assert pos[1] - look[1] == pytest.approx(-0.01)  # still straight down, north up
+    pos, _ = zoom_about(position, look_at, fov, aspect, 0.0, 0.0, 1e-3)
+    assert pos[2] == pytest.approx(LOWEST)  # no closer than this
