@@ -1,5 +1,5 @@
-"""Geometry for the view, in world units: a unit box mesh, the player figure (a box with a nose
-that shows where the player faces), crosses, area diagonals, view rays."""
+"""Geometry for the view, in world units: the player figure (a box with a nose that shows where
+the player faces), crosses, area diagonals and outlines, view rays."""
 
 from __future__ import annotations
 
@@ -8,17 +8,6 @@ import numpy as np
 from simulator.api import Observation
 from simulator.map import Map
 
-BOX_VERTICES = np.array(
-    [[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)], dtype=np.float32
-)
-BOX_FACES = np.array(
-    [
-        [0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5],  # -x, +x
-        [0, 4, 5], [0, 5, 1], [2, 3, 7], [2, 7, 6],  # -y, +y
-        [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3],  # -z, +z
-    ],
-    dtype=np.uint32,
-)  # fmt: skip
 # the figure: a unit pentagon (a square with a nose towards +x) extruded over z in [-0.5, 0.5]
 _OUTLINE = np.array([[0.6, 0.0], [0.1, 0.5], [-0.5, 0.5], [-0.5, -0.5], [0.1, -0.5]])
 FIGURE_VERTICES = np.array([[x, y, z] for z in (-0.5, 0.5) for x, y in _OUTLINE], dtype=np.float32)
@@ -32,7 +21,7 @@ FIGURE_FACES = np.array(
     dtype=np.uint32,
 )  # fmt: skip
 RAY_LENGTH = 160.0
-LIFT = 6.0  # overlays float this far above the floor so they are not hidden in the slabs
+LIFT = 6.0  # overlays float this far above the floor, over the figures' feet
 
 
 def cross(at: np.ndarray, size: float) -> np.ndarray:
