@@ -15,7 +15,6 @@ import asyncio
 import contextlib
 import json
 import resource
-import threading
 import time
 import urllib.request
 
@@ -24,7 +23,7 @@ import websockets
 
 from sandbox.service.app import ServiceConfig, create_app
 from sandbox.service.proxy import SUBPROTOCOL
-from sandbox.service.server import server as service_server
+from sandbox.service.server import serving
 
 
 def _cpu_seconds() -> float:
@@ -76,25 +75,13 @@ async def _press_keys(url: str, presses: int) -> list[float]:
 def running_service():
     """The real service on a free loopback port (folders in a temporary directory): yields
     (app, base URL) and stops it afterwards."""
-    import socket
     import tempfile
     from pathlib import Path
 
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
     tmp = Path(tempfile.mkdtemp(prefix="bench-serve-"))
     app = create_app(ServiceConfig(clips_dir=tmp / "clips", scenarios_dir=tmp / "scenarios"))
-    server = service_server(app, "127.0.0.1", port)
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    while not server.started:
-        time.sleep(0.05)
-    try:
-        yield app, f"http://127.0.0.1:{port}"
-    finally:
-        server.should_exit = True
-        thread.join(timeout=10)
+    with serving(app) as base:
+        yield app, base
 
 
 MLMOVE_5V5 = {"random": {"offense": 5, "defense": 5}, "default_source": "mlmove"}

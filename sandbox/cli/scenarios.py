@@ -42,6 +42,30 @@ def scenario_check(path: Path = typer.Argument(..., help="Scenario JSON file."))
     )
 
 
+@scenario_app.command("from-trace")
+def scenario_from_trace(
+    trace: Path = typer.Argument(
+        ..., help="A recorded round (.parquet: a sandbox clip's, an imported demo's)."
+    ),
+    out: Path = typer.Option(..., help="Scenario file to write (JSON)."),
+) -> None:
+    """The round's start (its first tick's living players, bomb and time) as a scenario: the
+    setup a study's human-trace clip of that round is matched to."""
+    from sandbox.service.errors import SessionError
+    from sandbox.service.state import live_scenario
+    from simulator.files import write_json
+    from simulator.map import load_map
+    from simulator.trace import Trace, TraceError
+
+    world = load_map()
+    try:
+        scenario = live_scenario(Trace.load(trace).observation(0, world), world)
+    except (TraceError, SessionError) as exc:
+        fail(f"{trace}: {exc}")
+    write_json(out, scenario.model_dump(mode="json"))
+    typer.echo(f"wrote {out}: site {scenario.bombsite}, {len(scenario.players)} players")
+
+
 @scenario_app.command("test")
 def scenario_test(
     names: list[str] = typer.Argument(None, help="Tests to run (default: all)."),

@@ -12,7 +12,12 @@ stopping every thread for tens of ms over the whole heap (a session's ticks incl
 
 from __future__ import annotations
 
+import contextlib
 import gc
+import socket
+import threading
+import time
+from collections.abc import Iterator
 
 import uvicorn
 
@@ -33,3 +38,22 @@ def server(app, host: str, port: int) -> uvicorn.Server:
 def run_service(app, host: str, port: int) -> None:
     """Run until interrupted."""
     server(app, host, port).run()
+
+
+@contextlib.contextmanager
+def serving(app) -> Iterator[str]:
+    """The app served on a free loopback port from a thread (benchmarks and tests): yields its
+    base URL and stops it afterwards."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    running = server(app, "127.0.0.1", port)
+    thread = threading.Thread(target=running.run, daemon=True)
+    thread.start()
+    while not running.started:
+        time.sleep(0.05)
+    try:
+        yield f"http://127.0.0.1:{port}"
+    finally:
+        running.should_exit = True
+        thread.join(timeout=10)

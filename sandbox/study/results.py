@@ -1,95 +1,91 @@
-"""What the rankings say: a TrueSkill rating per configuration (each ranking is one
-free-for-all match, ranks = positions) with its mean ± sd, and whether the configurations'
-rank positions differ (Kruskal–Wallis over all of them, then Dunn's pairwise test with Holm's
-adjustment for the number of pairs), written as results.json and ratings.png.
+"""What the rankings say, written as results.json and ratings.png.
+
+Participants who failed an attention check (ranked the study's broken clip anywhere but last)
+are left out, and the broken clips are dropped from every ranking. Then, per configuration:
+the Plackett–Luce worth with a participant-bootstrap 95% interval (the headline: a batch
+model, so the submission order does not matter), TrueSkill averaged over shuffled orders (the
+dissertation's rating, with how much the order moves it), and the mean position. Whether the
+configurations differ: Friedman's test on each participant's mean positions (participants are
+the independent unit; a participant's rankings are repeated measures), Kendall's W, Conover's
+pairwise tests with Holm's adjustment, and a power note with a warning below the participants
+80% power needs for a moderate effect.
 """
 
 from __future__ import annotations
 
-import itertools
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import trueskill
 from matplotlib.figure import Figure
-from scipy import stats
 
 from simulator.files import atomic_write, write_json
 
+from . import stats
 from .store import RESPONSES_FILE, ResponseStore, Study, StudyError
 
 
-def rate(rankings: Sequence[Sequence[str]]) -> dict[str, trueskill.Rating]:
-    """TrueSkill ratings from rankings of configurations (best first), applied in order. No
-    draws: a participant must order every clip."""
-    env = trueskill.TrueSkill(draw_probability=0.0)
-    ratings: dict[str, trueskill.Rating] = {}
-    for ranking in rankings:
-        teams = [(ratings.get(c, env.create_rating()),) for c in ranking]
-        for config, (new,) in zip(ranking, env.rate(teams, ranks=range(len(ranking))), strict=True):
-            ratings[config] = new
-    return ratings
-
-
-def holm(p: np.ndarray) -> np.ndarray:
-    """Holm's step-down adjustment of p-values for multiple comparisons (same order as p)."""
-    p = np.asarray(p, dtype=np.float64)
-    order = np.argsort(p)
-    stepped = np.maximum.accumulate((len(p) - np.arange(len(p))) * p[order])
-    out = np.empty_like(p)
-    out[order] = np.minimum(stepped, 1.0)
-    return out
-
-
-def dunn(groups: Sequence[np.ndarray]) -> list[dict]:
-    """Dunn's test for every pair (a, b) of groups: the difference of their mean ranks in the
-    pooled sample over its tie-corrected standard error (z < 0: a's values are lower, for rank
-    positions a is judged more human-like), a two-sided normal p and Holm's adjusted p. The
-    post-hoc test that goes with Kruskal–Wallis: it ranks the same pooled sample."""
-    sizes = np.array([len(g) for g in groups])
-    ranks = stats.rankdata(np.concatenate(groups))
-    n = len(ranks)
-    mean_ranks = np.array([r.mean() for r in np.split(ranks, np.cumsum(sizes)[:-1])])
-    _, ties = np.unique(ranks, return_counts=True)
-    spread = n * (n + 1) / 12.0 - np.sum(ties**3 - ties) / (12.0 * (n - 1))
-    pairs = list(itertools.combinations(range(len(groups)), 2))
-    i, j = np.array(pairs).T
-    z = (mean_ranks[i] - mean_ranks[j]) / np.sqrt(spread * (1.0 / sizes[i] + 1.0 / sizes[j]))
-    p = 2.0 * stats.norm.sf(np.abs(z))
-    return [
-        {"a": int(a), "b": int(b), "z": float(zz), "p": float(pp), "p_holm": float(ph)}
-        for (a, b), zz, pp, ph in zip(pairs, z, p, holm(p), strict=True)
-    ]
+def attentive(study: Study, responses: list[dict]) -> tuple[list[dict], list[str]]:
+    """The responses of participants who passed every attention check they met, and the
+    participants who failed one."""
+    failed = {
+        r["participant"]
+        for r in responses
+        if r["scenario"] in study.attention and r["ranking"][-1] != study.attention[r["scenario"]]
+    }
+    return [r for r in responses if r["participant"] not in failed], sorted(failed)
 
 
 def analyse(study: Study, responses: list[dict]) -> dict:
     """The numbers for results.json from the stored responses (clip ids -> configurations)."""
     if not responses:
         raise StudyError("no responses yet; participants rank clips with `study serve`")
-    rankings = [[study.configs[c] for c in r["ranking"]] for r in responses]
+    kept, failed = attentive(study, responses)
+    if not kept:
+        raise StudyError(f"all {len(failed)} participants failed an attention check")
     configs = list(study.settings["agents"])
-    ratings = rate(rankings)
-    positions = {c: [] for c in configs}
-    for ranking in rankings:
-        for place, config in enumerate(ranking, start=1):
-            positions[config].append(place)
-    groups = [np.array(positions[c], dtype=np.float64) for c in configs]
-    kruskal = stats.kruskal(*groups)
+    k = len(configs)
+    names = [[study.configs[c] for c in r["ranking"] if c in study.configs] for r in kept]
+    rankings = stats.as_indices([[c for c in r if c in configs] for r in names], configs)
+    people = np.array([r["participant"] for r in kept])
+    b = len(np.unique(people))
+    mu, mu_sd, sigma = stats.trueskill_over_orders(rankings, k)
+    worth = stats.plackett_luce(rankings, k)
+    low, high = stats.plackett_luce_intervals(rankings, people, k)
+    blocks = stats.block_positions(rankings, people, k)
+    tests = {"friedman": None, "conover": []}
+    if b >= 2:
+        conover = stats.conover(blocks)
+        tests = {
+            "friedman": stats.friedman(blocks),
+            "conover": [{**d, "a": configs[d["a"]], "b": configs[d["b"]]} for d in conover],
+        }
+    power = stats.power_note(b, k)
+    needed = power["moderate"]["participants_for_80pct"]
     return {
-        "responses": len(responses),
-        "participants": len({r["participant"] for r in responses}),
+        "responses": len(kept),
+        "participants": b,
+        "excluded_inattentive": len(failed),
+        "warning": (
+            f"only {b} participant(s): the tests have {power['moderate']['power']:.0%} power "
+            f"for a moderate effect (Kendall's W 0.3); {needed} give 80%. Treat the results "
+            "as a pilot."
+            if b < needed
+            else None
+        ),
         "configurations": {
             c: {
-                "mu": ratings[c].mu,
-                "sigma": ratings[c].sigma,
-                "mean_position": float(g.mean()),
-                "rankings": len(g),
+                "plackett_luce_worth": float(worth[i]),
+                "plackett_luce_95": [float(low[i]), float(high[i])],
+                "trueskill_mu": float(mu[i]),
+                "trueskill_mu_sd_over_orders": float(mu_sd[i]),
+                "trueskill_sigma": float(sigma[i]),
+                "mean_position": float(blocks[:, i].mean()),
+                "rankings": len(rankings),
             }
-            for c, g in zip(configs, groups, strict=True)
+            for i, c in enumerate(configs)
         },
-        "kruskal_wallis": {"H": float(kruskal.statistic), "p": float(kruskal.pvalue)},
-        "dunn": [{**d, "a": configs[d["a"]], "b": configs[d["b"]]} for d in dunn(groups)],
+        **tests,
+        "power": power,
     }
 
 
@@ -108,32 +104,35 @@ def write_results(study_dir: Path, out: Path) -> dict:
 
 
 def _figure(results: dict) -> Figure:
-    """Ratings as points with ±1 sd bars, best at the top."""
-    rows = sorted(results["configurations"].items(), key=lambda kv: kv[1]["mu"])
+    """Plackett–Luce worths with their 95% intervals, best at the top."""
+    rows = sorted(results["configurations"].items(), key=lambda kv: kv[1]["plackett_luce_worth"])
     names = [name for name, _ in rows]
-    mu = np.array([r["mu"] for _, r in rows])
-    sd = np.array([r["sigma"] for _, r in rows])
-    fig = Figure(figsize=(7.0, 1.6 + 0.55 * len(rows)), layout="constrained")
+    worth = np.array([r["plackett_luce_worth"] for _, r in rows])
+    low, high = np.array([r["plackett_luce_95"] for _, r in rows]).T
+    fig = Figure(figsize=(7.0, 1.8 + 0.55 * len(rows)), layout="constrained")
     ax = fig.add_subplot()
     y = np.arange(len(rows))
-    ax.errorbar(mu, y, xerr=sd, fmt="o", color="tab:blue", ecolor="tab:gray", capsize=5)
-    for m, s, at in zip(mu, sd, y, strict=True):
-        ax.annotate(
-            f"{m:.1f} ± {s:.1f}",
-            (m, at),
-            xytext=(0, 7),
-            textcoords="offset points",
-            ha="center",
-            fontsize=9,
-        )
+    ax.errorbar(
+        worth, y, xerr=np.maximum([worth - low, high - worth], 0.0), fmt="o", color="tab:blue",
+        ecolor="tab:gray", capsize=5,
+    )  # fmt: skip
+    for (_, r), w, at in zip(rows, worth, y, strict=True):
+        label = f"{w:.2f}   TrueSkill {r['trueskill_mu']:.1f}"
+        ax.annotate(label, (w, at), xytext=(0, 7), textcoords="offset points", ha="center",
+                    fontsize=9)  # fmt: skip
     ax.set_yticks(y, names)
     ax.set_ylim(-0.6, len(rows) - 0.4)
-    ax.set_xlabel("TrueSkill rating of human-likeness (mean ± sd)")
+    ax.set_xlim(0.0, max(1.0 / len(rows) * 2, float(high.max()) * 1.1))
+    ax.set_xlabel("Plackett–Luce worth: chance of being ranked most human-like (95% interval)")
     ax.grid(axis="x", alpha=0.3)
-    kw = results["kruskal_wallis"]
-    ax.set_title(
-        f"{results['responses']} rankings by {results['participants']} participants; "
-        f"Kruskal–Wallis H = {kw['H']:.2f}, p = {kw['p']:.3g}",
-        fontsize=10,
+    f = results["friedman"]
+    test = (
+        f"Friedman χ² = {f['chi2']:.2f}, p = {f['p']:.3g}, W = {f['kendalls_w']:.2f}"
+        if f
+        else "no test"
     )
+    title = f"{results['responses']} rankings by {results['participants']} participants; {test}"
+    if results["warning"]:
+        title += "\n(pilot: too few participants for the tests' power)"
+    ax.set_title(title, fontsize=10)
     return fig

@@ -25,3 +25,16 @@ def zoom_about(
     centre = under + (look_at[:2] - under) * k
     new_look = np.array([*centre, look_at[2]])
     return new_look + [0.0, position[1] - look_at[1], new_height], new_look
+
+
+def framing(
+    points: np.ndarray, fov: float, aspect: float = 1.0, least: float = 15.0, margin: float = 1.2
+) -> tuple[np.ndarray, np.ndarray]:
+    """The straight-down camera (position, look-at point) that shows every ground point of
+    `points` ((n, 2), scene units) with a margin, over at least `least` units each way."""
+    points = np.asarray(points, dtype=np.float64)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = (lo + hi) / 2.0
+    half = np.maximum((hi - lo) / 2.0 * margin, least / 2.0)
+    height = np.clip(max(half[1], half[0] / aspect) / np.tan(fov / 2.0), LOWEST, HIGHEST)
+    return np.array([centre[0], centre[1] - 0.01, height]), np.array([*centre, 0.0])

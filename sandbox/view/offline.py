@@ -14,10 +14,13 @@ from simulator.map import Map
 from simulator.sim import Simulator
 from simulator.trace import Trace
 
-from .scene import Frame, SessionScene, local_server
+from .camera import framing
+from .scene import CAMERA_FOV, SCALE, Frame, SessionScene, local_server
 from .settings import NO_OVERLAYS
 
 FRAME_TICKS = 4  # 32 frames per second of game time
+CLIP_ASPECT = 1.1  # width / height of a study's clip panels
+Camera = tuple[np.ndarray, np.ndarray]  # position, look-at point
 
 
 def play_round(
@@ -34,11 +37,14 @@ def play_round(
     return sim.trace()
 
 
-def replay_trace(world: Map, trace: Trace, max_seconds: float | None = None) -> bytes:
+def replay_trace(
+    world: Map, trace: Trace, max_seconds: float | None = None, camera: Camera | None = None
+) -> bytes:
     """A viser recording of a recorded round (a human's, an imported game's), drawn exactly like
     every other clip (same scene, 32 frames per second, no overlays) so that a study
     participant cannot tell a human's replay from an agent's by its look. Traces at other rates than
-    the simulator's (imported games are 16 Hz) are interpolated to the frame times."""
+    the simulator's (imported games are 16 Hz) are interpolated to the frame times. `camera`
+    (from clip_camera): where the viewer starts, else over the whole map."""
     rate = trace.tick_rate
     end = (trace.n_ticks - 1) / rate
     if max_seconds is not None:
@@ -54,6 +60,8 @@ def replay_trace(world: Map, trace: Trace, max_seconds: float | None = None) -> 
         server = local_server()
         try:
             scene = SessionScene(server, world, on_drop=lambda *_: None)
+            if camera is not None:
+                server.initial_camera.position, server.initial_camera.look_at = camera
             serializer = server.get_scene_serializer()
             for k, tick in enumerate(frame_ticks):
                 obs = frames.observation(k, world)
@@ -63,3 +71,14 @@ def replay_trace(world: Map, trace: Trace, max_seconds: float | None = None) -> 
             return serializer.serialize()
         finally:
             server.stop()
+
+
+def clip_camera(traces: list[Trace], seconds: float) -> Camera:
+    """One starting camera for clips of these rounds (the clips of a study scenario share it,
+    so the framing says nothing about who played): over every place a living player stood
+    in the first `seconds`."""
+    points = []
+    for trace in traces:
+        rows = slice(0, int(seconds * trace.tick_rate) + 1)
+        points.append(trace.positions[rows][trace.alive[rows]][:, :2])
+    return framing(np.concatenate(points) * SCALE, CAMERA_FOV, CLIP_ASPECT)

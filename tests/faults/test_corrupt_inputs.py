@@ -140,6 +140,12 @@ CORRUPT = {
     ),
     "study serve": (["study", "serve", "BROKEN/study"], "study.json"),
     "study results": (["study", "results", "BROKEN/study", "--out", "OUT/sr"], "study.json"),
+    "study invite": (["study", "invite", "BROKEN/study", "--count", "1"], "study.json"),
+    "study export": (["study", "export", "BROKEN/study", "--out", "OUT/x.csv"], "study.json"),
+    "scenarios from-trace": (
+        ["scenarios", "from-trace", "BROKEN/cut_traces/round.parquet", "--out", "OUT/s.json"],
+        "round.parquet",
+    ),
 }
 
 
