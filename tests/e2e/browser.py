@@ -135,3 +135,19 @@ class Browser:
             self.process.terminate()
             self.process.wait(timeout=10)
             shutil.rmtree(self.profile, ignore_errors=True)
+
+
+def text(browser, selector: str) -> str:
+    return browser.js(f"document.querySelector({json.dumps(selector)}).textContent")
+
+
+def click(browser, selector: str) -> None:
+    browser.js(f"document.querySelector({json.dumps(selector)}).click()")
+
+
+def set_input(browser, selector: str, value) -> None:
+    """Set a form field and fire its change event, as a person's edit would."""
+    browser.js(
+        f"(() => {{ const e = document.querySelector({json.dumps(selector)});"
+        f" e.value = {json.dumps(str(value))}; e.dispatchEvent(new Event('change')); }})()"
+    )

@@ -16,7 +16,7 @@ from PIL import Image
 
 from sandbox.bench.serve import running_service
 from sandbox.view.scene import CAMERA_FOV, CAMERA_HEIGHT, SCALE
-from tests.e2e.browser import CHROMIUM, Browser
+from tests.e2e.browser import CHROMIUM, Browser, click, set_input, text
 from tests.simulator.helpers import open_ground
 
 SHOTS = Path(__file__).resolve().parents[2] / "build" / "screenshots"
@@ -179,22 +179,6 @@ def test_watch_drag_play_and_record(service, browser, dust2):
     assert browser.js("typeof window.__VISER_EMBED_DATA__") == "string"
     clip = np.asarray(Image.open(browser.screenshot(SHOTS / "clip.png")).convert("RGB"))
     assert len(np.unique(clip.reshape(-1, 3), axis=0)) > 200
-
-
-def text(browser, selector: str) -> str:
-    return browser.js(f"document.querySelector({json.dumps(selector)}).textContent")
-
-
-def click(browser, selector: str) -> None:
-    browser.js(f"document.querySelector({json.dumps(selector)}).click()")
-
-
-def set_input(browser, selector: str, value) -> None:
-    """Set a form field and fire its change event, as a person's edit would."""
-    browser.js(
-        f"(() => {{ const e = document.querySelector({json.dumps(selector)});"
-        f" e.value = {json.dumps(str(value))}; e.dispatchEvent(new Event('change')); }})()"
-    )
 
 
 def messages(browser) -> list[str]:
