@@ -15,10 +15,12 @@ import msgspec
 import numpy as np
 import pytest
 import zstandard
+from fastapi.testclient import TestClient
 from typer.testing import CliRunner
 
 from sandbox.cli import app
 from sandbox.cli.study import study_app
+from sandbox.service.app import ServiceConfig, create_app
 from sandbox.service.server import serving
 from sandbox.study import ResponseStore, Study
 from sandbox.study.app import create_study_app
@@ -162,6 +164,42 @@ def test_human_traces_match_by_start_state(dust2, tmp_path):
     (tmp_path / "clip" / "meta.json").write_text(json.dumps({"sources": sources}))
     record = provenance(tmp_path / "clip" / "trace.parquet", tmp_path, trace)
     assert record["origin"] == "sandbox clip" and record["human_slots"] == ["CT0", "T0"]
+
+
+def test_a_round_played_in_the_sandbox_becomes_the_human_arm(tmp_path):
+    """The documented way to collect a human clip: a person takes a player of a session on the
+    scenario, the round is recorded from its setup, and `study create` finds the clip in the
+    clip store by its start state and records who played."""
+    config = ServiceConfig(clips_dir=tmp_path / "clips", allowed_hosts=("testserver",))
+    with TestClient(create_app(config)) as client:
+        body = {"scenario": SCENARIOS[0], "default_source": "rulemove", "auto_restart": False}
+        sid = client.post("/api/sessions", json=body).json()["id"]
+        assert client.put(f"/api/sessions/{sid}/editing", json={"editing": True}).status_code == 200
+        with client.websocket_connect(f"/api/sessions/{sid}/control/CT0") as ws:
+            assert (
+                client.post(f"/api/sessions/{sid}/recording", json={"max_seconds": 30}).status_code
+                == 201
+            )
+            client.put(f"/api/sessions/{sid}/editing", json={"editing": False})  # Start
+            for seq in range(150):  # 2.5 s of W
+                ws.send_json({"seq": seq, "keys": ["w"], "fire": False, "dyaw": 0.0, "dpitch": 0.0})
+                time.sleep(1 / 60)
+            meta = client.delete(f"/api/sessions/{sid}/recording").json()
+    assert meta["sources"]["CT0"] == "human"
+    args = ["create", "--scenarios", SCENARIOS[0], "--agents", "rulemove,human-trace"]
+    args += [
+        "--out",
+        str(tmp_path / "s"),
+        "--window",
+        "1.5",
+        "--human-traces",
+        str(tmp_path / "clips"),
+    ]
+    result = CliRunner().invoke(study_app, args)
+    assert result.exit_code == 0, result.output
+    (scenario,) = json.loads((tmp_path / "s" / "study.json").read_text())["scenarios"]
+    human = scenario["human_trace"]
+    assert human["file"] == f"{meta['id']}/trace.parquet" and human["human_slots"] == ["CT0"]
 
 
 def _decoded(page: bytes) -> dict:
