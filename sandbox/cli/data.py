@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from .common import fail, read_json
+from .common import ADDRESS, EXECUTOR, close, executor_from, fail, read_json
 
 data_app = typer.Typer(help="Demonstrations and datasets: generate, inspect.", no_args_is_help=True)
 
@@ -21,15 +21,22 @@ def data_generate(
         help="Where rounds start: SOURCE[:WEIGHT],... with sources 'retakes' (random mode) or "
         "folders of scenario files, e.g. 'POOL:0.7,retakes:0.3'.",
     ),
-    workers: int = typer.Option(1, min=1, help="Processes."),
+    workers: int = typer.Option(1, min=1, help="Processes (or local Ray CPUs)."),
     seed: int = typer.Option(0, help="Run seed: round ids, starts, styles, split."),
+    executor: str = EXECUTOR,
+    address: str = ADDRESS,
 ) -> None:
     """Self-play of the scripted demonstrator, curated into a dataset; resumable."""
     from model.data.store import DatasetError
     from sandbox.data.generate import StartError, StartMix, generate
 
     try:
-        counts = generate(out, rounds, starts=StartMix.parse(starts), workers=workers, seed=seed)
+        mix = StartMix.parse(starts)
+        runner = executor_from(executor, workers, address)
+        try:
+            counts = generate(out, rounds, starts=mix, seed=seed, executor=runner)
+        finally:
+            close(runner)
     except (DatasetError, StartError) as exc:
         fail(str(exc))
     typer.echo(json.dumps(counts))
@@ -44,8 +51,10 @@ def data_dagger(
     expert_share: float = typer.Option(
         0.0, min=0.0, max=1.0, help="Chance per decision that the demonstrator moves instead."
     ),
-    workers: int = typer.Option(1, min=1, help="Processes."),
+    workers: int = typer.Option(1, min=1, help="Processes (or local Ray CPUs)."),
     seed: int = typer.Option(0, help="Run seed: round ids, starts, styles, split."),
+    executor: str = EXECUTOR,
+    address: str = ADDRESS,
 ) -> None:
     """DAgger rounds: the model plays both teams while a shadow demonstrator labels every
     decision; curated into a dataset to train on beside the behaviour-cloning one."""
@@ -61,15 +70,20 @@ def data_dagger(
         play = functools.partial(
             labelled_round, checkpoint=checkpoint.resolve(), expert_share=expert_share
         )
-        counts = generate(
-            out,
-            rounds,
-            starts=StartMix.parse(starts),
-            workers=workers,
-            seed=seed,
-            play=play,
-            source=f"DAgger: {checkpoint.name} drives, shadow demonstrator labels",
-        )
+        mix = StartMix.parse(starts)
+        runner = executor_from(executor, workers, address)
+        try:
+            counts = generate(
+                out,
+                rounds,
+                starts=mix,
+                seed=seed,
+                play=play,
+                source=f"DAgger: {checkpoint.name} drives, shadow demonstrator labels",
+                executor=runner,
+            )
+        finally:
+            close(runner)
     except (DatasetError, StartError, CheckpointError) as exc:
         fail(str(exc))
     typer.echo(json.dumps(counts))

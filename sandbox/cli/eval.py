@@ -10,7 +10,7 @@ import typer
 
 from sandbox.eval.agents import EvalError
 
-from .common import fail, read_json
+from .common import ADDRESS, EXECUTOR, SHARED_OUTPUT, close, executor_from, fail, read_json
 
 
 def eval_command(
@@ -28,7 +28,12 @@ def eval_command(
         "demonstrator round per scenario, generated into OUT/reference, and the demonstrator "
         "with other seeds is played too as the noise floor.",
     ),
-    workers: int = typer.Option(2, min=1, help="Worker processes (one core each)."),
+    workers: int = typer.Option(
+        2, min=1, help="Worker processes (one core each), or local Ray CPUs."
+    ),
+    executor: str = EXECUTOR,
+    address: str = ADDRESS,
+    shared_output: bool = SHARED_OUTPUT,
     out: Path = typer.Option(..., help="Output folder (resumed if it holds a run)."),
     max_scenarios: int = typer.Option(None, min=1, help="Only the first K scenarios."),
     seed: int = typer.Option(0, help="Seed of the whole run (rounds derive theirs from it)."),
@@ -49,7 +54,6 @@ def eval_command(
     from model.train import CheckpointError
     from sandbox.eval import runner, scores
     from sandbox.eval.agents import check_checkpoints, parse_agents, with_noise_floor
-    from sandbox.eval.executor import local_executor
     from sandbox.eval.report import build_report
     from simulator.files import write_json
     from simulator.trace import TraceError
@@ -67,20 +71,23 @@ def eval_command(
         tasks = runner.plan(run, files, out, with_reference=reference is None)
         if reference is not None:
             ref_paths = scores.reference_paths(reference)  # each one checked readable
-        executor = local_executor(workers)
-        played = runner.play(tasks, executor, progress)
-        if reference is None:
-            ref_paths = [t.out for t in tasks if t.iteration is None]
-        runs = {
-            a.label: [
-                [t.out for t in tasks if t.agent == a and t.iteration == i]
-                for i in range(iterations)
-            ]
-            for a in configs
-        }
-        summary = scores.score(
-            out, configs, runs, ref_paths, executor, rollout_rounds, seed, progress=progress
-        )
+        pool = executor_from(executor, workers, address, shared_output)
+        try:
+            played = runner.play(tasks, pool, progress)
+            if reference is None:
+                ref_paths = [t.out for t in tasks if t.iteration is None]
+            runs = {
+                a.label: [
+                    [t.out for t in tasks if t.agent == a and t.iteration == i]
+                    for i in range(iterations)
+                ]
+                for a in configs
+            }
+            summary = scores.score(
+                out, configs, runs, ref_paths, pool, rollout_rounds, seed, progress=progress
+            )
+        finally:
+            close(pool)
     except (EvalError, CheckpointError, TraceError, OSError, json.JSONDecodeError) as exc:
         fail(str(exc))
     if floor is not None:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import multiprocessing
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +26,7 @@ from model.data.curate import Samples, curate
 from model.data.store import DatasetWriter
 from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import DemonstratorConfig
+from sandbox.eval.executor import Executor, local_executor
 from simulator.map import load_map
 from simulator.scenario import (
     RetakesConfig,
@@ -37,6 +37,7 @@ from simulator.scenario import (
 )
 from simulator.sim import Simulator
 
+BATCH = 4  # rounds per task
 THINK_EVERY = 4  # agents think at 32 Hz during data generation (the sim still runs at 128)
 STYLES = {
     "steady": DemonstratorConfig(
@@ -182,6 +183,11 @@ def _work(round_id: str, starts: StartMix, play):
     return round_id, samples, {"styles": list(styles), "start": label, **info}
 
 
+def _work_batch(round_ids: list[str], starts: StartMix, play) -> list:
+    """A few rounds: the executor's unit of work (small against a task's fixed cost)."""
+    return [_work(r, starts, play) for r in round_ids]
+
+
 def generate(
     out: Path,
     rounds: int,
@@ -191,24 +197,25 @@ def generate(
     progress: bool = True,
     play=demonstrations,
     source: str = "demonstrator self-play",
+    executor: Executor | None = None,
 ) -> dict:
     """Play and curate `rounds` rounds into the dataset at `out` (resuming if it exists).
     play(round_id, start, styles) -> (samples, info) plays one round (a picklable function:
-    demonstrator self-play by default, DAgger rounds in sandbox.data.dagger)."""
+    demonstrator self-play by default, DAgger rounds in sandbox.data.dagger). The rounds run
+    on `executor` (default: a local one of `workers`); their samples come back to this
+    process, which alone writes the dataset."""
     starts = starts if isinstance(starts, StartMix) else StartMix.parse(starts)
+    executor = executor or local_executor(workers)
     writer = DatasetWriter(out, source=f"{source}, starts={starts}, seed={seed}")
     done = writer.done
     tasks = [f"{seed}-{i}" for i in range(rounds) if f"{seed}-{i}" not in done]
-    work = functools.partial(_work, starts=starts, play=play)
+    batches = [tasks[i : i + BATCH] for i in range(0, len(tasks), BATCH)]
+    work = functools.partial(_work_batch, starts=starts, play=play)
     bar = tqdm(total=len(tasks), disable=not progress, unit="round", desc=source)
     try:
-        if workers > 1:
-            with multiprocessing.get_context("spawn").Pool(workers) as pool:
-                for result in pool.imap_unordered(work, tasks, chunksize=4):
-                    _store(writer, result, bar)
-        else:
-            for task in tasks:
-                _store(writer, work(task), bar)
+        for results in executor.map_unordered(work, batches):
+            for result in results:
+                _store(writer, result, bar)
     finally:
         writer.close()
         bar.close()

@@ -22,7 +22,9 @@ so batching trims that share rather than the whole.
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,7 +37,7 @@ from sandbox.agents import AgentSystem
 from sandbox.agents.learned import LearnedMove
 from sandbox.data.generate import round_seed
 from simulator.constants import TICK_RATE
-from simulator.files import write_json
+from simulator.files import atomic_write, write_json
 from simulator.map import load_map
 from simulator.scenario import ScenarioError, parse_scenario
 from simulator.scenario import scenario_files as checked_scenario_files
@@ -239,17 +241,38 @@ def _batched_queries(games: list[_Game], observations: dict) -> None:
             source.prefill(obs.tick, dist)
 
 
+def play_group_shipped(tasks: Sequence[RoundTask]) -> list[tuple[RoundInfo, str, bytes]]:
+    """play_group on a worker that cannot write to the driver's folder: the traces go to a
+    temporary folder of the worker and come back as bytes, with the path each belongs at."""
+    with tempfile.TemporaryDirectory(prefix="mlmove-round-") as tmp:
+        local = [
+            dataclasses.replace(t, out=Path(tmp) / f"{k}.parquet") for k, t in enumerate(tasks)
+        ]
+        infos = play_group(local)
+        return [
+            (i, str(t.out), lt.out.read_bytes())
+            for i, t, lt in zip(infos, tasks, local, strict=True)
+        ]
+
+
 def play(tasks: Sequence[RoundTask], executor: Executor, progress: bool = True) -> dict:
-    """Play the tasks whose trace is missing; returns counts and timings of this call."""
+    """Play the tasks whose trace is missing; returns counts and timings of this call. Workers
+    write the traces where the executor's workers share the output folder, else the driver
+    writes what they ship back."""
     pending = [t for t in tasks if not t.out.is_file()]
     infos: list[RoundInfo] = []
     t0 = time.perf_counter()
+    shared = executor.shared_filesystem
     with tqdm(
         total=len(pending), disable=not progress, unit="round", desc="rounds", smoothing=0.05
     ) as bar:
         bar.set_postfix(skipped=len(tasks) - len(pending))
         groups = [pending[i : i + GROUP] for i in range(0, len(pending), GROUP)]
-        for group in executor.map_unordered(play_group, groups):
+        for group in executor.map_unordered(play_group if shared else play_group_shipped, groups):
+            if not shared:
+                for _, path, data in group:
+                    atomic_write(Path(path), lambda f, data=data: f.write(data))
+                group = [info for info, _, _ in group]
             infos.extend(group)
             bar.update(len(group))
     wall = time.perf_counter() - t0
