@@ -17,8 +17,10 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from torch.nn.parallel import DistributedDataParallel
 from tqdm import tqdm
 
+from model import distributed
 from model import features as F
 from model.config import ModelConfig, TrainConfig
 from model.data.store import check_shards, dataset_folders, iterate_batches, read_manifest
@@ -39,22 +41,35 @@ def train(
     config: TrainConfig | None = None,
     progress: bool = True,
     init: Path | None = None,
+    nproc: int = 1,
 ) -> list[dict]:
     """Train (or resume) a run on one dataset or several aggregated ones; returns the metrics
     rows of every epoch so far. init: start from that checkpoint's weights (fine-tuning, e.g.
-    a DAgger iteration), with a fresh optimizer; the model configuration is the checkpoint's."""
+    a DAgger iteration), with a fresh optimizer; the model configuration is the checkpoint's.
+    nproc > 1: data-parallel in that many local processes (model/distributed.py); under
+    torchrun the processes are torchrun's."""
     config = config or TrainConfig()
-    run = Path(run)
-    run.mkdir(parents=True, exist_ok=True)
     datasets = dataset_folders(dataset)
     for folder in datasets:
         check_shards(folder)  # fail early on a foreign or damaged dataset
-    device = torch.device(
-        "cuda"
-        if config.device == "auto" and torch.cuda.is_available()
-        else ("cpu" if config.device == "auto" else config.device)
-    )
-    torch.manual_seed(config.seed)
+    if config.batch_size % max(nproc, 1):
+        raise ValueError(f"batch size {config.batch_size} does not split over {nproc} processes")
+    shards = sum(len(read_manifest(f)["shards"]) for f in datasets)
+    if shards < nproc:
+        raise ValueError(f"the data has {shards} shard(s); {nproc} processes need one each at least")
+    if nproc > 1:
+        distributed.spawn(nproc, _train, datasets, Path(run), model_config, config, progress, init)
+        return _load(Path(run) / "last.pt")["metrics"]
+    return _train(datasets, Path(run), model_config, config, progress, init)
+
+
+def _train(datasets, run, model_config, config, progress, init) -> list[dict]:
+    ranks = distributed.current()
+    if config.batch_size % ranks.world:
+        raise ValueError(f"batch size {config.batch_size} does not split over {ranks.world} ranks")
+    run.mkdir(parents=True, exist_ok=True)
+    device = _device(config, ranks)
+    torch.manual_seed(config.seed)  # the same initial weights on every rank
     if (run / "last.pt").exists():
         state = _load(run / "last.pt")
         model = model_from_checkpoint(state).to(device)
@@ -64,48 +79,71 @@ def train(
             device
         )
         state, rows = None, []
+    stepped = model if ranks.world == 1 else DistributedDataParallel(model)
     optim = torch.optim.Adam(
-        model.parameters(), lr=config.learning_rate, betas=(0.9, 0.999), eps=1e-8
+        stepped.parameters(), lr=config.learning_rate, betas=(0.9, 0.999), eps=1e-8
     )
     if state is not None:
         optim.load_state_dict(state["optimizer"])
-    write_json(
-        run / "run.json",
-        {
-            "model": model.config.to_dict(),
-            "train": asdict(config),
-            "datasets": [str(d) for d in datasets],
-            "init": str(init) if init else None,
-        },
-    )
+    if ranks.main:
+        write_json(
+            run / "run.json",
+            {
+                "model": model.config.to_dict(),
+                "train": asdict(config),
+                "datasets": [str(d) for d in datasets],
+                "init": str(init) if init else None,
+                "processes": ranks.world,
+            },
+        )
     amp = _autocast_dtype(device) if config.mixed_precision else None
     scaler = torch.amp.GradScaler("cuda", enabled=amp == torch.float16)
     best = min((r["test_loss"] for r in rows), default=float("inf"))
     for epoch in range(len(rows), config.epochs):
         t0 = time.perf_counter()
         train_loss = _train_epoch(
-            model, optim, scaler, datasets, config, epoch, device, amp, progress
+            stepped, optim, scaler, datasets, config, epoch, device, amp, progress, ranks
         )
-        test = evaluate(model, datasets, config.batch_size, device, config.max_batches)
-        row = {
-            "epoch": epoch + 1,
-            "train_loss": train_loss,
-            **test,
-            "seconds": time.perf_counter() - t0,
-        }
-        row["learning_rate"] = optim.param_groups[0]["lr"]  # at the epoch's last step
-        rows.append(row)
-        if test["test_loss"] < best:
-            best = test["test_loss"]
-            save_checkpoint(run / "best.pt", model, optim, rows)
-        save_checkpoint(run / "last.pt", model, optim, rows)
-        _write_metrics(run, rows)
+        if ranks.main:
+            test = evaluate(model, datasets, config.batch_size, device, config.max_batches)
+            row = {
+                "epoch": epoch + 1,
+                "train_loss": train_loss,
+                **test,
+                "seconds": time.perf_counter() - t0,
+            }
+            row["learning_rate"] = optim.param_groups[0]["lr"]  # at the epoch's last step
+            rows.append(row)
+            if test["test_loss"] < best:
+                best = test["test_loss"]
+                save_checkpoint(run / "best.pt", model, optim, rows)
+            save_checkpoint(run / "last.pt", model, optim, rows)
+            _write_metrics(run, rows)
+        else:
+            rows.append({"epoch": epoch + 1})  # rank 0 keeps the real rows
+        distributed.barrier(ranks)
     return rows
 
 
-def _batches(dataset, split, config, seed, noise, device, history=False):
+def _device(config: TrainConfig, ranks: distributed.Ranks) -> torch.device:
+    """The configured device; `auto`: a GPU where there is one (one per local rank)."""
+    if config.device != "auto":
+        return torch.device(config.device)
+    if torch.cuda.is_available():
+        return torch.device("cuda", ranks.rank % torch.cuda.device_count())
+    return torch.device("cpu")
+
+
+def _batches(dataset, split, config, seed, noise, device, history=False, ranks=None):
+    ranks = ranks or distributed.Ranks()
     for b in iterate_batches(
-        dataset, split, config.batch_size, seed=seed, position_noise=noise, history=history
+        dataset,
+        split,
+        config.batch_size // ranks.world,
+        seed=seed,
+        position_noise=noise,
+        history=history,
+        share=ranks.share,
     ):
         yield (
             torch.from_numpy(b["tokens"]).to(device),
@@ -114,15 +152,25 @@ def _batches(dataset, split, config, seed, noise, device, history=False):
         )
 
 
-def batches_per_epoch(datasets: Sequence[Path], config: TrainConfig) -> int:
-    """Training batches in one epoch (the loader batches each shard on its own)."""
-    per_shard: dict[tuple, int] = {}
+def batches_per_epoch(
+    datasets: Sequence[Path], config: TrainConfig, ranks: distributed.Ranks | None = None
+) -> int:
+    """Training steps in one epoch: the batches of this rank's shards (the loader batches
+    each shard on its own), and in data-parallel runs the fewest any rank has, so that every
+    rank takes the same steps."""
+    ranks = ranks or distributed.Ranks()
+    sizes = []
     for folder in datasets:
-        for r in read_manifest(folder)["rounds"]:
+        manifest = read_manifest(folder)
+        in_train: dict[str, int] = {}
+        for r in manifest["rounds"]:
             if r["split"] == "train":
-                key = (folder, r["shard"])
-                per_shard[key] = per_shard.get(key, 0) + r["samples"]
-    n = sum(math.ceil(v / config.batch_size) for v in per_shard.values())
+                in_train[r["shard"]] = in_train.get(r["shard"], 0) + r["samples"]
+        sizes += [in_train.get(s["file"], 0) for s in manifest["shards"]]
+    batch = config.batch_size // ranks.world
+    n = min(
+        sum(math.ceil(v / batch) for v in sizes[rank :: ranks.world]) for rank in range(ranks.world)
+    )
     return n if config.max_batches is None else min(n, config.max_batches)
 
 
@@ -138,15 +186,18 @@ def _autocast_dtype(device: torch.device):
     return torch.bfloat16 if device.type == "cpu" and native else None
 
 
-def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, progress) -> float:
+def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, progress, ranks):
     model.train()
     total, count = 0.0, 0
-    seed, history = config.seed * 1000 + epoch, model.config.history
-    per_epoch = batches_per_epoch(dataset, config)
-    batches = _batches(dataset, "train", config, seed, config.position_noise, device, history)
-    bar = tqdm(batches, desc=f"epoch {epoch + 1}", disable=not progress, unit="batch")
+    seed, history = config.seed * 1000 + epoch, _config(model).history
+    per_epoch = batches_per_epoch(dataset, config, ranks)
+    noise = config.position_noise
+    batches = _batches(dataset, "train", config, seed, noise, device, history, ranks)
+    bar = tqdm(
+        batches, desc=f"epoch {epoch + 1}", disable=not (progress and ranks.main), unit="batch"
+    )
     for k, (tokens, alive, labels) in enumerate(bar):
-        if config.max_batches is not None and k >= config.max_batches:
+        if k >= per_epoch:
             break
         for group in optim.param_groups:
             group["lr"] = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
@@ -158,7 +209,12 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
         scaler.update()
         total, count = total + loss.item(), count + 1
         bar.set_postfix(loss=f"{total / count:.4f}", refresh=False)  # at tqdm's pace
-    return total / max(count, 1)
+    return distributed.mean(total / max(count, 1), ranks)
+
+
+def _config(model) -> ModelConfig:
+    """The configuration of a model, or of the one a DDP wrapper holds."""
+    return getattr(model, "module", model).config
 
 
 @torch.no_grad()

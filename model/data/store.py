@@ -151,6 +151,7 @@ def iterate_batches(
     shuffle: bool = True,
     position_noise: float = 0.0,
     history: bool = False,
+    share: tuple[int, int] = (0, 1),
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
@@ -158,7 +159,8 @@ def iterate_batches(
     shuffled with the seed, so samples mix across the rounds of a shard.
     position_noise: std (world units) of Gaussian noise added to positions before encoding.
     history: tokens (B, 10, 2 × N_FEATURES), each sample followed by the one 125 ms before it
-    in its round (itself where there is none), as the HISTORY ablation reads them."""
+    in its round (itself where there is none), as the HISTORY ablation reads them.
+    share: (rank, world) of data-parallel training: this rank's shards, every world-th one."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
     rng = np.random.default_rng(seed)
@@ -167,6 +169,7 @@ def iterate_batches(
         manifest = read_manifest(folder)
         in_split = np.array([r["split"] == split for r in manifest["rounds"]], dtype=bool)
         shards += [(folder / s["file"], in_split) for s in manifest["shards"]]
+    shards = shards[share[0] :: share[1]]
     order = rng.permutation(len(shards)) if shuffle else range(len(shards))
     for k in order:
         path, in_split = shards[k]

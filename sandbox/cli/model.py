@@ -46,6 +46,10 @@ def train_cmd(
     warmup_steps: int = typer.Option(None, min=0),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
+    nproc: int = typer.Option(
+        1, min=1, help="Data-parallel processes on this machine (DDP: gloo on CPUs, nccl on "
+        "GPUs; the batch is split between them). Under torchrun leave it at 1.",
+    ),  # fmt: skip
 ) -> None:
     """Behaviour cloning of the movement model: metrics.csv, loss.png, best.pt (lowest test
     loss) and last.pt in the run folder."""
@@ -80,7 +84,7 @@ def train_cmd(
                 warmup_steps=warmup_steps,
             ),
         )
-        rows = train(datasets, out, model, config, init=init)
+        rows = train(datasets, out, model, config, init=init, nproc=nproc)
     except (ValueError, DatasetError, CheckpointError) as exc:
         fail(str(exc))
     typer.echo(json.dumps(rows[-1]))

@@ -170,3 +170,36 @@ def load_and_score(ckpt, dataset):
     from model.train import evaluate
 
     return evaluate(load_model(ckpt), dataset, 1024)
+
+
+def test_data_parallel_training_matches_one_process(dust2, scripted, tmp_path, monkeypatch):
+    """DDP with 2 CPU processes (gloo): each reads its own shards with half the batch, rank 0
+    alone writes the run, the loss after an epoch is the one-process run's within noise, and
+    the run resumes."""
+    from model.data import store
+
+    samples = curate(scripted, dust2)
+    monkeypatch.setattr(store, "SHARD_SAMPLES", len(samples) * 2)  # 2 rounds per shard
+    writer = DatasetWriter(tmp_path / "ds", source="test", split_seed=0, test_fraction=0.25)
+    for i in range(16):
+        writer.add(f"r{i}", samples)
+    writer.close()
+    config = TrainConfig(epochs=1, batch_size=64, learning_rate=3e-3)
+    one = train(tmp_path / "ds", tmp_path / "one", TINY, config, progress=False)
+    two = train(tmp_path / "ds", tmp_path / "two", TINY, config, progress=False, nproc=2)
+    assert sorted(p.name for p in (tmp_path / "two").iterdir()) == sorted(
+        p.name for p in (tmp_path / "one").iterdir()
+    )  # one run folder, written once (by rank 0)
+    assert two[0]["test_loss"] == pytest.approx(one[0]["test_loss"], rel=0.05)
+    assert two[0]["train_loss"] == pytest.approx(one[0]["train_loss"], rel=0.05)
+    resumed = train(
+        tmp_path / "ds",
+        tmp_path / "two",
+        TINY,
+        TrainConfig(epochs=2, batch_size=64),
+        progress=False,
+        nproc=2,
+    )
+    assert [r["epoch"] for r in resumed] == [1, 2] and resumed[0] == two[0]
+    with pytest.raises(ValueError, match="does not split over 3"):
+        train(tmp_path / "ds", tmp_path / "three", TINY, config, progress=False, nproc=3)
