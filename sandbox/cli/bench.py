@@ -97,6 +97,23 @@ def bench_soak_cmd(
     print_result(bench_soak(minutes=minutes, speed=speed), as_json)
 
 
+@bench_app.command("cluster")
+def bench_cluster_cmd(
+    rounds: int = typer.Option(24, min=8, help="Evaluation rounds per executor."),
+    workers: int = typer.Option(2, min=1, help="Processes of the pool and CPUs of local Ray."),
+    as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+) -> None:
+    """Rounds/s of the same rounds on the process pool and on local Ray, Ray's per-task cost,
+    and the projected rounds/s on N nodes (needs the cluster extra)."""
+    from sandbox.bench.cluster import bench_cluster
+    from sandbox.eval.ray_backend import ClusterError
+
+    try:
+        print_result(bench_cluster(rounds, workers), as_json)
+    except ClusterError as exc:
+        fail(str(exc))
+
+
 @bench_app.command("inference")
 def bench_inference_cmd(
     queries: int = typer.Option(1000, min=100, help="Timed queries per configuration."),

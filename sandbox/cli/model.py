@@ -47,7 +47,9 @@ def train_cmd(
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
     nproc: int = typer.Option(
-        1, min=1, help="Data-parallel processes on this machine (DDP: gloo on CPUs, nccl on "
+        1,
+        min=1,
+        help="Data-parallel processes on this machine (DDP: gloo on CPUs, nccl on "
         "GPUs; the batch is split between them). Under torchrun leave it at 1.",
     ),  # fmt: skip
 ) -> None:

@@ -5,8 +5,9 @@ extra (`pip install -e '.[cluster]'`).
 - Tasks are the executors' usual batches (eval: a lockstep group of rounds; data generate: a
   few rounds), so Ray's per-task cost (~ms) is small against a batch's seconds.
 - Each Ray worker process keeps what it loaded (the map, the models: module-level caches) for
-  the tasks that follow, as a process-pool worker does; measured against actors, no slower
-  (`mlmove bench cluster`), and a dead worker's task is simply retried elsewhere.
+  the tasks that follow, as a process-pool worker does (`mlmove bench cluster`'s map_load_s:
+  seconds in a worker's first task, ~0 after), so plain tasks need no actors, and a dead
+  worker's task is simply retried on another.
 - Faults: a task whose worker or node dies is retried (Ray's task retries, `retries` times);
   an exception raised by the task itself is not retried and stops the run, as in the pool.
 - Results come back to the driver through the object store: nothing needs a filesystem the

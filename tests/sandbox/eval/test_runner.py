@@ -226,3 +226,14 @@ def test_the_noise_floor_is_the_listed_demonstrator_or_an_added_one():
     assert floor.label == "teacher" and len(configs) == 2
     with pytest.raises(EvalError, match="'demonstrator' is kept for the noise floor"):
         with_noise_floor(parse_agents("demonstrator=gamebot"))
+
+
+def test_an_unknown_executor_or_a_stray_address_is_a_one_line_error(tmp_path, scenarios):
+    base = ["eval", "--scenarios", str(scenarios), "--out", str(tmp_path / "o"), "--no-progress"]
+    for extra, words in (
+        (["--executor", "slurm"], "--executor must be local or ray"),
+        (["--address", "head:6379"], "--address needs --executor ray"),
+    ):
+        result = CliRunner().invoke(app, [*base, *extra])
+        assert result.exit_code == 2 and words in result.stderr
+    assert not (tmp_path / "o" / "traces").exists()
