@@ -56,7 +56,7 @@ def train(
         raise ValueError(f"batch size {config.batch_size} does not split over {nproc} processes")
     shards = sum(len(read_manifest(f)["shards"]) for f in datasets)
     if shards < nproc:
-        raise ValueError(f"the data has {shards} shard(s); {nproc} processes need one each at least")
+        raise ValueError(f"the data has {shards} shard(s); {nproc} processes need one each")
     if nproc > 1:
         distributed.spawn(nproc, _train, datasets, Path(run), model_config, config, progress, init)
         return _load(Path(run) / "last.pt")["metrics"]
@@ -119,9 +119,9 @@ def _train(datasets, run, model_config, config, progress, init) -> list[dict]:
                 save_checkpoint(run / "best.pt", model, optim, rows)
             save_checkpoint(run / "last.pt", model, optim, rows)
             _write_metrics(run, rows)
-        else:
-            rows.append({"epoch": epoch + 1})  # rank 0 keeps the real rows
         distributed.barrier(ranks)
+    if not ranks.main and len(rows) < config.epochs:  # rank 0 wrote the epochs' rows
+        rows = _load(run / "last.pt")["metrics"]
     return rows
 
 
