@@ -41,11 +41,12 @@ from .store import (
 
 WEB_DIR = Path(__file__).resolve().parents[2] / "web"
 CLIP_HEADERS = {"Cache-Control": "no-store"}  # no Last-Modified or ETag: nothing per clip
+MAX_CLIPS = 64  # per scenario: longer lists in an answer are refused before any check
 VIEW_SLACK = 1.0  # s: a clip's load to its ranking may be this much shorter than the clip
 
 
 class Consent(BaseModel):
-    token: str
+    token: str = Field(max_length=64)
     agree: bool
     experience: str | None = Field(None, max_length=200)
 
@@ -56,11 +57,15 @@ class Watch(BaseModel):
 
 
 class Answer(BaseModel):
-    token: str
-    scenario: str
-    ranking: list[str] = Field(description="The scenario's clip ids, most human-like first.")
-    shown: list[str] = Field(description="The same clip ids in their on-screen order.")
-    watch: dict[str, Watch]
+    token: str = Field(max_length=64)
+    scenario: str = Field(max_length=200)
+    ranking: list[str] = Field(
+        max_length=MAX_CLIPS, description="The scenario's clip ids, most human-like first."
+    )
+    shown: list[str] = Field(
+        max_length=MAX_CLIPS, description="The same clip ids in their on-screen order."
+    )
+    watch: dict[str, Watch] = Field(max_length=MAX_CLIPS)
 
 
 def create_study_app(study_dir: Path) -> FastAPI:

@@ -313,6 +313,8 @@ def test_participants_answer_once_through_the_real_server(fresh):
         assert status == 409 and b"cannot be changed" in body  # no overwriting
         # another participant's token cannot answer for this one, nor before consenting
         assert _get(f"{base}/api/responses", {**answer, "token": other})[0] == 403
+        flood = {**answer, "ranking": clips * 100}  # refused by its size, before any check
+        assert _get(f"{base}/api/responses", flood)[0] == 422
         for c in second["clips"]:
             _get(f"{base}/clips/{c}.html?token={token}")
         time.sleep(SECONDS)

@@ -2,6 +2,7 @@
 process pool, a killed worker's task retried with every trace kept once, and a data run that
 resumes after an interrupt."""
 
+import importlib.util
 import json
 import os
 import re
@@ -17,19 +18,20 @@ import pytest
 from typer.testing import CliRunner
 
 from model.data.store import read_manifest
+from sandbox.cli import app
 from sandbox.eval.agents import parse_agents
+from sandbox.eval.ray_backend import RayExecutor
 from sandbox.eval.runner import RunConfig, plan, play
 from simulator.scenario import bundled_scenarios, parse_scenario
 
-ray = pytest.importorskip(
-    "ray", reason="the cluster extra is not installed: pip install -e '.[cluster]'"
-)
-cloudpickle = pytest.importorskip("ray.cloudpickle")
-
-from sandbox.cli import app  # noqa: E402
-from sandbox.eval.ray_backend import RayExecutor  # noqa: E402
-
-pytestmark = pytest.mark.slow
+# ray itself is imported inside the tests that use it, never when the tests are collected
+HAVE_RAY = importlib.util.find_spec("ray") is not None
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(
+        not HAVE_RAY, reason="the cluster extra is not installed: pip install -e '.[cluster]'"
+    ),
+]
 LATENCY = {
     "ten_players": {k: 1.0 for k in ("median_ms", "iqr_ms", "p1_ms", "p10_ms", "p90_ms", "p99_ms")}
 }
@@ -77,6 +79,8 @@ def test_ray_plays_the_same_evaluation_as_the_process_pool(local_ray, four_scena
     )
     assert len(pool[1]) == 4 * 4  # 4 scenarios × (2 configurations, noise floor, reference)
     assert shipped == pool and shared == pool  # every trace byte for byte, every metric
+    import ray
+
     assert ray.is_initialized()  # the command used this instance and left it running
 
 
@@ -90,6 +94,8 @@ def _die_once(task):
 
 
 def test_a_task_whose_worker_dies_is_retried(local_ray, tmp_path):
+    from ray import cloudpickle
+
     cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers need not import tests
     try:
         tasks = [(str(tmp_path / f"m{k}"), k) for k in range(4)]
