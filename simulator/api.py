@@ -125,6 +125,7 @@ class Observation:
     health: np.ndarray
     armor: np.ndarray
     helmet: np.ndarray
+    defuse_kit: np.ndarray
     weapon: tuple[str, ...]
     ammo: np.ndarray
     walking: np.ndarray
@@ -155,6 +156,7 @@ class Observation:
             health=pf[:, L.HEALTH].copy(),
             armor=pf[:, L.ARMOR].copy(),
             helmet=pi[:, L.HELMET] == 1,
+            defuse_kit=pi[:, L.KIT] == 1,
             weapon=tuple(_WEAPONS[pi[:, L.WEAPON]].tolist()),
             ammo=pi[:, L.AMMO].copy(),
             walking=pi[:, L.WALKING] == 1,

@@ -163,7 +163,7 @@ function drawPlayers() {
       : `<select data-player="${p.name}" class="source">${sourceOptions(p.source)}</select>`;
     return `<tr data-select="${p.name}" class="${p.team} ${p.alive ? "" : "dead"} ${mine ? "controlling" : ""} ${p.name === selected ? "selected" : ""}">
       <td>${p.name}</td><td>${Math.round(p.health)} / ${Math.round(p.armor)}${p.helmet ? "+h" : ""}</td>
-      <td>${state.editing ? setupInputs(p) : `${p.weapon} · ${p.ammo}<div class="small">${p.place || "–"}${p.intent ? " · " + p.intent : ""}</div>`}</td>
+      <td>${state.editing ? setupInputs(p) : `${p.weapon} · ${p.ammo}${p.defuse_kit ? " · kit" : ""}<div class="small">${p.place || "–"}${p.intent ? " · " + p.intent : ""}</div>`}</td>
       <td>${controller}</td>
       <td><button data-take="${p.name}" ${p.alive ? "" : "disabled"}>${mine ? "Hand back" : "Take control"}</button></td>
       <td><button data-remove="${p.name}" title="remove">✕</button></td></tr>`;

@@ -32,6 +32,7 @@ class PlayerState(BaseModel):
     health: float
     armor: float
     helmet: bool
+    defuse_kit: bool
     weapon: str
     ammo: int = Field(description="rounds in the magazine")
     position: list[float] = Field(description="x, y, z")

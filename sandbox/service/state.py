@@ -63,6 +63,7 @@ def _player(session: Session, obs: Observation, name: str, source: str) -> Playe
         health=float(obs.health[s]),
         armor=float(obs.armor[s]),
         helmet=bool(obs.helmet[s]),
+        defuse_kit=bool(obs.defuse_kit[s]),
         weapon=obs.weapon[s],
         ammo=int(obs.ammo[s]),
         position=obs.position[s].round(2).tolist(),
@@ -100,6 +101,7 @@ def live_scenario(obs: Observation, world: Map) -> Scenario:
             health=max(int(round(obs.health[s])), 1),
             armor=int(round(obs.armor[s])),
             helmet=bool(obs.helmet[s]),
+            defuse_kit=bool(obs.defuse_kit[s]),
             weapon=obs.weapon[s],
             crouching=bool(obs.crouching[s]),
         )

@@ -9,6 +9,7 @@ from fastapi.testclient import TestClient
 
 from sandbox.agents import SOURCES, register_source
 from sandbox.service.app import ServiceConfig, create_app
+from simulator.scenario import bundled_scenarios
 from simulator.trace import Trace
 from tests.simulator.helpers import open_ground
 
@@ -519,3 +520,18 @@ def test_zoom_about_the_pointer_is_checked(client):
     )
     for bad in ({"x": 2, "y": 0, "factor": 1}, {"x": 0, "y": 0, "factor": 0}, {"x": 0, "y": 0}):
         assert client.post(f"/api/sessions/{sid}/zoom", json=bad).status_code == 422, bad
+
+
+def test_player_states_show_the_defuse_kit_and_the_current_state_keeps_it(client, tmp_path):
+    scenario = json.loads(bundled_scenarios()["a_three_way_retake"].read_text())
+    cts = [p for p in scenario["players"] if p["team"] == "CT"]
+    cts[0]["defuse_kit"] = False  # the first CT without a kit, the others by default with one
+    (tmp_path / "scenarios").mkdir(exist_ok=True)
+    (tmp_path / "scenarios" / "kitless.json").write_text(json.dumps(scenario))
+    sid = paused(client, scenario="kitless")
+    state = client.get(f"/api/sessions/{sid}").json()
+    kits = {p["name"]: p["defuse_kit"] for p in state["players"]}
+    assert kits["CT0"] is False and all(kits[f"CT{k}"] for k in range(1, len(cts)))
+    assert not any(v for name, v in kits.items() if name.startswith("T"))
+    current = client.get(f"/api/sessions/{sid}/scenario", params={"what": "current"}).json()
+    assert [p["defuse_kit"] for p in current["players"] if p["team"] == "CT"][0] is False
