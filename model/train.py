@@ -52,11 +52,7 @@ def train(
     datasets = dataset_folders(dataset)
     for folder in datasets:
         check_shards(folder)  # fail early on a foreign or damaged dataset
-    if config.batch_size % max(nproc, 1):
-        raise ValueError(f"batch size {config.batch_size} does not split over {nproc} processes")
-    shards = sum(len(read_manifest(f)["shards"]) for f in datasets)
-    if shards < nproc:
-        raise ValueError(f"the data has {shards} shard(s); {nproc} processes need one each")
+    _check_split(datasets, config, nproc)  # here, before any process starts
     if nproc > 1:
         distributed.spawn(nproc, _train, datasets, Path(run), model_config, config, progress, init)
         return _load(Path(run) / "last.pt")["metrics"]
@@ -65,8 +61,7 @@ def train(
 
 def _train(datasets, run, model_config, config, progress, init) -> list[dict]:
     ranks = distributed.current()
-    if config.batch_size % ranks.world:
-        raise ValueError(f"batch size {config.batch_size} does not split over {ranks.world} ranks")
+    _check_split(datasets, config, ranks.world)  # torchrun's processes come here directly
     run.mkdir(parents=True, exist_ok=True)
     device = _device(config, ranks)
     torch.manual_seed(config.seed)  # the same initial weights on every rank
@@ -123,6 +118,17 @@ def _train(datasets, run, model_config, config, progress, init) -> list[dict]:
     if not ranks.main and len(rows) < config.epochs:  # rank 0 wrote the epochs' rows
         rows = _load(run / "last.pt")["metrics"]
     return rows
+
+
+def _check_split(datasets: Sequence[Path], config: TrainConfig, processes: int) -> None:
+    """Data-parallel training needs a batch that splits evenly and a shard per process."""
+    if config.batch_size % processes:
+        raise ValueError(
+            f"batch size {config.batch_size} does not split over {processes} processes"
+        )
+    shards = sum(len(read_manifest(f)["shards"]) for f in datasets)
+    if shards < processes:
+        raise ValueError(f"the data has {shards} shard(s); {processes} processes need one each")
 
 
 def _device(config: TrainConfig, ranks: distributed.Ranks) -> torch.device:

@@ -304,7 +304,7 @@ def create_study(
                 "checkpoints": record.checkpoints(agents),
             },
             windows=plan.windows,
-            attention={n: c for c, n in _attention_clips(configs, clips).items()},
+            attention={n: c for n, ids in clips.items() for c in ids if configs[c] == ATTENTION},
             texts=texts or load_texts(None),
         )
         extra = {
@@ -361,11 +361,6 @@ def _render(world: Map, plan: Plan, folder: Path, progress: bool) -> tuple[dict,
         padded = page + (b"<!--" + b" " * (filler - 7) + b"-->" if filler >= 7 else b" " * filler)
         (folder / f"{clip_id}.html").write_bytes(padded)
     return clips, configs
-
-
-def _attention_clips(configs: dict[str, str], clips: dict[str, list[str]]) -> dict[str, str]:
-    """Broken clip id -> its scenario."""
-    return {c: n for n, ids in clips.items() for c in ids if configs[c] == ATTENTION}
 
 
 def _frozen(trace: Trace) -> Trace:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from simulator.files import atomic_write
 
-from .store import RESPONSES_FILE, ResponseStore, Study, StudyError
+from .store import Study, load_responses
 
 COLUMNS = (
     "participant", "experience", "scenario", "clip", "configuration", "rank", "screen_position",
@@ -41,11 +41,7 @@ def rows(study: Study, responses: list[dict]) -> list[dict]:
 
 def export_responses(study_dir: Path, out: Path) -> int:
     """Write the CSV; the number of rows."""
-    study = Study.load(study_dir)
-    path = Path(study_dir) / RESPONSES_FILE
-    if not path.is_file():
-        raise StudyError(f"no responses in {study_dir} yet ({RESPONSES_FILE} is missing)")
-    table = rows(study, ResponseStore(path).all())
+    table = rows(*load_responses(study_dir))
     text = io.StringIO(newline="")
     writer = csv.DictWriter(text, fieldnames=COLUMNS)
     writer.writeheader()

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 from simulator.files import atomic_write, write_json
 
 from . import stats
-from .store import RESPONSES_FILE, ResponseStore, Study, StudyError
+from .store import Study, StudyError, load_responses
 
 
 def attentive(study: Study, responses: list[dict]) -> tuple[list[dict], list[str]]:
@@ -44,8 +44,10 @@ def analyse(study: Study, responses: list[dict]) -> dict:
         raise StudyError(f"all {len(failed)} participants failed an attention check")
     configs = list(study.settings["agents"])
     k = len(configs)
-    names = [[study.configs[c] for c in r["ranking"] if c in study.configs] for r in kept]
-    rankings = stats.as_indices([[c for c in r if c in configs] for r in names], configs)
+    names = [
+        [study.configs[c] for c in r["ranking"] if c not in study.attention.values()] for r in kept
+    ]
+    rankings = stats.as_indices(names, configs)
     people = np.array([r["participant"] for r in kept])
     b = len(np.unique(people))
     mu, mu_sd, sigma = stats.trueskill_over_orders(rankings, k)
@@ -91,11 +93,7 @@ def analyse(study: Study, responses: list[dict]) -> dict:
 
 def write_results(study_dir: Path, out: Path) -> dict:
     """Analyse a study's responses into OUT/results.json and OUT/ratings.png."""
-    study = Study.load(study_dir)
-    path = Path(study_dir) / RESPONSES_FILE
-    if not path.is_file():
-        raise StudyError(f"no responses in {study_dir} yet ({RESPONSES_FILE} is missing)")
-    results = analyse(study, ResponseStore(path).all())
+    results = analyse(*load_responses(study_dir))
     out = Path(out)
     write_json(out / "results.json", results)
     fig = _figure(results)

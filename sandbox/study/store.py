@@ -61,11 +61,16 @@ class Study:
         try:
             doc = json.loads(path.read_text())
             schema = doc.get("schema")
-            if schema != STUDY_SCHEMA:
-                raise StudyError(
-                    f"{path} has study schema {schema}; this code reads {STUDY_SCHEMA} "
-                    "(make the study again with `study create`)"
-                )
+        except (OSError, ValueError, AttributeError) as exc:
+            raise StudyError(
+                f"{path} is not a readable study (make one with `study create`): {exc}"
+            ) from exc
+        if schema != STUDY_SCHEMA:
+            raise StudyError(
+                f"{path} has study schema {schema}; this code reads {STUDY_SCHEMA} "
+                "(make the study again with `study create`)"
+            )
+        try:
             scenarios = doc["scenarios"]
             return cls(
                 scenarios={s["name"]: tuple(s["clips"]) for s in scenarios},
@@ -77,9 +82,7 @@ class Study:
                 },
                 texts=dict(doc["texts"]),
             )
-        except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
-            if isinstance(exc, StudyError):
-                raise
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
             raise StudyError(
                 f"{path} is not a readable study (make one with `study create`): {exc}"
             ) from exc
@@ -129,6 +132,16 @@ def check_token(token: str) -> None:
         raise NotInvited(
             "this page needs the invitation link you were given (its token is missing or malformed)"
         )
+
+
+def load_responses(study_dir: Path) -> tuple[Study, list[dict]]:
+    """A study and every response stored so far (what results and export read); StudyError
+    while there are none."""
+    study = Study.load(study_dir)
+    path = Path(study_dir) / RESPONSES_FILE
+    if not path.is_file():
+        raise StudyError(f"no responses in {study_dir} yet ({RESPONSES_FILE} is missing)")
+    return study, ResponseStore(path).all()
 
 
 class ResponseStore:
