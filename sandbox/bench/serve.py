@@ -18,8 +18,10 @@ import resource
 import time
 import urllib.request
 
+import msgspec
 import numpy as np
 import websockets
+from viser._messages import ViewerCameraMessage
 
 from sandbox.service.app import ServiceConfig, create_app
 from sandbox.service.proxy import SUBPROTOCOL
@@ -39,10 +41,35 @@ def post_json(base: str, path: str, body: dict) -> dict:
         return json.loads(r.read())
 
 
+def viewer_hello() -> bytes:
+    """The camera message a browser's viewer sends first: viser counts a connection as a
+    client (one the session draws for) only once it has that camera."""
+    camera = ViewerCameraMessage(
+        wxyz=(1.0, 0.0, 0.0, 0.0),
+        position=(0.0, 0.0, 10.0),
+        fov=1.0,
+        near=0.01,
+        far=1000.0,
+        image_height=1000,
+        image_width=1600,
+        look_at=(0.0, 0.0, 0.0),
+        up_direction=(0.0, 1.0, 0.0),
+    )
+    return msgspec.msgpack.encode(camera.as_serializable_dict())
+
+
+@contextlib.asynccontextmanager
+async def viewing(url: str):
+    """A websocket to a session's viewer that behaves as a browser's (see viewer_hello)."""
+    async with websockets.connect(url, subprotocols=[SUBPROTOCOL], max_size=None) as ws:
+        await ws.send(viewer_hello())
+        yield ws
+
+
 async def _watch(url: str, stop: asyncio.Event) -> int:
     """A viewer: receive scene messages until told to stop; returns the bytes received."""
     received = 0
-    async with websockets.connect(url, subprotocols=[SUBPROTOCOL], max_size=None) as ws:
+    async with viewing(url) as ws:
         while not stop.is_set():
             with contextlib.suppress(TimeoutError):
                 received += len(await asyncio.wait_for(ws.recv(), 0.5))

@@ -28,9 +28,7 @@ import urllib.request
 import numpy as np
 import websockets
 
-from sandbox.service.proxy import SUBPROTOCOL
-
-from .serve import MLMOVE_5V5, post_json, running_service
+from .serve import MLMOVE_5V5, post_json, running_service, viewing
 
 CYCLE_S = 3.0
 EDIT_EVERY = 10.0
@@ -167,7 +165,7 @@ async def _traffic(base: str, sid: str, end: float) -> dict:
 async def _view(url: str, errors: list[str]) -> None:
     """A viewer that watches until cancelled."""
     try:
-        async with websockets.connect(url, subprotocols=[SUBPROTOCOL], max_size=None) as ws:
+        async with viewing(url) as ws:
             while True:
                 await ws.recv()
     except asyncio.CancelledError:

@@ -43,4 +43,5 @@ def serve(
     )
     app_ = create_app(config)
     typer.echo(f"MLMove sandbox on http://{host}:{port}/  (API docs: http://{host}:{port}/docs)")
+    typer.echo("It answers once the simulator is compiled: ~30 s on a first start, seconds after.")
     run_service(app_, host, port)

@@ -27,6 +27,7 @@ from .manager import SessionLimitError, SessionManager
 from .responses import ERROR_RESPONSES
 from .routes import ROUTERS
 from .routes.viewer import WEB_DIR
+from .warm import warm_up
 
 __all__ = ["ServiceConfig", "create_app"]
 
@@ -37,6 +38,7 @@ def create_app(config: ServiceConfig | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(_app):
+        warm_up(manager.world)  # before the server accepts anyone (see warm.py)
         yield
         manager.close()
 

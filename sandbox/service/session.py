@@ -156,7 +156,12 @@ class Session:
         return build_frame(self.sim.peek(), self.agents, self.sources, kills, self.view)
 
     def show(self, frame: Frame, now: float) -> None:
-        """On the drawing thread: the viewers get the frame, a clip records it."""
+        """On the drawing thread: the viewers get the frame, a clip records it. A session that
+        nobody watches or records draws nothing: a frame costs ~7 ms of CPU, time the game
+        loop of this and every other session would wait for (a viewer who joins gets the next
+        frame, 1/30 s later)."""
+        if not (self.recorder.active or self.viser.get_clients()):
+            return
         self.scene.update(frame)
         with self.lock:
             if self.recorder.active and self.recorder.frame(now):  # the clip size limit

@@ -7,6 +7,7 @@ import pytest
 from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
+from sandbox.bench.serve import viewer_hello
 from sandbox.service.app import ServiceConfig, create_app
 from sandbox.service.human_input import HeldKeys, InputError, Throttle
 from sandbox.service.proxy import SUBPROTOCOL
@@ -271,3 +272,29 @@ def test_the_real_server_answers_overlong_handshakes_and_plays_on():
                 return json.loads(await asyncio.wait_for(ws.recv(), 5))
 
         assert asyncio.run(play())["applied"] == 7
+
+
+def test_a_session_draws_only_while_watched_or_recorded(client):
+    """Drawing a frame costs the game loop CPU, so nobody watching means nothing drawn."""
+    sid = client.post("/api/sessions", json={"default_source": "idle"}).json()["id"]
+    session = client.app.state.manager.get(sid)
+    drawn, draw = [], session.scene.update
+    session.scene.update = lambda frame: (drawn.append(frame), draw(frame))
+
+    def frames_in(seconds: float) -> int:
+        before = len(drawn)
+        time.sleep(seconds)
+        return len(drawn) - before
+
+    assert frames_in(0.5) == 0
+    with client.websocket_connect(f"/viewer/{sid}", subprotocols=[SUBPROTOCOL]) as ws:
+        ws.send_bytes(viewer_hello())  # as a browser does
+        ws.receive_bytes()
+        assert frames_in(0.5) >= 5  # 30 Hz
+    deadline = time.time() + 5
+    while session.viser.get_clients() and time.time() < deadline:
+        time.sleep(0.05)
+    assert frames_in(0.3) == 0
+    assert client.post(f"/api/sessions/{sid}/recording", json={"max_seconds": 5}).status_code == 201
+    assert frames_in(0.5) >= 5
+    assert client.delete(f"/api/sessions/{sid}/recording").status_code == 200
