@@ -128,6 +128,7 @@ async function refresh() {
 
 function show(fresh) {
   state = fresh;
+  drawPreview();
   const clock = `${state.seconds_to_explosion.toFixed(1)} s to explosion · site ${state.bombsite} · tick ${state.tick}`;
   $("hud-clock").textContent = clock + (state.paused ? " · paused" : "") + (state.recording ? " · ● recording" : "");
   $("hud-result").textContent = state.result
@@ -264,6 +265,42 @@ function watchLoading() {
     const ready = doc && doc.body && doc.querySelector("canvas") && doc.body.innerText.includes("Connected");
     if (ready || id !== sessionId) { $("loading").hidden = !!ready || $("loading").hidden; clearInterval(timer); }
   }, 200);
+}
+
+// --- the map in 2-D until the 3-D view has drawn ----------------------------------------------
+// The radar and the players' dots, framed as the 3-D view's first frame, so the map is on
+// screen within a second or two however long the viewer's client takes to start.
+let preview = null; // GET /api/map, with its picture once loaded
+
+async function loadPreview() {
+  const map = await request("GET", "/api/map");
+  const picture = new Image();
+  picture.onload = () => { preview = { ...map, picture }; drawPreview(); };
+  picture.src = map.image;
+}
+
+function drawPreview() {
+  const canvas = $("preview");
+  if (!preview || $("loading").hidden) return;
+  const w = canvas.clientWidth, h = canvas.clientHeight;
+  [canvas.width, canvas.height] = [w, h];
+  const ctx = canvas.getContext("2d");
+  const scale = h / preview.view.height; // pixels per world unit
+  const [cx, cy] = preview.view.centre;
+  const px = (x) => w / 2 + (x - cx) * scale, py = (y) => h / 2 - (y - cy) * scale;
+  const [x0, y0, x1, y1] = preview.bounds;
+  ctx.drawImage(preview.picture, px(x0), py(y1), (x1 - x0) * scale, (y1 - y0) * scale);
+  ctx.font = "12px sans-serif";
+  ctx.textAlign = "center";
+  for (const p of (state && state.id === sessionId && legend ? state.players : [])) {
+    const [x, y] = [px(p.position[0]), py(p.position[1])];
+    ctx.fillStyle = `rgb(${(p.alive ? legend.teams[p.team] : legend.dead).join(",")})`;
+    ctx.beginPath();
+    ctx.arc(x, y, Math.max(55 * scale, 4), 0, 2 * Math.PI);
+    ctx.fill();
+    ctx.fillStyle = "#fff";
+    ctx.fillText(p.name, x, y - Math.max(55 * scale, 4) - 4);
+  }
 }
 
 // --- playing as a player --------------------------------------------------------------------
@@ -454,6 +491,7 @@ async function refreshLoop() {
 
 async function init() {
   try {
+    loadPreview().catch((e) => say(`The map preview failed: ${e.message}`, "error"));
     [sources, legend] = await Promise.all([request("GET", "/api/sources"), request("GET", "/api/legend")]);
     sources = sources.filter((s) => s !== "human");
     $("default-source").innerHTML = sourceOptions("mlmove");
@@ -466,4 +504,9 @@ async function init() {
   }
   refreshLoop();
 }
+// a session link pasted into this tab opens that session
+window.addEventListener("hashchange", () => {
+  const id = new URLSearchParams(location.hash.slice(1)).get("session");
+  if (id && id !== sessionId) openSession(id);
+});
 init();

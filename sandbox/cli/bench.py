@@ -136,3 +136,18 @@ def bench_inference_cmd(
     except CheckpointError as exc:
         fail(str(exc))
     print_result(bench_inference(queries=queries, checkpoint=checkpoint), as_json)
+
+
+@bench_app.command("page")
+def bench_page_cmd(
+    timeout: float = typer.Option(120.0, min=10, help="Seconds to wait for the 3-D view."),
+    as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+) -> None:
+    """Seconds from opening the page in headless Chromium until the map, the players and the
+    3-D view are drawn (needs chromium)."""
+    from sandbox.bench.browser import CHROMIUM
+    from sandbox.bench.page import bench_page
+
+    if CHROMIUM is None:
+        fail("chromium is not installed (apt-get install -y chromium)")
+    print_result(bench_page(timeout), as_json)

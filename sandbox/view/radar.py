@@ -6,6 +6,7 @@ viewer two images (software WebGL took tens of seconds for the geometry)."""
 from __future__ import annotations
 
 import functools
+import io
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
@@ -51,6 +52,25 @@ def _place_names(world: Map) -> tuple[np.ndarray, np.ndarray]:
         cx, cy = _pixels(world, centre)
         draw.text((cx, cy), name, font=font, fill=(225, 230, 235, 255), anchor="mm")
     return np.asarray(layer), boxes
+
+
+@functools.lru_cache(maxsize=2)
+def radar_jpeg(world: Map) -> bytes:
+    """The radar with its outlines and place names in one JPEG: the page shows it while the
+    3-D view loads."""
+    picture, names, _ = radar_layers(world)
+    flat = Image.alpha_composite(Image.fromarray(picture).convert("RGBA"), Image.fromarray(names))
+    out = io.BytesIO()
+    flat.convert("RGB").save(out, format="JPEG", quality=85)
+    return out.getvalue()
+
+
+def radar_bounds(world: Map) -> list[float]:
+    """The world box the radar pictures cover, [x0, y0, x1, y1] (their first row is y1)."""
+    nav = world.nav
+    side = nav.radar_size * nav.radar_scale
+    ox, oy = nav.radar_origin
+    return [float(ox), float(oy - side), float(ox + side), float(oy)]
 
 
 def _pixels(world: Map, xy: np.ndarray) -> np.ndarray:

@@ -41,6 +41,7 @@ SCALE = 0.01
 # different floor heights stay over their spot of the picture
 CAMERA_FOV = np.radians(20.0)
 CAMERA_HEIGHT = 160.0  # scene units above z = 0: the whole map in view
+VISIBLE_HEIGHT = 2.0 * CAMERA_HEIGHT * np.tan(CAMERA_FOV / 2) / SCALE  # world units, first view
 PLAYER_SIZE = np.array([110.0, 110.0, 72.0])  # wider than the 32-unit hull, to be seen from above
 TEAM_COLOURS = {"CT": (70, 130, 255), "T": (240, 150, 40)}
 DEAD = (110, 110, 110)
@@ -96,7 +97,10 @@ class SessionScene:
         server.scene.set_up_direction("+z")
         server.gui.configure_theme(dark_mode=True, show_share_button=False)
         server.gui.main_panel.minimize()  # nothing in it: the page holds the controls
-        centre = world.centres.mean(axis=0) * SCALE
+        # no environment map: software WebGL spends 15-25 s preparing one before the first
+        # lit frame; the default lights alone light the figures as brightly
+        server.scene.configure_environment_map(None)
+        centre = view_centre(world) * SCALE
         server.initial_camera.fov = CAMERA_FOV
         server.initial_camera.position = (centre[0], centre[1] - 0.01, CAMERA_HEIGHT)
         server.initial_camera.look_at = (centre[0], centre[1], 0.0)
@@ -312,6 +316,11 @@ class SessionScene:
             height = float(client.camera.position[2])
             client.camera.look_at = (x, y, 0.0)
             client.camera.position = (x, y - 0.01, height)
+
+
+def view_centre(world: Map) -> np.ndarray:
+    """The world point the viewer's camera first looks down on."""
+    return world.centres.mean(axis=0)
 
 
 def player_label(obs: Observation, slot: int, sources: dict, selected: str) -> str:

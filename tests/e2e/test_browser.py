@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from sandbox.bench.browser import CHROMIUM, Browser, click, set_input, text
+from sandbox.bench.page import bluish, until_drawn, watch_start_up
 from sandbox.bench.serve import running_service
 from sandbox.view.scene import CAMERA_FOV, CAMERA_HEIGHT, SCALE
-from tests.e2e.browser import CHROMIUM, Browser, click, set_input, text
 from tests.simulator.helpers import open_ground
 
 SHOTS = Path(__file__).resolve().parents[2] / "build" / "screenshots"
@@ -76,26 +77,6 @@ def viewer_pixels(browser, path) -> np.ndarray:
     return shot[int(top) :, int(left) :]
 
 
-def wait_drawn(browser, timeout: float = 120.0) -> float:
-    """Seconds until the viewer shows the map at full brightness (software WebGL starts
-    viser's client dim and takes a while)."""
-    start, before = time.time(), 0.0
-    while time.time() - start < timeout:
-        now = viewer_pixels(browser, SHOTS / "loading.png").mean()
-        # a blank page is white, a dim start-up below 30; the drawn map stays where it is
-        if 30 < now < 150 and abs(now - before) < 2:
-            return time.time() - start
-        before = now
-        time.sleep(0.5)
-    raise AssertionError("the map was not drawn")
-
-
-def bluish(pixels: np.ndarray) -> np.ndarray:
-    """Where the pixels are CT blue (lit figures are lighter than the team colour)."""
-    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
-    return (b > 150) & (b > r + 60) & (b > g + 25)
-
-
 def ct0(base, sid):
     return next(
         p for p in call(base, "GET", f"/api/sessions/{sid}")["players"] if p["name"] == "CT0"
@@ -109,6 +90,25 @@ def screen_of(browser, world, point) -> tuple[float, float]:
     half = (CAMERA_HEIGHT - point[2] * SCALE) * np.tan(CAMERA_FOV / 2)  # scene units
     px = (point[:2] - centre) * SCALE / half * (height / 2)
     return left + width / 2 + px[0], top + height / 2 - px[1]
+
+
+def test_the_map_and_players_show_in_2d_while_the_3d_view_loads(service, browser, dust2):
+    at = open_ground(dust2)
+    setup = {"bombsite": "B", "players": [{"team": "CT", "position": at.tolist()}]}
+    body = {"setup": setup, "default_source": "idle", "paused": True}
+    sid = call(service, "POST", "/api/sessions", body)["id"]
+    browser.send("Page.navigate", url=f"{service}/#session={sid}")
+    wait_for(lambda: browser.js("document.getElementById('loading') !== null"))
+
+    def dot() -> np.ndarray | None:
+        assert not browser.js("document.getElementById('loading').hidden"), "no 2-D map seen"
+        left, top, _, _ = rect(browser, "#viewer")
+        blue = np.argwhere(bluish(viewer_pixels(browser, SHOTS / "preview.png")))
+        return blue.mean(axis=0)[::-1] + [left, top] if len(blue) > 20 else None
+
+    found = []
+    wait_for(lambda: found.append(dot()) or found[-1] is not None, timeout=30)
+    assert np.abs(found[-1] - screen_of(browser, dust2, at)).max() < 12  # framed as 3-D
 
 
 def test_watch_drag_play_and_record(service, browser, dust2):
@@ -125,8 +125,8 @@ def test_watch_drag_play_and_record(service, browser, dust2):
     body = {"setup": setup, "default_source": "idle", "auto_restart": False}
     sid = call(service, "POST", "/api/sessions", body)["id"]
     call(service, "PUT", f"/api/sessions/{sid}/clock", {"paused": True})
-    browser.goto(f"{service}/#session={sid}", settle=1)
-    wait_drawn(browser)
+    shown = watch_start_up(browser, f"{service}/#session={sid}")
+    assert shown["map_seconds"] <= shown["players_seconds"] < shown["view_3d_seconds"], shown
     assert browser.js("localStorage.getItem('session')") == sid
     options = browser.js(
         "[...document.querySelectorAll('#default-source option')].map(o => o.value)"
@@ -199,8 +199,7 @@ def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser
     }
     body = {"setup": setup, "default_source": "mlmove", "auto_restart": False, "paused": True}
     sid = call(base, "POST", "/api/sessions", body)["id"]
-    browser.goto(f"{base}/#session={sid}", settle=1)
-    wait_drawn(browser)
+    watch_start_up(browser, f"{base}/#session={sid}")
     api = lambda: call(base, "GET", f"/api/sessions/{sid}")  # noqa: E731
 
     # one state: the HUD over the view and the player table show the session as it is
@@ -307,7 +306,7 @@ def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser
     new = browser.js("location.hash").split("=")[1]
     with pytest.raises(urllib.error.HTTPError):
         call(base, "GET", f"/api/sessions/{sid}")
-    wait_drawn(browser)
+    until_drawn(browser)
     fresh = call(base, "GET", f"/api/sessions/{new}")
     wait_for(
         lambda: (

@@ -8,12 +8,12 @@ import time
 import pytest
 from typer.testing import CliRunner
 
+from sandbox.bench.browser import CHROMIUM, Browser, click, text
 from sandbox.cli.study import study_app
 from sandbox.service.server import serving
 from sandbox.study import ResponseStore, Study
 from sandbox.study.app import create_study_app
 from sandbox.study.results import analyse
-from tests.e2e.browser import CHROMIUM, Browser, click, text
 
 pytestmark = [
     pytest.mark.slow,

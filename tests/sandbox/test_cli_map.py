@@ -11,8 +11,8 @@ import numpy as np
 from PIL import Image
 from typer.testing import CliRunner
 
+from sandbox.bench.browser import free_port
 from sandbox.cli import app
-from tests.e2e.browser import free_port
 
 runner = CliRunner()
 

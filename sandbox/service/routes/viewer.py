@@ -6,9 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from fastapi import APIRouter, WebSocket
-from fastapi.responses import FileResponse, HTMLResponse
+from fastapi.responses import FileResponse, HTMLResponse, Response
 
-from sandbox.view import scene
+from sandbox.view import radar, scene
 from sandbox.view.guarded import SECRET_HEADER
 
 from ..clips import VISER_CLIENT
@@ -43,6 +43,24 @@ def legend() -> dict:
         "kill": scene.KILL,
         "bomb": scene.BOMB,
     }
+
+
+@router.get("/api/map")
+def map_preview(manager: Manager) -> dict:
+    """What the page needs to draw the map and players in 2-D while the 3-D view loads (tens
+    of seconds in software WebGL): the radar picture, the world box it covers, and the 3-D
+    view's first framing (the point it looks down on, the world height it shows)."""
+    world = manager.world
+    return {
+        "image": "/api/map/radar.jpg",
+        "bounds": radar.radar_bounds(world),
+        "view": {"centre": scene.view_centre(world)[:2].tolist(), "height": scene.VISIBLE_HEIGHT},
+    }
+
+
+@router.get("/api/map/radar.jpg")
+def radar_picture(manager: Manager) -> Response:
+    return Response(radar.radar_jpeg(manager.world), media_type="image/jpeg")
 
 
 @router.get("/viewer/{session_id}/", response_class=HTMLResponse)

@@ -535,3 +535,26 @@ def test_player_states_show_the_defuse_kit_and_the_current_state_keeps_it(client
     assert not any(v for name, v in kits.items() if name.startswith("T"))
     current = client.get(f"/api/sessions/{sid}/scenario", params={"what": "current"}).json()
     assert [p["defuse_kit"] for p in current["players"] if p["team"] == "CT"][0] is False
+
+
+def test_the_map_preview_is_the_radar_framed_as_the_3d_view(client, dust2):
+    import io
+
+    from PIL import Image
+
+    from sandbox.view.scene import CAMERA_FOV, CAMERA_HEIGHT, SCALE
+
+    preview = client.get("/api/map").json()
+    x0, y0, x1, y1 = preview["bounds"]
+    nav = dust2.nav
+    assert (x0, y1) == tuple(float(v) for v in nav.radar_origin)
+    assert x1 - x0 == y1 - y0 == nav.radar_size * nav.radar_scale
+    assert preview["view"]["centre"] == dust2.centres.mean(axis=0)[:2].tolist()
+    assert abs(preview["view"]["height"] * SCALE / 2 - CAMERA_HEIGHT * np.tan(CAMERA_FOV / 2)) < 1e-6
+    picture = client.get(preview["image"])
+    assert picture.headers["content-type"] == "image/jpeg"
+    image = Image.open(io.BytesIO(picture.content))
+    assert image.size == (1024, 1024)
+    # the place names are drawn in: the picture differs from the bare radar file
+    bare = Image.open(nav.radar_file).convert("RGB").resize(image.size)
+    assert np.abs(np.asarray(image, int) - np.asarray(bare, int)).mean() > 2

@@ -4,6 +4,7 @@ page, run JavaScript, send real mouse and key events, take screenshots."""
 from __future__ import annotations
 
 import base64
+import io
 import itertools
 import json
 import shutil
@@ -14,6 +15,8 @@ import time
 import urllib.request
 from pathlib import Path
 
+import numpy as np
+from PIL import Image
 from websockets.sync.client import connect
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -99,9 +102,15 @@ class Browser:
         return result["result"].get("value")
 
     def screenshot(self, path: Path) -> Path:
-        data = self.send("Page.captureScreenshot", format="png")["data"]
-        Path(path).write_bytes(base64.b64decode(data))
+        Path(path).write_bytes(self._png())
         return Path(path)
+
+    def pixels(self) -> np.ndarray:
+        """The page as it is on screen now, (h, w, 3) ints."""
+        return np.asarray(Image.open(io.BytesIO(self._png())).convert("RGB")).astype(int)
+
+    def _png(self) -> bytes:
+        return base64.b64decode(self.send("Page.captureScreenshot", format="png")["data"])
 
     def mouse(self, kind: str, x: float, y: float, button: str = "left", buttons: int = 1) -> None:
         self.send(
