@@ -550,7 +550,8 @@ def test_the_map_preview_is_the_radar_framed_as_the_3d_view(client, dust2):
     assert (x0, y1) == tuple(float(v) for v in nav.radar_origin)
     assert x1 - x0 == y1 - y0 == nav.radar_size * nav.radar_scale
     assert preview["view"]["centre"] == dust2.centres.mean(axis=0)[:2].tolist()
-    assert abs(preview["view"]["height"] * SCALE / 2 - CAMERA_HEIGHT * np.tan(CAMERA_FOV / 2)) < 1e-6
+    half_height = CAMERA_HEIGHT * np.tan(CAMERA_FOV / 2) / SCALE
+    assert abs(preview["view"]["height"] / 2 - half_height) < 1e-6
     picture = client.get(preview["image"])
     assert picture.headers["content-type"] == "image/jpeg"
     image = Image.open(io.BytesIO(picture.content))
