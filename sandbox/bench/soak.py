@@ -10,11 +10,14 @@ from the end of the warm-up, the worst and 99th-percentile tick lag (how late a 
 running round started against its 128 Hz × speed schedule; a round an edit restarts is on a new
 schedule), the garbage collector's pauses per generation, and the errors: failed requests,
 dropped sockets and game-loop failures. A line a minute on stderr shows them so far.
+Stalls (runs of ticks over 20 ms late) are counted, and the worst listed with what the traffic
+had last started, to tell what holds the ticks up.
 """
 
 from __future__ import annotations
 
 import asyncio
+import bisect
 import concurrent.futures
 import contextlib
 import gc
@@ -92,6 +95,7 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             time.sleep(max(begin - time.time(), 0.0))
             session.clock.reset_lag()
             rss0, ticks0, t0 = _rss_mib(), session.clock.ticks_run, time.monotonic()
+            t0_wall = time.time()
             pauses = GcPauses()
             gc.callbacks.append(pauses)
             try:
@@ -122,7 +126,29 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             "edits": made["edits"],
             "errors": len(errors),
             "first_errors": errors[:5],
+            **stalls(session.clock.late, made["events"], t0_wall),
         }
+
+
+def stalls(late, events: list[tuple[float, str]], t0: float, shown: int = 20) -> dict:
+    """Late ticks (Clock.late) grouped into stalls (late ticks under 0.1 s apart), the worst
+    `shown` of them with what the traffic had last started (seconds before the stall)."""
+    groups: list[list[tuple[float, float]]] = []
+    for at, lag in late:
+        if groups and at - groups[-1][-1][0] < 0.1:
+            groups[-1].append((at, lag))
+        else:
+            groups.append([(at, lag)])
+    times = [t for t, _ in events]
+    rows = []
+    for group in sorted(groups, key=lambda g: -max(lag for _, lag in g))[:shown]:
+        at, worst = group[0][0], max(lag for _, lag in group)
+        k = bisect.bisect_right(times, at) - 1
+        row = {"at_s": round(at - t0, 2), "worst_ms": round(worst, 1), "late_ticks": len(group)}
+        if k >= 0:
+            row["after"] = f"{events[k][1]}, {at - events[k][0]:.2f} s before"
+        rows.append(row)
+    return {"stalls": len(groups), "worst_stalls": rows}
 
 
 def _progress(seconds: float, rss0: float, clock, pauses: GcPauses) -> None:
@@ -143,23 +169,29 @@ def make_traffic(base: str, sid: str, end: float) -> dict:
 async def _traffic(base: str, sid: str, end: float) -> dict:
     ws_base = base.replace("http://", "ws://")
     errors: list[str] = []
+    events: list[tuple[float, str]] = []  # (time.time(), what the traffic started doing)
     next_edit, cycle, edits, viewer = time.time() + EDIT_EVERY, 0, 0, None
     while time.time() < end:
         cycle += 1
         if viewer is None:
+            events.append((time.time(), "a viewer joins"))
             viewer = asyncio.create_task(_view(f"{ws_base}/viewer/{sid}", errors))
         else:
+            events.append((time.time(), "the viewer leaves"))
             viewer.cancel()
             viewer = None
         rate = FLOOD_RATE if cycle % 4 == 0 else PAGE_RATE
+        events.append((time.time(), f"a human plays CT0 ({rate} messages/s)"))
         await _play(f"{ws_base}/api/sessions/{sid}/control/CT0", rate, errors)
+        events.append((time.time(), "the human lets go"))
         if time.time() >= next_edit:
+            events.append((time.time(), " ".join(_EDITS[edits % len(_EDITS)])))
             await asyncio.to_thread(_edit, base, sid, edits, errors)
             next_edit, edits = next_edit + EDIT_EVERY, edits + 1
         await asyncio.sleep(max(CYCLE_S - 1.0, 0.0))
     if viewer is not None:
         viewer.cancel()
-    return {"errors": errors, "cycles": cycle, "edits": edits}
+    return {"errors": errors, "cycles": cycle, "edits": edits, "events": events}
 
 
 async def _view(url: str, errors: list[str]) -> None:
@@ -189,13 +221,15 @@ async def _play(url: str, rate: int, errors: list[str]) -> None:
         errors.append(f"control closed while playing: {exc}")
 
 
+_EDITS = (("PUT", "/players/T0"), ("PUT", "/bombsite"), ("POST", "/reset"))
+
+
 def _edit(base: str, sid: str, k: int, errors: list[str]) -> None:
     path = f"/api/sessions/{sid}"
-    method, sub, body = (
-        ("PUT", "/players/T0", {"yaw": float(k * 37 % 360 - 180)}),
-        ("PUT", "/bombsite", {"bombsite": "AB"[k % 2]}),
-        ("POST", "/reset", {"new_random": True}),
-    )[k % 3]
+    method, sub = _EDITS[k % len(_EDITS)]
+    body = ({"yaw": float(k * 37 % 360 - 180)}, {"bombsite": "AB"[k % 2]}, {"new_random": True})[
+        k % len(_EDITS)
+    ]
     status = _request(base, method, path + sub, body)
     if status >= 500 or (status >= 400 and sub != "/players/T0"):  # T0 may be dead: a 400
         errors.append(f"{method} {sub}: {status}")

@@ -21,6 +21,7 @@ from .errors import SessionError
 
 DRAW_HZ = 30.0
 SPEEDS = (0.25, 8.0)
+LATE_MS = 20.0  # a tick later than this is kept with the time it ran, to find what held it up
 MAX_CATCH_UP = 64  # ticks stepped at once before the loop gives up on real time
 # How long another thread may hold the GIL before the clock gets it back. Python's 5 ms
 # default lets a viewer's redraw or a request delay ticks by tens of ms (a 2-minute soak:
@@ -35,6 +36,7 @@ class Clock:
     worst_lag_ms: float = 0.0  # the latest a tick ran behind its real-time schedule
     ticks_run: int = 0
     lags_ms: deque = field(default_factory=lambda: deque(maxlen=1 << 16))  # recent ticks'
+    late: deque = field(default_factory=lambda: deque(maxlen=1000))  # (time.time(), lag ms)
 
     def set(self, speed: float | None = None, paused: bool | None = None) -> None:
         if speed is not None and not SPEEDS[0] <= speed <= SPEEDS[1]:
@@ -47,10 +49,13 @@ class Clock:
     def record_lag(self, lag_ms: float) -> None:
         self.worst_lag_ms = max(self.worst_lag_ms, lag_ms)
         self.lags_ms.append(lag_ms)
+        if lag_ms > LATE_MS:
+            self.late.append((time.time(), lag_ms))
 
     def reset_lag(self) -> None:
         self.worst_lag_ms = 0.0
         self.lags_ms.clear()
+        self.late.clear()
 
 
 class Game(Protocol):

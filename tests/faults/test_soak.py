@@ -4,7 +4,7 @@ growth, ticks on time."""
 
 import pytest
 
-from sandbox.bench.soak import bench_soak
+from sandbox.bench.soak import bench_soak, stalls
 
 
 @pytest.mark.slow
@@ -14,3 +14,18 @@ def test_two_minutes_of_traffic_leave_no_errors_and_no_leak():
     assert result["rss_growth_percent"] < 10.0, result
     assert result["p99_tick_lag_ms"] <= 20.0, result  # the worst is the 60-minute run's figure
     assert result["cycles"] >= 10 and result["edits"] >= 5  # the traffic really ran
+
+
+def test_late_ticks_are_grouped_into_stalls_with_the_traffic_before_them():
+    late = [(100.00, 25.0), (100.01, 40.0), (100.02, 21.0), (105.0, 30.0)]
+    events = [(99.0, "a viewer joins"), (104.5, "PUT /bombsite")]
+    found = stalls(late, events, t0=90.0)
+    assert found["stalls"] == 2
+    worst, second = found["worst_stalls"]
+    assert worst == {
+        "at_s": 10.0,
+        "worst_ms": 40.0,
+        "late_ticks": 3,
+        "after": "a viewer joins, 1.00 s before",
+    }
+    assert second["after"] == "PUT /bombsite, 0.50 s before" and second["late_ticks"] == 1
