@@ -3,11 +3,15 @@ page, run JavaScript, send real mouse and key events, take screenshots."""
 
 from __future__ import annotations
 
+import atexit
 import base64
+import contextlib
 import io
 import itertools
 import json
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import tempfile
@@ -57,7 +61,9 @@ class Browser:
             ],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
+            start_new_session=True,  # its own process group, closed whole (see close)
         )
+        atexit.register(self.close)
         self.endpoint = f"http://127.0.0.1:{port}"
         deadline = time.time() + 30
         while True:
@@ -138,12 +144,21 @@ class Browser:
         self.send("Input.dispatchKeyEvent", type=kind, code=code, key=key)
 
     def close(self) -> None:
-        try:
+        """Ends Chromium with all its helper processes: a GPU process left behind keeps
+        rendering the last page in software, a core's worth of CPU, for as long as it lives.
+        Also run at exit, so an interrupted test run leaves none behind."""
+        if self.process.poll() is not None:
+            return
+        with contextlib.suppress(Exception):
             self.ws.close()
-        finally:
-            self.process.terminate()
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(self.process.pid, signal.SIGTERM)
+        try:
             self.process.wait(timeout=10)
-            shutil.rmtree(self.profile, ignore_errors=True)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait(timeout=10)
+        shutil.rmtree(self.profile, ignore_errors=True)
 
 
 def text(browser, selector: str) -> str:

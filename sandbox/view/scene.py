@@ -42,6 +42,7 @@ SCALE = 0.01
 CAMERA_FOV = np.radians(20.0)
 CAMERA_HEIGHT = 160.0  # scene units above z = 0: the whole map in view
 VISIBLE_HEIGHT = 2.0 * CAMERA_HEIGHT * np.tan(CAMERA_FOV / 2) / SCALE  # world units, first view
+AMBIENT = 1.0  # the ambient light's intensity (three.js units)
 PLAYER_SIZE = np.array([110.0, 110.0, 72.0])  # wider than the 32-unit hull, to be seen from above
 TEAM_COLOURS = {"CT": (70, 130, 255), "T": (240, 150, 40)}
 DEAD = (110, 110, 110)
@@ -97,9 +98,12 @@ class SessionScene:
         server.scene.set_up_direction("+z")
         server.gui.configure_theme(dark_mode=True, show_share_button=False)
         server.gui.main_panel.minimize()  # nothing in it: the page holds the controls
-        # no environment map: software WebGL spends 15-25 s preparing one before the first
-        # lit frame; the default lights alone light the figures as brightly
+        # no environment map and no shadows: software WebGL spent 15-25 s preparing the map
+        # before the first lit frame, and shadows cost every frame; an even ambient light
+        # stands in for the map's, so colours stay as bright as they were
         server.scene.configure_environment_map(None)
+        server.scene.configure_default_lights(cast_shadow=False)
+        server.scene.add_light_ambient("/lights/ambient", intensity=AMBIENT)
         centre = view_centre(world) * SCALE
         server.initial_camera.fov = CAMERA_FOV
         server.initial_camera.position = (centre[0], centre[1] - 0.01, CAMERA_HEIGHT)
