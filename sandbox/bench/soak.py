@@ -11,7 +11,7 @@ running round started against its 128 Hz × speed schedule; a round an edit rest
 schedule), the garbage collector's pauses per generation, and the errors: failed requests,
 dropped sockets and game-loop failures. A line a minute on stderr shows them so far.
 Stalls (runs of ticks over 20 ms late) are counted, and the worst listed with what the traffic
-had last started, to tell what holds the ticks up.
+started just before, to tell what holds the ticks up.
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ from .serve import MLMOVE_5V5, post_json, running_service, viewing
 
 CYCLE_S = 3.0
 EDIT_EVERY = 10.0
+BEFORE_S = 1.5  # s of traffic listed before a stall
 PAGE_RATE, FLOOD_RATE = 60, 1000  # control messages per second: the page's, every 4th cycle
 
 
@@ -132,7 +133,7 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
 
 def stalls(late, events: list[tuple[float, str]], t0: float, shown: int = 20) -> dict:
     """Late ticks (Clock.late) grouped into stalls (late ticks under 0.1 s apart), the worst
-    `shown` of them with what the traffic had last started (seconds before the stall)."""
+    `shown` of them with what the traffic started in the BEFORE_S seconds before each."""
     groups: list[list[tuple[float, float]]] = []
     for at, lag in late:
         if groups and at - groups[-1][-1][0] < 0.1:
@@ -143,10 +144,9 @@ def stalls(late, events: list[tuple[float, str]], t0: float, shown: int = 20) ->
     rows = []
     for group in sorted(groups, key=lambda g: -max(lag for _, lag in g))[:shown]:
         at, worst = group[0][0], max(lag for _, lag in group)
-        k = bisect.bisect_right(times, at) - 1
+        first, last = bisect.bisect_left(times, at - BEFORE_S), bisect.bisect_right(times, at)
         row = {"at_s": round(at - t0, 2), "worst_ms": round(worst, 1), "late_ticks": len(group)}
-        if k >= 0:
-            row["after"] = f"{events[k][1]}, {at - events[k][0]:.2f} s before"
+        row["after"] = [f"{what}, {at - t:.2f} s before" for t, what in events[first:last]]
         rows.append(row)
     return {"stalls": len(groups), "worst_stalls": rows}
 

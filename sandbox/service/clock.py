@@ -36,7 +36,7 @@ class Clock:
     worst_lag_ms: float = 0.0  # the latest a tick ran behind its real-time schedule
     ticks_run: int = 0
     lags_ms: deque = field(default_factory=lambda: deque(maxlen=1 << 16))  # recent ticks'
-    late: deque = field(default_factory=lambda: deque(maxlen=1000))  # (time.time(), lag ms)
+    late: deque = field(default_factory=lambda: deque(maxlen=1 << 14))  # (time.time(), lag ms)
 
     def set(self, speed: float | None = None, paused: bool | None = None) -> None:
         if speed is not None and not SPEEDS[0] <= speed <= SPEEDS[1]:

@@ -26,6 +26,7 @@ def test_late_ticks_are_grouped_into_stalls_with_the_traffic_before_them():
         "at_s": 10.0,
         "worst_ms": 40.0,
         "late_ticks": 3,
-        "after": "a viewer joins, 1.00 s before",
+        "after": ["a viewer joins, 1.00 s before"],
     }
-    assert second["after"] == "PUT /bombsite, 0.50 s before" and second["late_ticks"] == 1
+    assert second["after"] == ["PUT /bombsite, 0.50 s before"] and second["late_ticks"] == 1
+    assert stalls(late, [(97.0, "too early")], t0=90.0)["worst_stalls"][0]["after"] == []
