@@ -41,6 +41,7 @@ def service(served):
 
 @pytest.fixture(scope="module")
 def browser():
+    SHOTS.mkdir(parents=True, exist_ok=True)
     b = Browser()
     yield b
     b.close()
@@ -112,7 +113,6 @@ def test_the_map_and_players_show_in_2d_while_the_3d_view_loads(service, browser
 
 
 def test_watch_drag_play_and_record(service, browser, dust2):
-    SHOTS.mkdir(parents=True, exist_ok=True)
     start = open_ground(dust2) + [0.0, -150.0, 0.0]
     t_spawn = dust2.centres[dust2.areas_of_place("TSpawn")[0]]
     setup = {
