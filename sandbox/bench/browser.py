@@ -111,9 +111,12 @@ class Browser:
         Path(path).write_bytes(self._png())
         return Path(path)
 
-    def pixels(self) -> np.ndarray:
-        """The page as it is on screen now, (h, w, 3) ints."""
-        return np.asarray(Image.open(io.BytesIO(self._png())).convert("RGB")).astype(int)
+    def pixels(self, save: Path | None = None) -> np.ndarray:
+        """The page as it is on screen now, (h, w, 3) ints; also written to `save` if given."""
+        png = self._png()
+        if save is not None:
+            Path(save).write_bytes(png)
+        return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
 
     def _png(self) -> bytes:
         return base64.b64decode(self.send("Page.captureScreenshot", format="png")["data"])

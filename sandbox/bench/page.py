@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -56,13 +57,14 @@ def until_drawn(browser: Browser, timeout: float = 120.0, began: float | None = 
     raise TimeoutError(f"the 3-D view was not drawn within {timeout} s (so far: {seen})")
 
 
-def view_pixels(browser: Browser) -> np.ndarray:
-    """The view area's part of the page (the viewer and what the page draws over it)."""
+def view_pixels(browser: Browser, save: Path | None = None) -> np.ndarray:
+    """The view area's part of the page (the viewer and what the page draws over it); the
+    whole screenshot is also written to `save` if given."""
     left, top = browser.js(
         "(() => { const r = document.getElementById('viewer').getBoundingClientRect();"
         " return [r.left, r.top]; })()"
     )
-    return browser.pixels()[int(top) :, int(left) :]
+    return browser.pixels(save)[int(top) :, int(left) :]
 
 
 def bluish(pixels: np.ndarray) -> np.ndarray:

@@ -185,7 +185,8 @@ async def _traffic(base: str, sid: str, end: float) -> dict:
         await _play(f"{ws_base}/api/sessions/{sid}/control/CT0", rate, errors)
         events.append((time.time(), "the human lets go"))
         if time.time() >= next_edit:
-            events.append((time.time(), " ".join(_EDITS[edits % len(_EDITS)])))
+            method, sub, _ = _edit_request(edits)
+            events.append((time.time(), f"{method} {sub}"))
             await asyncio.to_thread(_edit, base, sid, edits, errors)
             next_edit, edits = next_edit + EDIT_EVERY, edits + 1
         await asyncio.sleep(max(CYCLE_S - 1.0, 0.0))
@@ -221,15 +222,18 @@ async def _play(url: str, rate: int, errors: list[str]) -> None:
         errors.append(f"control closed while playing: {exc}")
 
 
-_EDITS = (("PUT", "/players/T0"), ("PUT", "/bombsite"), ("POST", "/reset"))
+def _edit_request(k: int) -> tuple[str, str, dict]:
+    """The k-th edit: method, path under the session, body."""
+    return (
+        ("PUT", "/players/T0", {"yaw": float(k * 37 % 360 - 180)}),
+        ("PUT", "/bombsite", {"bombsite": "AB"[k % 2]}),
+        ("POST", "/reset", {"new_random": True}),
+    )[k % 3]
 
 
 def _edit(base: str, sid: str, k: int, errors: list[str]) -> None:
     path = f"/api/sessions/{sid}"
-    method, sub = _EDITS[k % len(_EDITS)]
-    body = ({"yaw": float(k * 37 % 360 - 180)}, {"bombsite": "AB"[k % 2]}, {"new_random": True})[
-        k % len(_EDITS)
-    ]
+    method, sub, body = _edit_request(k)
     status = _request(base, method, path + sub, body)
     if status >= 500 or (status >= 400 and sub != "/players/T0"):  # T0 may be dead: a 400
         errors.append(f"{method} {sub}: {status}")

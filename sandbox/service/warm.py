@@ -4,14 +4,12 @@ Numba compiles a kernel on its first call and keeps it in an on-disk cache. On a
 (or after a simulator change) that first call takes ~30 s and holds the GIL throughout, so a
 session's first tick would stall every request of the service, the first POST /api/sessions
 included. Playing a few ticks of a throwaway round with every playable source at start-up moves
-that wait to before the server accepts connections; with a warm cache it costs about a second.
+that wait to before the server accepts connections; from the cache it costs a few seconds.
 """
 
 from __future__ import annotations
 
 import itertools
-import logging
-import time
 
 from sandbox.agents import AgentSystem, playable_sources
 from simulator.map import Map
@@ -20,13 +18,9 @@ from simulator.sim import Simulator
 
 TICKS = 48  # three 16-tick decisions: every agent's perception, trees and movement have run
 
-log = logging.getLogger(__name__)
 
-
-def warm_up(world: Map) -> float:
-    """Play TICKS ticks of a random retake with the playable sources spread over the players;
-    returns the seconds it took."""
-    began = time.perf_counter()
+def warm_up(world: Map) -> None:
+    """Play TICKS ticks of a random retake with the playable sources spread over the players."""
     sim = Simulator(world)
     obs = sim.reset(RetakesConfig(), seed=0)
     present = [n for n, ok in zip(obs.names, obs.present, strict=True) if ok]
@@ -35,6 +29,3 @@ def warm_up(world: Map) -> float:
     agents.reset(obs)
     for _ in range(TICKS):
         sim.step(agents.act(sim.observe()))
-    seconds = time.perf_counter() - began
-    log.info("kernels ready in %.1f s", seconds)
-    return seconds

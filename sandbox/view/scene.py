@@ -25,7 +25,7 @@ from simulator.map import Map
 
 from . import labels
 from .camera import zoom_about
-from .radar import radar_layers
+from .radar import radar_bounds, radar_layers
 from .settings import ViewSettings
 from .shapes import (
     FIGURE_FACES,
@@ -120,12 +120,11 @@ class SessionScene:
     def _add_radar(self) -> None:
         """The radar image players know, with the nav mesh's outlines and the place names
         drawn in (radar.py), at the height of the lowest floor."""
-        nav = self.world.nav
         picture, names, boxes = radar_layers(self.world)
         self.place_boxes = boxes * SCALE
-        side = nav.radar_size * nav.radar_scale
-        ox, oy = nav.radar_origin
-        centre = np.array([ox + side / 2, oy - side / 2, self.world.centres[:, 2].min() - 20.0])
+        x0, y0, x1, y1 = radar_bounds(self.world)
+        side = x1 - x0
+        centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2, self.world.centres[:, 2].min() - 20.0])
         common = dict(render_width=side * SCALE, render_height=side * SCALE)
         # viser shows an image's first row at -y; the pictures' first row is north (+y)
         self.server.scene.add_image(

@@ -15,9 +15,9 @@ import pytest
 from PIL import Image
 
 from sandbox.bench.browser import CHROMIUM, Browser, click, set_input, text
-from sandbox.bench.page import bluish, until_drawn, watch_start_up
+from sandbox.bench.page import bluish, until_drawn, view_pixels, watch_start_up
 from sandbox.bench.serve import running_service
-from sandbox.view.scene import CAMERA_FOV, CAMERA_HEIGHT, SCALE
+from sandbox.view.scene import CAMERA_FOV, CAMERA_HEIGHT, SCALE, view_centre
 from tests.simulator.helpers import open_ground
 
 SHOTS = Path(__file__).resolve().parents[2] / "build" / "screenshots"
@@ -71,13 +71,6 @@ def rect(browser, selector: str) -> list[float]:
     )
 
 
-def viewer_pixels(browser, path) -> np.ndarray:
-    """The viewer's part of a screenshot, as (h, w, 3) ints."""
-    left, top, _, _ = rect(browser, "#viewer")
-    shot = np.asarray(Image.open(browser.screenshot(path)).convert("RGB")).astype(int)
-    return shot[int(top) :, int(left) :]
-
-
 def ct0(base, sid):
     return next(
         p for p in call(base, "GET", f"/api/sessions/{sid}")["players"] if p["name"] == "CT0"
@@ -87,7 +80,7 @@ def ct0(base, sid):
 def screen_of(browser, world, point) -> tuple[float, float]:
     """Page pixel of a world point under the viewer's initial top-down camera."""
     left, top, width, height = rect(browser, "#viewer")
-    centre = world.centres.mean(axis=0)[:2]
+    centre = view_centre(world)[:2]
     half = (CAMERA_HEIGHT - point[2] * SCALE) * np.tan(CAMERA_FOV / 2)  # scene units
     px = (point[:2] - centre) * SCALE / half * (height / 2)
     return left + width / 2 + px[0], top + height / 2 - px[1]
@@ -104,7 +97,7 @@ def test_the_map_and_players_show_in_2d_while_the_3d_view_loads(service, browser
     def dot() -> np.ndarray | None:
         assert not browser.js("document.getElementById('loading').hidden"), "no 2-D map seen"
         left, top, _, _ = rect(browser, "#viewer")
-        blue = np.argwhere(bluish(viewer_pixels(browser, SHOTS / "preview.png")))
+        blue = np.argwhere(bluish(view_pixels(browser, SHOTS / "preview.png")))
         return blue.mean(axis=0)[::-1] + [left, top] if len(blue) > 20 else None
 
     found = []
@@ -132,7 +125,7 @@ def test_watch_drag_play_and_record(service, browser, dust2):
         "[...document.querySelectorAll('#default-source option')].map(o => o.value)"
     )
     assert options == [s for s in call(service, "GET", "/api/sources") if s != "human"]
-    viewer = viewer_pixels(browser, SHOTS / "page.png")
+    viewer = view_pixels(browser, SHOTS / "page.png")
     assert len(np.unique(viewer.reshape(-1, 3), axis=0)) > 200  # the map is drawn
     assert bluish(viewer).sum() > 20  # the CT figure
     canvas = "document.getElementById('viewer').contentDocument.querySelector('canvas') !== null"
@@ -213,7 +206,7 @@ def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser
     # the model's arrows for the selected MLMove player, the legend's swatches
     call(base, "POST", f"/api/sessions/{sid}/step", {"ticks": 32})
     time.sleep(1.5)
-    pixels = viewer_pixels(browser, SHOTS / "arrows.png")
+    pixels = view_pixels(browser, SHOTS / "arrows.png")
     cx, cy = screen_of(browser, dust2, here + [0.0, 0.0, 76.0])
     left, top, _, _ = rect(browser, "#viewer")
     # the arrows' mint, lit from above: bright, green over red (the white label is neither)
@@ -221,7 +214,7 @@ def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser
     shown = mint(ring_pixels(pixels, cx - left, cy - top, 6, 60))
     call(base, "PUT", f"/api/sessions/{sid}/view", {"overlay_team": "none"})
     time.sleep(1.5)
-    bare = viewer_pixels(browser, SHOTS / "no-arrows.png")
+    bare = view_pixels(browser, SHOTS / "no-arrows.png")
     assert shown > 10 and shown > 5 * mint(ring_pixels(bare, cx - left, cy - top, 6, 60))
     call(base, "PUT", f"/api/sessions/{sid}/view", {"overlay_team": "CT"})
     wait_for(lambda: browser.js("document.querySelectorAll('#legend .swatch').length") > 5)
