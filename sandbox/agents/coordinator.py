@@ -76,7 +76,7 @@ class TeamCoordinator:
         self.slots = [i for i, t in enumerate(obs.team) if t == team]
         self.enemies = [i for i, t in enumerate(obs.team) if t and t != team]
         self._slot_array = np.array(self.slots, dtype=np.int64)
-        self._edges = _walk_edges(world)
+        self.edges = _walk_edges(world)  # per map, shared (frozen copies too)
         n = world.n_areas
         start = np.zeros(n, dtype=bool)
         enemy_team = "T" if team == "CT" else "CT"
@@ -135,7 +135,7 @@ class TeamCoordinator:
         """Spread each enemy's possible areas along nav edges it could have walked by now, drop
         what the team sees, and re-seed a set left empty."""
         before = self.possible[enemies]
-        e = self._edges
+        e = self.edges
         grow_possible(self.possible, self.arrival, enemies, e.src, e.dst, e.hop_time, visible, now)
         for k, enemy in enumerate(enemies):
             if not self.possible[enemy].any():
@@ -164,7 +164,7 @@ class TeamCoordinator:
         near = planar_distances(world.centres[:, :2], pos)  # (mates, n)
         # visible areas near a teammate count as checked: someone has them in view
         self.checked[(seen_by & (near <= COVERED_RANGE)).any(axis=0)] = now
-        touches_hidden = touching(self._edges.indptr, self._edges.indices, ~self.visible)
+        touches_hidden = touching(self.edges.indptr, self.edges.indices, ~self.visible)
         union = np.flatnonzero(self.possible_anywhere())
         offered = touches_hidden & seen_by.any(axis=0)
         # how soon an enemy could reach each offered area: from its nearest possible area

@@ -3,7 +3,6 @@ sources, driving a Simulator one tick at a time."""
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Mapping
 
@@ -16,6 +15,7 @@ from simulator.map import Map
 
 from .coordinator import TeamCoordinator, TeamState
 from .demonstrator import Demonstrator
+from .frozen_copy import FrozenCopy
 from .gamebot import GameBot
 from .human import HumanMove
 from .idle import Idle
@@ -261,15 +261,13 @@ class AgentSystem:
         return min(index, N_CLASSES - 1)
 
     # --- branching --------------------------------------------------------------------------
-    def snapshot(self) -> AgentSystem:
-        """A copy of everything the agents remember and intend, to go back to (a session's
-        rewind). The map and the models are shared: nothing the agents do changes them."""
-        shared = {id(self.world): self.world}
-        for instance in self.instances.values():
-            model = getattr(instance, "model", None)
-            if model is not None:
-                shared[id(model)] = model
-        return copy.deepcopy(self, shared)
+    def snapshot(self) -> FrozenCopy:
+        """Everything the agents remember and intend, to go back to (a session's rewind):
+        thaw() gives a live AgentSystem. The map, the models and the map's walking edges are
+        shared, as nothing the agents do changes them."""
+        models = [getattr(i, "model", None) for i in self.instances.values()]
+        edges = [c.edges for c in self.coordinators.values()]
+        return FrozenCopy(self, [self.world, *edges, *(m for m in models if m is not None)])
 
     def reseed(self, seed: int) -> None:
         """New random draws from here on (sampling, and each source's own generator)."""

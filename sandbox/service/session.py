@@ -21,7 +21,7 @@ from simulator.map import Map
 from simulator.scenario import RetakesConfig, Scenario, ScenarioError
 from simulator.sim import Simulator
 
-from ..view.guarded import guarded_server
+from ..view.guarded import guarded_server, stop_quietly
 from ..view.scene import Frame, SessionScene, build_frame
 from ..view.settings import ViewSettings
 from .clips import ClipStore, session_key
@@ -112,7 +112,7 @@ class Session:
     def close(self) -> None:
         self.closed = True
         self.loop.stop()
-        self.viser.stop()
+        stop_quietly(self.viser)
 
     @property
     def viewer_port(self) -> int:
@@ -238,7 +238,7 @@ class Session:
                 raise SessionError(f"tick {tick} has not happened yet (now: tick {self.sim.tick})")
             moment = self.timeline.at(tick)
             self.sim.restore(moment.sim)
-            self.agents = moment.agents.snapshot()
+            self.agents = moment.agents.thaw()
             for name, source in self.sources.items():  # who plays whom is as it is now
                 if self.agents.assignment[name][1] != source:
                     self.agents.set_source(name, source, self.sim.peek())

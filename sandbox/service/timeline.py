@@ -6,19 +6,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sandbox.agents import AgentSystem
+from sandbox.agents.frozen_copy import FrozenCopy
 from simulator.sim import Snapshot
 
 from .errors import SessionError
 
-SNAP_EVERY = 64  # ticks: a moment each half second of game time (a copy costs ~4 ms)
+SNAP_EVERY = 64  # ticks: a moment each half second of game time (a copy costs ~2 ms)
 
 
 @dataclass(frozen=True)
 class Moment:
     tick: int
     sim: Snapshot
-    agents: AgentSystem  # a copy nobody plays on: restore copies it again
+    agents: FrozenCopy  # of the AgentSystem: each rewind thaws a new one
     kills: int  # how many kills the round had by then
 
 

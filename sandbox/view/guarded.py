@@ -46,3 +46,9 @@ def guarded_server() -> tuple[viser.ViserServer, str]:
         finally:
             websockets.asyncio.server.serve = real_serve
     return server, secret
+
+
+def stop_quietly(server: viser.ViserServer) -> None:
+    """Stop a server without viser's notice on stdout (a command's JSON goes there)."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        server.stop()

@@ -113,6 +113,34 @@ def test_a_full_round_per_movement_source(dust2, source):
     assert agents.inspect("CT0")["source"] == source
 
 
+def test_a_frozen_copy_replays_the_round_and_shares_only_what_never_changes(dust2):
+    sources = {"CT0": "mlmove", "CT1": "gamebot", "CT2": "human", "T0": "demonstrator"}
+    sim = Simulator(dust2)
+    sim.reset(RetakesConfig(), seed=3)
+    agents = AgentSystem(dust2, sources, seed=3)  # the other T players: rulemove
+    agents.reset(sim.observe())
+    for _ in range(70):
+        sim.step(agents.act(sim.observe()))
+    at, frozen = sim.snapshot(), agents.snapshot()
+
+    def play(agents, ticks=120):
+        for _ in range(ticks):
+            sim.step(agents.act(sim.observe()))
+        return sim.observe().position.copy()
+
+    went = play(agents)
+    sim.restore(at)
+    thawed = frozen.thaw()
+    assert np.array_equal(play(thawed), went)  # every source remembered its state
+    sim.restore(at)
+    assert np.array_equal(play(frozen.thaw()), went)  # a copy thaws as often as asked
+    assert thawed.world is dust2 and thawed.coordinators["CT"].edges is agents.coordinators["CT"].edges
+    learned = thawed.instances[("CT", "mlmove")]
+    assert learned.model is agents.instances[("CT", "mlmove")].model
+    assert thawed.blackboards["CT1"] is not agents.blackboards["CT1"]
+    assert thawed.coordinators["T"].possible is not agents.coordinators["T"].possible
+
+
 def test_teams_mix_sources_and_humans_pass_through(dust2):
     sim = Simulator(dust2)
     obs = sim.reset(RetakesConfig(), seed=2)

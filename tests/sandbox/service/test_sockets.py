@@ -298,3 +298,12 @@ def test_a_session_draws_only_while_watched_or_recorded(client):
     assert client.post(f"/api/sessions/{sid}/recording", json={"max_seconds": 5}).status_code == 201
     assert frames_in(0.5) >= 5
     assert client.delete(f"/api/sessions/{sid}/recording").status_code == 200
+
+
+def test_deleting_a_session_prints_nothing(client, capfd):
+    """`mlmove bench soak --json` and friends print JSON on stdout: viser's stop notice
+    must not land there."""
+    sid = client.post("/api/sessions", json={"default_source": "idle"}).json()["id"]
+    capfd.readouterr()
+    assert client.delete(f"/api/sessions/{sid}").status_code == 204
+    assert capfd.readouterr().out == ""
