@@ -134,7 +134,8 @@ def test_a_frozen_copy_replays_the_round_and_shares_only_what_never_changes(dust
     assert np.array_equal(play(thawed), went)  # every source remembered its state
     sim.restore(at)
     assert np.array_equal(play(frozen.thaw()), went)  # a copy thaws as often as asked
-    assert thawed.world is dust2 and thawed.coordinators["CT"].edges is agents.coordinators["CT"].edges
+    assert thawed.world is dust2
+    assert thawed.coordinators["CT"].edges is agents.coordinators["CT"].edges
     learned = thawed.instances[("CT", "mlmove")]
     assert learned.model is agents.instances[("CT", "mlmove")].model
     assert thawed.blackboards["CT1"] is not agents.blackboards["CT1"]
