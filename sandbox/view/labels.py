@@ -5,6 +5,8 @@ then stacked further up until it touches no box placed before it."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 CHAR_WIDTH = 0.62  # of the text height: a generous average for the viewer's sans-serif
@@ -20,38 +22,39 @@ def layout(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Centres (k, 2) of the labels' boxes, in anchors' order (earlier ones win a spot), and
     every box taken as (m, 4) [x0, y0, x1, y1], the given taken boxes first. A label whose
-    anchor is NaN (a player not shown) keeps a NaN centre and takes no room."""
-    boxes = [row for row in (np.empty((0, 4)) if taken is None else taken)]
+    anchor is NaN (a player not shown) keeps a NaN centre and takes no room.
+
+    Plain floats, not arrays: the view lays out ten labels 30 times a second among a few
+    dozen boxes, sizes at which numpy's per-call overhead was most of the time."""
+    boxes = [] if taken is None else [tuple(b) for b in np.asarray(taken, float).tolist()]
     centres = np.full((len(texts), 2), np.nan)
-    for k, (anchor, text) in enumerate(zip(anchors, texts, strict=True)):
-        if not np.isfinite(anchor).all():
+    points = np.asarray(anchors, float).tolist()
+    for k, (anchor, text) in enumerate(zip(points, texts, strict=True)):
+        if not all(map(math.isfinite, anchor)):
             continue
-        size = box_size(text, height)
-        for centre in _candidates(np.asarray(anchor, float), size, height):
-            box = np.concatenate([centre - size / 2, centre + size / 2])
+        w, h = box_size(text, height).tolist()
+        for x, y in _candidates(anchor, w, h, height):
+            box = (x - w / 2, y - h / 2, x + w / 2, y + h / 2)
             if not _hits(box, boxes):
                 break
-        centres[k] = centre
+        centres[k] = x, y
         boxes.append(box)
-    return centres, np.array(boxes).reshape(-1, 4)
+    return centres, np.array(boxes, dtype=float).reshape(-1, 4)
 
 
-def _candidates(anchor: np.ndarray, size: np.ndarray, height: float):
+def _candidates(anchor: list[float], w: float, h: float, height: float):
+    x, y = anchor
     gap = height * 0.6  # off the figure the label belongs to
-    yield anchor + [0.0, gap + size[1] / 2]
-    yield anchor - [0.0, gap + size[1] / 2]
-    yield anchor + [gap + size[0] / 2, 0.0]
-    yield anchor - [gap + size[0] / 2, 0.0]
+    yield x, y + (gap + h / 2)
+    yield x, y - (gap + h / 2)
+    yield x + (gap + w / 2), y
+    yield x - (gap + w / 2), y
     step = 0
     while True:  # the boxes placed so far are finite, so a free row above exists
         step += 1
-        yield anchor + [0.0, gap + size[1] / 2 + step * size[1]]
+        yield x, y + (gap + h / 2 + step * h)
 
 
-def _hits(box: np.ndarray, boxes: list[np.ndarray]) -> bool:
-    if not boxes:
-        return False
-    b = np.asarray(boxes)
-    return bool(
-        ((b[:, 0] < box[2]) & (box[0] < b[:, 2]) & (b[:, 1] < box[3]) & (box[1] < b[:, 3])).any()
-    )
+def _hits(box: tuple, boxes: list[tuple]) -> bool:
+    x0, y0, x1, y1 = box
+    return any(b0 < x1 and x0 < b2 and b1 < y1 and y0 < b3 for b0, b1, b2, b3 in boxes)
