@@ -112,6 +112,12 @@ class Throttle:
             self.pending = HeldKeys()
         self.pending.update(keys)
 
+    def wait_s(self, longest: float) -> float:
+        """Seconds until a pending update is due (at most `longest`)."""
+        if self.pending is None:
+            return longest
+        return min(max(self.last + self.interval - time.monotonic(), 0.0), longest)
+
     def due(self) -> HeldKeys | None:
         """The coalesced update when one is pending and the interval has passed."""
         now = time.monotonic()

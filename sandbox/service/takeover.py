@@ -30,6 +30,7 @@ class Human:
     applied_seq: int = -1  # the latest input sequence number applied in a tick
     applied_at: float = 0.0
     pending: HeldKeys | None = None  # posted, not yet applied (coalesced: bounded)
+    on_applied: Callable[[], None] | None = None  # called by the tick that applies new input
     _posting: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def post(self, keys: HeldKeys) -> None:
@@ -90,9 +91,11 @@ class Takeover:
 
     def apply(self, obs: Observation, agents) -> None:
         """This tick's keys for each connected human whose player lives."""
-        now = time.monotonic()
         for name, human in self.humans.items():
             human.take_inbox()
             if human.connected and obs.alive[obs.slot(name)]:
                 agents.set_human_command(name, human.keys.command())
-                human.applied_seq, human.applied_at = human.keys.seq, now
+                if human.keys.seq != human.applied_seq:
+                    human.applied_seq, human.applied_at = human.keys.seq, time.monotonic()
+                    if human.on_applied is not None:
+                        human.on_applied()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
@@ -17,6 +18,7 @@ router = APIRouter()
 UNSUPPORTED_DATA = 1003  # websocket close codes
 GOING_AWAY = 1001
 NOT_FOUND, BUSY = 4404, 4409
+CHECK_S = 0.1  # s between checks that the session and the player are still there
 
 
 @router.websocket("/api/sessions/{session_id}/control/{name}")
@@ -44,6 +46,7 @@ async def control(websocket: WebSocket, session_id: str, name: str, manager: Man
         pass
     finally:
         pump.cancel()
+        human.on_applied = None
         human.connected = False  # the loop gives the player back to its agent
 
 
@@ -71,7 +74,16 @@ def _hand_over(human: Human, throttle: Throttle) -> None:
 
 async def _pump(websocket: WebSocket, s: Session, name: str, human: Human, throttle) -> None:
     """Acks for applied input, the throttle's held-back update, and closing the socket once
-    the session or the player is gone."""
+    the session or the player is gone. It sleeps until a tick applies input (the tick wakes
+    it), the throttle's interval ends or CHECK_S passes: polling every 2 ms cost 8% of a core
+    per idle socket, time the game loop waited for."""
+    loop, applied = asyncio.get_running_loop(), asyncio.Event()
+
+    def wake() -> None:  # on the game loop's thread
+        with contextlib.suppress(RuntimeError):  # the server's event loop has closed
+            loop.call_soon_threadsafe(applied.set)
+
+    human.on_applied = wake
     sent = -1
     while s.controls(name, human):
         _hand_over(human, throttle)
@@ -79,5 +91,7 @@ async def _pump(websocket: WebSocket, s: Session, name: str, human: Human, throt
             sent = human.applied_seq
             ack = ControlAck(applied=sent, at=human.applied_at)
             await websocket.send_json(ack.model_dump())
-        await asyncio.sleep(0.002)
+        applied.clear()
+        with contextlib.suppress(TimeoutError):
+            await asyncio.wait_for(applied.wait(), throttle.wait_s(CHECK_S))
     await websocket.close(GOING_AWAY, "the session was deleted or the player given back")

@@ -7,10 +7,14 @@ import pytest
 from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
+from sandbox.agents import AgentSystem
 from sandbox.bench.serve import viewer_hello
 from sandbox.service.app import ServiceConfig, create_app
 from sandbox.service.human_input import HeldKeys, InputError, Throttle
 from sandbox.service.proxy import SUBPROTOCOL
+from sandbox.service.takeover import Takeover
+from simulator.scenario import RetakesConfig
+from simulator.sim import Simulator
 
 
 @pytest.fixture()
@@ -142,6 +146,27 @@ def test_a_flood_of_control_messages_is_coalesced_losing_nothing():
     handed.append(throttle.due())
     assert len(handed) == 2  # the session's lock was taken twice, not 1000 times
     assert handed[-1].seq == 999 and sum(k.dyaw for k in handed) == pytest.approx(100.0)
+
+
+def test_the_ack_pump_is_woken_by_ticks_that_apply_new_input_and_sleeps_otherwise(dust2):
+    """The control socket's pump waits for these wake-ups instead of polling every 2 ms."""
+    sim = Simulator(dust2)
+    obs = sim.reset(RetakesConfig(), seed=0)
+    agents = AgentSystem(dust2, {"CT0": "human"})
+    agents.reset(obs)
+    takeover, woken = Takeover(lambda *_: None), []
+    human = takeover.take("CT0", "rulemove", socket=True)
+    human.on_applied = lambda: woken.append(human.applied_seq)
+    for seq in (0, 0, 1, 1, 1, 2):  # what the socket posted before each tick
+        human.post(HeldKeys(frozenset({"w"}), seq=seq))
+        takeover.apply(obs, agents)
+    assert woken == [0, 1, 2]
+    throttle = Throttle(rate=100.0)
+    assert throttle.wait_s(0.1) == 0.1  # nothing held back: only the slow check
+    throttle.add(HeldKeys(seq=0))
+    throttle.due()
+    throttle.add(HeldKeys(seq=1))  # held back until the interval ends
+    assert 0.0 < throttle.wait_s(0.1) <= 0.01
 
 
 def test_websocket_fuzz_closes_cleanly_and_the_session_plays_on(client):
