@@ -153,9 +153,7 @@ class SessionScene:
         )
         self.players.on_drag(self._dragged)
         self.players.on_click(self._clicked)
-        self.rays = self.server.scene.add_line_segments(
-            "/players/rays", np.zeros((n, 2, 3)), (255, 255, 255), thickness=0.05
-        )
+        self.rays = ColouredSegments(self.server.scene, "/players/rays", thickness=0.05)
         self.labels = [
             self.server.scene.add_label(
                 f"/players/labels/{name}",
@@ -174,9 +172,7 @@ class SessionScene:
         self.kills = self.server.scene.add_line_segments(
             "/kills", empty, KILL, thickness=0.12, visible=False
         )
-        self.possible = self.server.scene.add_line_segments(
-            "/overlay/possible", empty, (255, 0, 0), thickness=0.07, visible=False
-        )
+        self.possible = ColouredSegments(self.server.scene, "/overlay/possible", thickness=0.07)
         self.danger = self.server.scene.add_line_segments(
             "/overlay/danger", empty, SELECTED, thickness=0.1, visible=False
         )
@@ -226,8 +222,7 @@ class SessionScene:
         colours = np.array([TEAM_COLOURS.get(t, DEAD) for t in obs.team], dtype=np.uint8)
         colours = np.where(alive[:, None], colours, np.array(DEAD, np.uint8))
         self.players.batched_colors = colours
-        self.rays.points = ray_segments(obs, alive) * SCALE
-        self.rays.colors = np.repeat(colours[:, None, :], 2, axis=1)
+        self.rays.draw(ray_segments(obs, alive) * SCALE, np.repeat(colours[:, None, :], 2, axis=1))
         self._draw_labels(obs, view, sources)
 
     def _draw_labels(self, obs: Observation, view: ViewSettings, sources: dict) -> None:
@@ -284,10 +279,9 @@ class SessionScene:
             segs = box_diagonals(self.world, areas) * SCALE
             lines.append(segs)
             colours.append(np.tile(enemy_colour(enemy, level), (len(segs), 2, 1)))
-        self.possible.visible = bool(lines)
         if lines:
-            self.possible.points = np.concatenate(lines)
-            self.possible.colors = np.concatenate(colours).astype(np.uint8)
+            self.possible.draw(np.concatenate(lines), np.concatenate(colours).astype(np.uint8))
+        self.possible.visible = bool(lines)
 
     def _draw_movement(self, frame: Frame, slot: int, name: str, shown: bool) -> None:
         """Arrows for the model's most likely commands, from the figure's edge, longer the
@@ -319,6 +313,36 @@ class SessionScene:
             height = float(client.camera.position[2])
             client.camera.look_at = (x, y, 0.0)
             client.camera.position = (x, y - 0.01, height)
+
+
+class ColouredSegments:
+    """Line segments, each pair of ends in its own colour, whose colours change. viser 1.1.1's
+    client draws a node whose colours were updated after it reached the browser in plain grey
+    (its points update fine), so new colours add the node anew under its name: what a viewer
+    who joins later gets anyway. Nothing is drawn before the first draw()."""
+
+    def __init__(self, scene: viser.SceneApi, name: str, thickness: float):
+        self.scene, self.name, self.thickness = scene, name, thickness
+        self.handle, self.colours, self._visible = None, None, True
+
+    def draw(self, points: np.ndarray, colours: np.ndarray) -> None:
+        if self.handle is not None and np.array_equal(colours, self.colours):
+            self.handle.points = points
+            return
+        self.handle = self.scene.add_line_segments(
+            self.name, points, colours, thickness=self.thickness, visible=self._visible
+        )
+        self.colours = colours
+
+    @property
+    def visible(self) -> bool:
+        return self.handle is not None and self._visible
+
+    @visible.setter
+    def visible(self, shown: bool) -> None:
+        if shown != self._visible and self.handle is not None:
+            self.handle.visible = shown
+        self._visible = shown
 
 
 def view_centre(world: Map) -> np.ndarray:

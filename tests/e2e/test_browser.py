@@ -180,6 +180,14 @@ def messages(browser) -> list[str]:
     )
 
 
+def enemy_red(pixels: np.ndarray) -> int:
+    """Pixels of the first enemy's red as the viewer draws lines (light: about 240, 145, 140);
+    the T figures' orange has far less blue than green, the bomb is a deep red (g < 60), the
+    labels are white."""
+    r, g, b = (pixels[..., k].astype(int) for k in range(3))
+    return int(((r > 200) & (g > 100) & (r - g > 60) & (np.abs(g - b) < 25)).sum())
+
+
 def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser, dust2):
     app, base = served
     here = open_ground(dust2)
@@ -216,6 +224,9 @@ def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser
     time.sleep(1.5)
     bare = view_pixels(browser, SHOTS / "no-arrows.png")
     assert shown > 10 and shown > 5 * mint(ring_pixels(bare, cx - left, cy - top, 6, 60))
+    # the CTs' probability lines for T0 in T0's colour, a light red (once they came out grey)
+    lines, no_lines = enemy_red(pixels), enemy_red(bare)
+    assert lines > 10 and lines > 5 * no_lines, (lines, no_lines)
     call(base, "PUT", f"/api/sessions/{sid}/view", {"overlay_team": "CT"})
     wait_for(lambda: browser.js("document.querySelectorAll('#legend .swatch').length") > 5)
     browser.js("document.querySelector('#legend label.enemy').scrollIntoView()")
