@@ -57,6 +57,7 @@ BOMB = (255, 30, 30)
 FADE_AFTER = 20.0  # s unseen after which an enemy's lines are drawn at their dimmest
 DIMMEST = 0.3  # of the full colour
 FADE_STEPS = 8  # fading in steps, so most frames send no new lines
+LINE_GAIN = 0.55  # of a line's linear colour: keeps bright hues out of the tone mapper's washing
 LABEL_HEIGHT = 0.6  # scene units: player labels (they zoom with the map)
 HIDDEN = np.array([0.0, 0.0, -1e4])  # where absent players' instances wait
 
@@ -278,7 +279,7 @@ class SessionScene:
         for enemy, areas, level in possible:
             segs = box_diagonals(self.world, areas) * SCALE
             lines.append(segs)
-            colours.append(np.tile(enemy_colour(enemy, level), (len(segs), 2, 1)))
+            colours.append(np.tile(line_colour(enemy_colour(enemy, level)), (len(segs), 2, 1)))
         if lines:
             self.possible.draw(np.concatenate(lines), np.concatenate(colours).astype(np.uint8))
         self.possible.visible = bool(lines)
@@ -369,6 +370,16 @@ def enemy_colour(enemy: int, level: int) -> np.ndarray:
     drawn at a time), dimmed by its fade level."""
     base = np.array(ENEMY_COLOURS[enemy % MAX_PLAYERS_PER_TEAM], dtype=float)
     return base * (1.0 - (1.0 - DIMMEST) * level / FADE_STEPS)
+
+
+def line_colour(rgb) -> np.ndarray:
+    """What to send viser for a line to look `rgb` (sRGB, 0-255). Its client reads vertex
+    colours as linear and tone-maps the picture, which drew the enemies' palette pastel
+    ((255, 50, 50) showed as (239, 146, 141), (0, 225, 235) as (142, 223, 223)); sent as
+    linear values at LINE_GAIN they show saturated ((210, 1, 28), (49, 185, 190))."""
+    c = np.asarray(rgb, dtype=float) / 255.0
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return np.round(linear * LINE_GAIN * 255.0).astype(np.uint8)
 
 
 ARROW_FROM = PLAYER_SIZE[0] * 0.6  # world units from the figure's centre: outside it

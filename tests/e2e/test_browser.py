@@ -180,12 +180,13 @@ def messages(browser) -> list[str]:
     )
 
 
-def enemy_red(pixels: np.ndarray) -> int:
-    """Pixels of the first enemy's red as the viewer draws lines (light: about 240, 145, 140);
-    the T figures' orange has far less blue than green, the bomb is a deep red (g < 60), the
-    labels are white."""
-    r, g, b = (pixels[..., k].astype(int) for k in range(3))
-    return int(((r > 200) & (g > 100) & (r - g > 60) & (np.abs(g - b) < 25)).sum())
+def red_added(with_lines: np.ndarray, without: np.ndarray) -> int:
+    """Pixels that the overlays add in a saturated red (the first enemy's lines; the other
+    overlays are white, yellow and mint, the bomb's red is in both pictures)."""
+    a, b = with_lines.astype(int), without.astype(int)
+    r, g, bl = a[..., 0], a[..., 1], a[..., 2]
+    changed = np.abs(a - b).max(axis=-1) > 40
+    return int((changed & (r > 150) & (r > 2 * g) & (r > 2 * bl)).sum())
 
 
 def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser, dust2):
@@ -224,9 +225,8 @@ def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser
     time.sleep(1.5)
     bare = view_pixels(browser, SHOTS / "no-arrows.png")
     assert shown > 10 and shown > 5 * mint(ring_pixels(bare, cx - left, cy - top, 6, 60))
-    # the CTs' probability lines for T0 in T0's colour, a light red (once they came out grey)
-    lines, no_lines = enemy_red(pixels), enemy_red(bare)
-    assert lines > 10 and lines > 5 * no_lines, (lines, no_lines)
+    # the CTs' probability lines for T0 in T0's saturated red (they once came out grey, then pastel)
+    assert red_added(pixels, bare) > 10
     call(base, "PUT", f"/api/sessions/{sid}/view", {"overlay_team": "CT"})
     wait_for(lambda: browser.js("document.querySelectorAll('#legend .swatch').length") > 5)
     browser.js("document.querySelector('#legend label.enemy').scrollIntoView()")

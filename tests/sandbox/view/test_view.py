@@ -13,12 +13,14 @@ from sandbox.view.scene import (
     ARROW_FROM,
     DIMMEST,
     ENEMY_COLOURS,
+    LINE_GAIN,
     PLAYER_SIZE,
     SCALE,
     SessionScene,
     build_frame,
     enemy_colour,
     fade_level,
+    line_colour,
     local_server,
     movement_arrows,
     player_label,
@@ -76,6 +78,10 @@ def test_probability_lines_fade_with_time_unseen_in_the_enemys_colour():
     fresh, old = enemy_colour(6, fade_level(0.0)), enemy_colour(6, fade_level(1e3))
     assert np.allclose(fresh, ENEMY_COLOURS[1]) and np.allclose(old, fresh * DIMMEST)
     assert not np.allclose(enemy_colour(5, 0), enemy_colour(6, 0))  # T0 and T1 differ
+    # sent to viser as linear values, dimmed: the red stays red, dark channels go darker
+    sent = line_colour(ENEMY_COLOURS[0]).astype(int)
+    assert sent[0] == round(255 * LINE_GAIN) and sent[1] == sent[2] < 10
+    assert line_colour((0, 0, 0)).tolist() == [0, 0, 0]
 
 
 def test_movement_arrows_start_outside_the_figure_and_grow_with_probability():
