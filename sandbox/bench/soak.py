@@ -9,7 +9,8 @@ a child process, as a browser's would. Reports the service process's resident me
 from the end of the warm-up, the worst and 99th-percentile tick lag (how late a tick of a
 running round started against its 128 Hz × speed schedule; a round an edit restarts is on a new
 schedule), the garbage collector's pauses per generation, and the errors: failed requests,
-dropped sockets and game-loop failures. A line a minute on stderr shows them so far.
+dropped sockets, game-loop failures and errors in the service's log. A line a minute on
+stderr shows them so far.
 Stalls (runs of ticks over 20 ms late) are counted, and the worst listed with what the traffic
 started just before, to tell what holds the ticks up.
 """
@@ -22,6 +23,7 @@ import concurrent.futures
 import contextlib
 import gc
 import json
+import logging
 import multiprocessing
 import sys
 import time
@@ -81,6 +83,31 @@ class GcPauses:
         }
 
 
+class LoggedErrors(logging.Handler):
+    """What the service logs as errors (asyncio's "Task exception was never retrieved",
+    uvicorn's "Exception in ASGI application"): a clean run leaves a clean log."""
+
+    LOGGERS = ("asyncio", "uvicorn.error")
+
+    def __init__(self):
+        super().__init__(logging.ERROR)
+        self.messages: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.messages.append(f"log: {record.getMessage()[:160]}")
+
+    @contextlib.contextmanager
+    def watching(self):
+        loggers = [logging.getLogger(name) for name in self.LOGGERS]
+        for logger in loggers:
+            logger.addHandler(self)
+        try:
+            yield self
+        finally:
+            for logger in loggers:
+                logger.removeHandler(self)
+
+
 def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -> dict:
     """The service runs here; the traffic comes from a child process, as a browser's would,
     so what is measured (memory, tick lag) is the service's alone."""
@@ -100,17 +127,20 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             pauses = GcPauses()
             gc.callbacks.append(pauses)
             try:
-                while not traffic.done():  # a line a minute, so a cut-short run still tells
-                    with contextlib.suppress(concurrent.futures.TimeoutError):
-                        traffic.result(timeout=60.0)
-                    _progress(time.monotonic() - t0, rss0, session.clock, pauses)
-                made = traffic.result()
+                with LoggedErrors().watching() as logged:
+                    while not traffic.done():  # a line a minute, so a cut-short run still tells
+                        with contextlib.suppress(concurrent.futures.TimeoutError):
+                            traffic.result(timeout=60.0)
+                        _progress(time.monotonic() - t0, rss0, session.clock, pauses)
+                    made = traffic.result()
             finally:
                 gc.callbacks.remove(pauses)
         wall = time.monotonic() - t0
         rss1 = _rss_mib()
-        errors = made["errors"] + (
-            [f"game loop: {session.loop.error}"] if session.loop.error else []
+        errors = (
+            made["errors"]
+            + logged.messages
+            + ([f"game loop: {session.loop.error}"] if session.loop.error else [])
         )
         return {
             "minutes": wall / 60.0,

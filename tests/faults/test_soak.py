@@ -2,9 +2,11 @@
 and leaving, humans taking a player and letting go (some flooding), edits; no errors, no memory
 growth, ticks on time."""
 
+import logging
+
 import pytest
 
-from sandbox.bench.soak import bench_soak, stalls
+from sandbox.bench.soak import LoggedErrors, bench_soak, stalls
 
 
 @pytest.mark.slow
@@ -30,3 +32,11 @@ def test_late_ticks_are_grouped_into_stalls_with_the_traffic_before_them():
     }
     assert second["after"] == ["PUT /bombsite, 0.50 s before"] and second["late_ticks"] == 1
     assert stalls(late, [(97.0, "too early")], t0=90.0)["worst_stalls"][0]["after"] == []
+
+
+def test_errors_the_service_logs_count_as_the_soaks_errors():
+    with LoggedErrors().watching() as logged:
+        logging.getLogger("asyncio").error("Task exception was never retrieved")
+        logging.getLogger("uvicorn.error").warning("a warning is not an error")
+    logging.getLogger("asyncio").error("after the run")
+    assert logged.messages == ["log: Task exception was never retrieved"]

@@ -48,6 +48,9 @@ async def control(websocket: WebSocket, session_id: str, name: str, manager: Man
         pump.cancel()
         human.on_applied = None
         human.connected = False  # the loop gives the player back to its agent
+        # an ack sent as the page left fails in the pump: end it here, not in the log
+        with contextlib.suppress(asyncio.CancelledError, WebSocketDisconnect, RuntimeError):
+            await pump
 
 
 async def _receive(websocket: WebSocket, human: Human, throttle: Throttle) -> None:
