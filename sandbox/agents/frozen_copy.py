@@ -38,9 +38,5 @@ class FrozenCopy:
         _Pickler(buf, self._shared).dump(obj)
         self._blob = buf.getvalue()
 
-    @property
-    def size(self) -> int:
-        return len(self._blob)
-
     def thaw(self):
         return _Unpickler(io.BytesIO(self._blob), self._shared).load()

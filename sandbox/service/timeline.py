@@ -11,7 +11,7 @@ from simulator.sim import Snapshot
 
 from .errors import SessionError
 
-SNAP_EVERY = 64  # ticks: a moment each half second of game time (a copy costs ~2 ms)
+SNAP_EVERY = 64  # ticks: a moment each half second of game time (a copy costs 2-4 ms)
 
 
 @dataclass(frozen=True)

@@ -3,9 +3,6 @@ play_round plays one, replay_trace draws any recorded round."""
 
 from __future__ import annotations
 
-import contextlib
-import io
-
 import numpy as np
 
 from sandbox.agents import AgentSystem
@@ -15,6 +12,7 @@ from simulator.sim import Simulator
 from simulator.trace import Trace
 
 from .camera import framing
+from .guarded import stop_quietly
 from .scene import CAMERA_FOV, SCALE, Frame, SessionScene, local_server
 from .settings import NO_OVERLAYS
 
@@ -56,21 +54,20 @@ def replay_trace(
         for e in trace.events
         if e["kind"] == "elimination"
     ]
-    with contextlib.redirect_stdout(io.StringIO()):  # viser's stop notice
-        server = local_server()
-        try:
-            scene = SessionScene(server, world, on_drop=lambda *_: None)
-            if camera is not None:
-                server.initial_camera.position, server.initial_camera.look_at = camera
-            serializer = server.get_scene_serializer()
-            for k, tick in enumerate(frame_ticks):
-                obs = frames.observation(k, world)
-                seen = [at for t, at in kills if t * TICK_RATE <= tick * rate]
-                scene.update(Frame(obs, NO_OVERLAYS, kills=seen))
-                serializer.insert_sleep(FRAME_TICKS / TICK_RATE)
-            return serializer.serialize()
-        finally:
-            server.stop()
+    server = local_server()
+    try:
+        scene = SessionScene(server, world, on_drop=lambda *_: None)
+        if camera is not None:
+            server.initial_camera.position, server.initial_camera.look_at = camera
+        serializer = server.get_scene_serializer()
+        for k, tick in enumerate(frame_ticks):
+            obs = frames.observation(k, world)
+            seen = [at for t, at in kills if t * TICK_RATE <= tick * rate]
+            scene.update(Frame(obs, NO_OVERLAYS, kills=seen))
+            serializer.insert_sleep(FRAME_TICKS / TICK_RATE)
+        return serializer.serialize()
+    finally:
+        stop_quietly(server)
 
 
 def clip_camera(traces: list[Trace], seconds: float) -> Camera:

@@ -281,7 +281,7 @@ class SessionScene:
             lines.append(segs)
             colours.append(np.tile(line_colour(enemy_colour(enemy, level)), (len(segs), 2, 1)))
         if lines:
-            self.possible.draw(np.concatenate(lines), np.concatenate(colours).astype(np.uint8))
+            self.possible.draw(np.concatenate(lines), np.concatenate(colours))
         self.possible.visible = bool(lines)
 
     def _draw_movement(self, frame: Frame, slot: int, name: str, shown: bool) -> None:
