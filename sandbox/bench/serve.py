@@ -130,7 +130,7 @@ async def _measure(base: str, session, seconds: float, warmup: float, presses: i
     await asyncio.sleep(seconds)
     wall = time.perf_counter() - t0
     cpu, ticks = _cpu_seconds() - cpu0, session.clock.ticks_run - ticks0
-    lag, lags = session.clock.worst_lag_ms, np.array(session.clock.lags_ms)
+    lag, lags = session.clock.worst_lag_ms, session.clock.lags
     session.restart()  # a fresh round, so the controlled player is alive while keys are pressed
     latencies = np.array(
         await _press_keys(f"{ws_base}/api/sessions/{session.id}/control/CT0", presses)
@@ -139,8 +139,8 @@ async def _measure(base: str, session, seconds: float, warmup: float, presses: i
     viewer_bytes = await viewer
     return {
         "worst_tick_lag_ms": lag,
-        "p99_tick_lag_ms": float(np.percentile(lags, 99)),
-        "ticks_over_10ms_late": int((lags > 10.0).sum()),
+        "p99_tick_lag_ms": lags.percentile(99),
+        "ticks_over_10ms_late": lags.over(10.0),
         "cpu_fraction_of_core": cpu / wall,
         "input_latency_ms": float(np.median(latencies) * 1e3),
         "input_latency_p99_ms": float(np.percentile(latencies, 99) * 1e3),

@@ -12,7 +12,8 @@ schedule), the garbage collector's pauses per generation, and the errors: failed
 dropped sockets, game-loop failures and errors in the service's log. A line a minute on
 stderr shows them so far.
 Stalls (runs of ticks over 20 ms late) are counted, and the worst listed with what the traffic
-started just before, to tell what holds the ticks up.
+started just before and where the CPU went meanwhile (the machine's stolen time, the service's
+busiest threads), to tell what holds the ticks up.
 """
 
 from __future__ import annotations
@@ -25,19 +26,22 @@ import gc
 import json
 import logging
 import multiprocessing
+import os
 import sys
+import threading
 import time
 import urllib.error
 import urllib.request
 
-import numpy as np
 import websockets
 
+from .machine import Samples
 from .serve import MLMOVE_5V5, post_json, running_service, viewing
 
 CYCLE_S = 3.0
 EDIT_EVERY = 10.0
 BEFORE_S = 1.5  # s of traffic listed before a stall
+SAMPLE_S = 0.1  # how often the traffic's process reads the service's CPU use from /proc
 PAGE_RATE, FLOOD_RATE = 60, 1000  # control messages per second: the page's, every 4th cycle
 
 
@@ -119,11 +123,12 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
         end = begin + minutes * 60.0
         spawn = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(1, mp_context=spawn) as pool:
-            traffic = pool.submit(make_traffic, base, session.id, end)
+            traffic = pool.submit(make_traffic, base, session.id, end, os.getpid())
             time.sleep(max(begin - time.time(), 0.0))
             session.clock.reset_lag()
             rss0, ticks0, t0 = _rss_mib(), session.clock.ticks_run, time.monotonic()
             t0_wall = time.time()
+            names = _thread_names()
             pauses = GcPauses()
             gc.callbacks.append(pauses)
             try:
@@ -136,6 +141,7 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             finally:
                 gc.callbacks.remove(pauses)
         wall = time.monotonic() - t0
+        names.update(_thread_names())
         rss1 = _rss_mib()
         errors = (
             made["errors"]
@@ -149,7 +155,7 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             "rss_end_mib": rss1,
             "rss_growth_percent": (rss1 - rss0) / rss0 * 100.0,
             "worst_tick_lag_ms": session.clock.worst_lag_ms,
-            "p99_tick_lag_ms": float(np.percentile(session.clock.lags_ms, 99)),
+            "p99_tick_lag_ms": session.clock.lags.percentile(99),
             "ticks_run": session.clock.ticks_run - ticks0,
             "ticks_per_second": (session.clock.ticks_run - ticks0) / wall,  # 128 × speed
             **pauses.summary(),
@@ -157,13 +163,27 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             "edits": made["edits"],
             "errors": len(errors),
             "first_errors": errors[:5],
-            **stalls(session.clock.late, made["events"], t0_wall),
+            "cpu": made["cpu"].between(t0_wall, time.time(), names),  # the whole run
+            **stalls(session.clock.late, made["events"], t0_wall, made["cpu"], names),
         }
 
 
-def stalls(late, events: list[tuple[float, str]], t0: float, shown: int = 20) -> dict:
+def _thread_names() -> dict[int, str]:
+    return {t.native_id: t.name for t in threading.enumerate() if t.native_id is not None}
+
+
+def stalls(
+    late,
+    events: list[tuple[float, str]],
+    t0: float,
+    cpu: Samples | None = None,
+    names: dict[int, str] | None = None,
+    shown: int = 20,
+) -> dict:
     """Late ticks (Clock.late) grouped into stalls (late ticks under 0.1 s apart), the worst
-    `shown` of them with what the traffic started in the BEFORE_S seconds before each."""
+    `shown` of them with what the traffic started in the BEFORE_S seconds before each and,
+    given CPU samples, where the CPU went while the ticks waited (from the stall's start, its
+    first late tick's time less its lag, to its last late tick)."""
     groups: list[list[tuple[float, float]]] = []
     for at, lag in late:
         if groups and at - groups[-1][-1][0] < 0.1:
@@ -177,6 +197,8 @@ def stalls(late, events: list[tuple[float, str]], t0: float, shown: int = 20) ->
         first, last = bisect.bisect_left(times, at - BEFORE_S), bisect.bisect_right(times, at)
         row = {"at_s": round(at - t0, 2), "worst_ms": round(worst, 1), "late_ticks": len(group)}
         row["after"] = [f"{what}, {at - t:.2f} s before" for t, what in events[first:last]]
+        if cpu is not None:
+            row["cpu"] = cpu.between(at - group[0][1] / 1e3, group[-1][0], names or {})
         rows.append(row)
     return {"stalls": len(groups), "worst_stalls": rows}
 
@@ -191,16 +213,24 @@ def _progress(seconds: float, rss0: float, clock, pauses: GcPauses) -> None:
     print(json.dumps(line), file=sys.stderr, flush=True)
 
 
-def make_traffic(base: str, sid: str, end: float) -> dict:
-    """In the child process: the viewer, human and edit traffic until `end` (time.time())."""
-    return asyncio.run(_traffic(base, sid, end))
+def make_traffic(base: str, sid: str, end: float, service_pid: int) -> dict:
+    """In the child process: the viewer, human and edit traffic until `end` (time.time()),
+    and the service's CPU use sampled meanwhile."""
+    return asyncio.run(_traffic(base, sid, end, service_pid))
 
 
-async def _traffic(base: str, sid: str, end: float) -> dict:
+async def _sample(pid: int, samples: Samples) -> None:
+    while True:
+        samples.take(pid)
+        await asyncio.sleep(SAMPLE_S)
+
+
+async def _traffic(base: str, sid: str, end: float, service_pid: int) -> dict:
     ws_base = base.replace("http://", "ws://")
     errors: list[str] = []
     events: list[tuple[float, str]] = []  # (time.time(), what the traffic started doing)
     next_edit, cycle, edits, viewer = time.time() + EDIT_EVERY, 0, 0, None
+    sampler = asyncio.create_task(_sample(service_pid, cpu := Samples()))
     while time.time() < end:
         cycle += 1
         if viewer is None:
@@ -222,7 +252,8 @@ async def _traffic(base: str, sid: str, end: float) -> dict:
         await asyncio.sleep(max(CYCLE_S - 1.0, 0.0))
     if viewer is not None:
         viewer.cancel()
-    return {"errors": errors, "cycles": cycle, "edits": edits, "events": events}
+    sampler.cancel()
+    return {"errors": errors, "cycles": cycle, "edits": edits, "events": events, "cpu": cpu}
 
 
 async def _view(url: str, errors: list[str]) -> None:

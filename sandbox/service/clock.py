@@ -8,6 +8,7 @@ redraw never delays a tick."""
 from __future__ import annotations
 
 import contextlib
+import math
 import sys
 import threading
 import time
@@ -29,13 +30,41 @@ MAX_CATCH_UP = 64  # ticks stepped at once before the loop gives up on real time
 GIL_SWITCH_S = 0.001
 
 
+class LagHistogram:
+    """Every tick's lag in 0.1 ms bins up to 1 s (later ones in the last bin): percentiles
+    over a whole run in constant memory (an hour at 128 Hz is 460 000 ticks)."""
+
+    BIN_MS, BINS = 0.1, 10_001
+
+    def __init__(self):
+        self.counts = [0] * self.BINS
+        self.total = 0
+
+    def add(self, lag_ms: float) -> None:
+        self.counts[min(max(int(lag_ms / self.BIN_MS), 0), self.BINS - 1)] += 1
+        self.total += 1
+
+    def percentile(self, q: float) -> float:
+        """The upper edge of the bin holding the q-th percentile (0 with no ticks)."""
+        need, seen = q / 100.0 * self.total, 0
+        for i, n in enumerate(self.counts):
+            seen += n
+            if n and seen >= need:
+                return (i + 1) * self.BIN_MS
+        return 0.0
+
+    def over(self, lag_ms: float) -> int:
+        """How many ticks were at least lag_ms late (to the bin)."""
+        return sum(self.counts[math.ceil(lag_ms / self.BIN_MS) :])
+
+
 @dataclass
 class Clock:
     speed: float = 1.0
     paused: bool = False
     worst_lag_ms: float = 0.0  # the latest a tick ran behind its real-time schedule
     ticks_run: int = 0
-    lags_ms: deque = field(default_factory=lambda: deque(maxlen=1 << 16))  # recent ticks'
+    lags: LagHistogram = field(default_factory=LagHistogram)  # every tick's, since reset_lag
     late: deque = field(default_factory=lambda: deque(maxlen=1 << 14))  # (time.time(), lag ms)
 
     def set(self, speed: float | None = None, paused: bool | None = None) -> None:
@@ -48,13 +77,13 @@ class Clock:
 
     def record_lag(self, lag_ms: float) -> None:
         self.worst_lag_ms = max(self.worst_lag_ms, lag_ms)
-        self.lags_ms.append(lag_ms)
+        self.lags.add(lag_ms)
         if lag_ms > LATE_MS:
             self.late.append((time.time(), lag_ms))
 
     def reset_lag(self) -> None:
         self.worst_lag_ms = 0.0
-        self.lags_ms.clear()
+        self.lags = LagHistogram()
         self.late.clear()
 
 

@@ -3,9 +3,13 @@ and leaving, humans taking a player and letting go (some flooding), edits; no er
 growth, ticks on time."""
 
 import logging
+import os
+import threading
+import time
 
 import pytest
 
+from sandbox.bench.machine import Samples
 from sandbox.bench.soak import LoggedErrors, bench_soak, stalls
 
 
@@ -40,3 +44,26 @@ def test_errors_the_service_logs_count_as_the_soaks_errors():
         logging.getLogger("uvicorn.error").warning("a warning is not an error")
     logging.getLogger("asyncio").error("after the run")
     assert logged.messages == ["log: Task exception was never retrieved"]
+
+
+def test_cpu_samples_name_the_thread_that_kept_the_cpu_busy():
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            sum(range(1000))
+
+    busy = threading.Thread(target=spin, name="spinner")
+    samples = Samples()
+    samples.take(os.getpid())
+    started = time.time()
+    busy.start()
+    time.sleep(0.5)
+    samples.take(os.getpid())  # sampled from this process here; the soak samples from outside
+    stop.set()
+    busy.join()
+    used = samples.between(started, started + 0.3, {busy.native_id: "spinner"})
+    assert list(used["threads_ms"])[0] == "spinner" and used["threads_ms"]["spinner"] >= 300
+    assert used["process_ms"] >= used["threads_ms"]["spinner"] and used["stolen_ms"] >= 0
+    assert used["machine_busy_ms"] >= 0.8 * used["threads_ms"]["spinner"]
+    assert Samples().between(0.0, 1.0, {}) is None  # nothing sampled yet

@@ -1,9 +1,10 @@
 """The parts a Session is composed of, without a simulator: the clock, human takeover and the
 clip recorder."""
 
+import numpy as np
 import pytest
 
-from sandbox.service.clock import Clock
+from sandbox.service.clock import Clock, LagHistogram
 from sandbox.service.errors import SessionError
 from sandbox.service.human_input import HeldKeys
 from sandbox.service.recording import Recorder
@@ -17,6 +18,19 @@ def test_the_clock_refuses_speeds_out_of_range_before_changing_anything():
     assert (clock.speed, clock.paused) == (1.0, False)
     clock.set(speed=2, paused=True)
     assert (clock.speed, clock.paused) == (2.0, True)
+
+
+def test_the_lag_histogram_keeps_every_tick_of_a_long_run():
+    lags = np.random.default_rng(0).exponential(1.0, 500_000)  # an hour and more at 128 Hz
+    lags[:7] = [25.0, 40.0, 1e4, 80.0, 20.0, 31.0, 500.0]  # the stalls, first in the run
+    histogram = LagHistogram()
+    for lag in lags:
+        histogram.add(lag)
+    assert histogram.total == len(lags)
+    for q in (50, 99, 99.9):
+        assert 0 <= histogram.percentile(q) - np.percentile(lags, q) <= LagHistogram.BIN_MS
+    assert histogram.over(20.0) == (lags >= 20.0).sum() == 7  # none forgotten
+    assert LagHistogram().percentile(99) == 0.0
 
 
 def test_takeover_switches_a_player_to_human_and_back():
