@@ -136,7 +136,14 @@ def test_data_generate_on_ray_resumes_after_an_interrupt(tmp_path):
     mlmove = str(Path(sys.executable).parent / "mlmove")
     command = [mlmove, "data", "generate", "--rounds", "24", "--out", str(out),
                "--executor", "ray", "--workers", "2"]  # fmt: skip
-    first = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    # Ctrl-C as a user presses it, even where this test runs as a background job (which
+    # inherits SIGINT ignored, and so would its child)
+    first = subprocess.Popen(
+        command,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     seen = []
     reader = threading.Thread(target=lambda: seen.extend(iter(lambda: first.stderr.read(64), b"")))
     reader.start()
