@@ -35,14 +35,23 @@ def thread_seconds(pid: int) -> dict[int, float]:
     return seconds
 
 
+def rss_mib(pid: int) -> float:
+    """Resident memory of a process."""
+    with open(f"/proc/{pid}/status") as f:
+        kib = next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
+    return kib / 1024
+
+
 @dataclass
 class Samples:
-    """Cumulative CPU seconds at each sample time (time.time())."""
+    """Cumulative CPU seconds at each sample time (time.time()), and the process's resident
+    memory then."""
 
     times: list[float] = field(default_factory=list)
     busy: list[float] = field(default_factory=list)
     steal: list[float] = field(default_factory=list)
     threads: list[dict[int, float]] = field(default_factory=list)
+    rss_mib: list[float] = field(default_factory=list)
 
     def take(self, pid: int) -> None:
         busy, steal = machine_seconds()
@@ -50,6 +59,7 @@ class Samples:
         self.busy.append(busy)
         self.steal.append(steal)
         self.threads.append(thread_seconds(pid))
+        self.rss_mib.append(rss_mib(pid))
 
     def between(self, start: float, end: float, names: dict[int, str]) -> dict | None:
         """CPU milliseconds spent from the last sample before `start` to the first after

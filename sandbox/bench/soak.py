@@ -35,7 +35,7 @@ import urllib.request
 
 import websockets
 
-from .machine import Samples
+from .machine import Samples, rss_mib
 from .serve import MLMOVE_5V5, post_json, running_service, viewing
 
 CYCLE_S = 3.0
@@ -43,12 +43,6 @@ EDIT_EVERY = 10.0
 BEFORE_S = 1.5  # s of traffic listed before a stall
 SAMPLE_S = 0.1  # how often the traffic's process reads the service's CPU use from /proc
 PAGE_RATE, FLOOD_RATE = 60, 1000  # control messages per second: the page's, every 4th cycle
-
-
-def _rss_mib() -> float:
-    with open("/proc/self/status") as f:
-        kib = next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
-    return kib / 1024
 
 
 def _request(base: str, method: str, path: str, body: dict | None = None) -> int:
@@ -126,7 +120,7 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             traffic = pool.submit(make_traffic, base, session.id, end, os.getpid())
             time.sleep(max(begin - time.time(), 0.0))
             session.clock.reset_lag()
-            rss0, ticks0, t0 = _rss_mib(), session.clock.ticks_run, time.monotonic()
+            rss0, ticks0, t0 = rss_mib(os.getpid()), session.clock.ticks_run, time.monotonic()
             t0_wall = time.time()
             names = _thread_names()
             pauses = GcPauses()
@@ -136,13 +130,16 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
                     while not traffic.done():  # a line a minute, so a cut-short run still tells
                         with contextlib.suppress(concurrent.futures.TimeoutError):
                             traffic.result(timeout=60.0)
-                        _progress(time.monotonic() - t0, rss0, session.clock, pauses)
+                        if not traffic.done():  # (its samples, once back, hold memory)
+                            _progress(time.monotonic() - t0, rss0, session.clock, pauses)
                     made = traffic.result()
             finally:
                 gc.callbacks.remove(pauses)
         wall = time.monotonic() - t0
         names.update(_thread_names())
-        rss1 = _rss_mib()
+        # as the traffic's process read it at its end: the samples it sends back would add
+        # tens of MB here (an hour's took 90 MB)
+        rss1 = made["cpu"].rss_mib[-1]
         errors = (
             made["errors"]
             + logged.messages
@@ -206,7 +203,7 @@ def stalls(
 def _progress(seconds: float, rss0: float, clock, pauses: GcPauses) -> None:
     line = {
         "minutes": round(seconds / 60.0, 1),
-        "rss_growth_percent": round((_rss_mib() - rss0) / rss0 * 100.0, 2),
+        "rss_growth_percent": round((rss_mib(os.getpid()) - rss0) / rss0 * 100.0, 2),
         "worst_tick_lag_ms": round(clock.worst_lag_ms, 2),
         **pauses.summary(),
     }

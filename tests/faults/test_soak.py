@@ -66,4 +66,5 @@ def test_cpu_samples_name_the_thread_that_kept_the_cpu_busy():
     assert list(used["threads_ms"])[0] == "spinner" and used["threads_ms"]["spinner"] >= 300
     assert used["process_ms"] >= used["threads_ms"]["spinner"] and used["stolen_ms"] >= 0
     assert used["machine_busy_ms"] >= 0.8 * used["threads_ms"]["spinner"]
+    assert 10.0 < samples.rss_mib[-1] < 100_000.0  # this process's resident memory
     assert Samples().between(0.0, 1.0, {}) is None  # nothing sampled yet
