@@ -21,8 +21,8 @@ from simulator.map import Map
 from simulator.scenario import RetakesConfig, Scenario, ScenarioError
 from simulator.sim import Simulator
 
-from ..view.guarded import guarded_server, stop_quietly
-from ..view.scene import Frame, SessionScene, build_frame
+from ..view.process import ViewerProcess
+from ..view.scene import Frame, build_frame
 from ..view.settings import ViewSettings
 from .clips import ClipStore, session_key
 from .clock import Clock, GameLoop
@@ -72,8 +72,8 @@ class Session:
         self.branches = 0  # rewinds that rolled new dice
         self.sim = Simulator(world)
         self._start_round(start)  # a bad start fails here, before any server exists
-        self.viser, self.viewer_secret = guarded_server()  # reachable through the proxy only
-        self.scene = SessionScene(self.viser, world, self._dropped, self._clicked)
+        # its own process: the ticks share no GIL with it (reachable through the proxy only)
+        self.viewer = ViewerProcess(world, self._dropped, self._clicked, f"viewer-{session_id[:6]}")
         self.loop = GameLoop(self, self.clock, name=f"session-{session_id[:6]}")
         self.loop.start()
 
@@ -112,11 +112,7 @@ class Session:
     def close(self) -> None:
         self.closed = True
         self.loop.stop()
-        stop_quietly(self.viser)
-
-    @property
-    def viewer_port(self) -> int:
-        return self.viser.get_port()
+        self.viewer.close()
 
     # --- what the clock loop calls (holding the lock) ---------------------------------------
     def running(self) -> bool:
@@ -157,12 +153,11 @@ class Session:
 
     def show(self, frame: Frame, now: float) -> None:
         """On the drawing thread: the viewers get the frame, a clip records it. A session that
-        nobody watches or records draws nothing: a frame costs ~7 ms of CPU, time the game
-        loop of this and every other session would wait for (a viewer who joins gets the next
-        frame, 1/30 s later)."""
-        if not (self.recorder.active or self.viser.get_clients()):
+        nobody watches or records draws nothing: a frame costs the viewer process ~7 ms of
+        CPU (a viewer who joins gets the next frame, 1/30 s later)."""
+        if not (self.recorder.active or self.viewer.clients):
             return
-        self.scene.update(frame)
+        self.viewer.draw(frame)
         with self.lock:
             if self.recorder.active and self.recorder.frame(now):  # the clip size limit
                 self.stop_recording()
@@ -221,7 +216,7 @@ class Session:
 
     def zoom(self, x: float, y: float, factor: float) -> None:
         """Zoom the viewers about the pointer at (x, y) in [-1, 1] of the view."""
-        self.scene.zoom(x, y, factor)
+        self.viewer.zoom(x, y, factor)
 
     def _clicked(self, name: str) -> None:
         """A player clicked in the viewer becomes the selected one."""
@@ -341,7 +336,7 @@ class Session:
     def start_recording(self, max_seconds: float) -> None:
         with self.lock:
             self.recorder.start(
-                self.viser.get_scene_serializer, self.sim.tick, time.perf_counter(), max_seconds
+                self.viewer.new_recording, self.sim.tick, time.perf_counter(), max_seconds
             )
 
     def stop_recording(self) -> dict:

@@ -250,14 +250,18 @@ def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser
     )
 
     # the wheel zooms about the pointer: over T0, the camera comes down towards T0
-    camera = next(iter(app.state.manager.get(sid).viser.get_clients().values())).camera
-    height, look0 = camera.position[2], camera.look_at[:2].copy()
+    viewer = app.state.manager.get(sid).viewer
+
+    def camera() -> dict:
+        return viewer.cameras()[0]
+
+    height, look0 = camera()["position"][2], camera()["look_at"][:2]
     for _ in range(3):
         browser.send("Input.dispatchMouseEvent", type="mouseWheel", x=x, y=y, deltaX=0, deltaY=-200)
         time.sleep(0.3)
-    wait_for(lambda: camera.position[2] < height * 0.7)
+    wait_for(lambda: camera()["position"][2] < height * 0.7)
     toward = t_spawn[:2] * SCALE - look0
-    assert np.dot(camera.look_at[:2] - look0, toward) > 0  # moved towards the pointer
+    assert np.dot(camera()["look_at"][:2] - look0, toward) > 0  # moved towards the pointer
     call(base, "POST", f"/api/sessions/{sid}/zoom", {"x": 0.0, "y": 0.0, "factor": 5.0})
 
     # feedback stays: an error survives many refreshes until dismissed

@@ -76,5 +76,5 @@ async def viewer_socket(websocket: WebSocket, session_id: str, manager: Manager)
     except KeyError:
         await websocket.close(code=4404)
         return
-    secret = {SECRET_HEADER: session.viewer_secret}
-    await proxy_websocket(websocket, f"ws://127.0.0.1:{session.viewer_port}", secret)
+    secret = {SECRET_HEADER: session.viewer.secret}
+    await proxy_websocket(websocket, f"ws://127.0.0.1:{session.viewer.port}", secret)

@@ -247,6 +247,7 @@ def test_idle_sessions_give_way_to_new_ones(tmp_path):
 
 
 def test_rejected_creates_and_deleted_sessions_leave_nothing_behind(client):
+    import multiprocessing
     import os
     import threading
 
@@ -255,8 +256,12 @@ def test_rejected_creates_and_deleted_sessions_leave_nothing_behind(client):
         "players": [{"team": "CT", "position": [99999.0, 99999.0, 0.0]}],
     }
 
-    def resources():
-        return threading.active_count(), len(os.listdir("/proc/self/fd"))
+    def resources():  # threads, open files and viewer processes
+        return (
+            threading.active_count(),
+            len(os.listdir("/proc/self/fd")),
+            len(multiprocessing.active_children()),
+        )
 
     r = client.post("/api/sessions", json={**OPEN, "setup": off_mesh})
     assert r.status_code == 400 and "off the nav mesh" in r.json()["detail"]
@@ -269,9 +274,9 @@ def test_rejected_creates_and_deleted_sessions_leave_nothing_behind(client):
     for _ in range(20):
         sid = new_session(client)["id"]
         assert client.delete(f"/api/sessions/{sid}").status_code == 204
-    time.sleep(0.5)  # viser's server threads end just after stop() returns
-    threads, fds = resources()
+    threads, fds, children = resources()
     assert threads <= before[0] and fds <= before[1] + 2, (before, (threads, fds))
+    assert children == before[2] == 0
 
 
 def test_only_trusted_host_names_are_answered(tmp_path):

@@ -240,7 +240,7 @@ def test_the_viewer_server_refuses_whoever_lacks_the_session(client):
 
     sid = client.post("/api/sessions", json={"default_source": "idle"}).json()["id"]
     session = client.app.state.manager.get(sid)
-    url = f"127.0.0.1:{session.viewer_port}"
+    url = f"127.0.0.1:{session.viewer.port}"
     with pytest.raises(urllib.error.HTTPError) as page:
         urllib.request.urlopen(f"http://{url}/", timeout=5)
     assert page.value.code == 403
@@ -255,7 +255,7 @@ def test_the_viewer_server_refuses_whoever_lacks_the_session(client):
         asyncio.run(connect({}))
     with pytest.raises(websockets.exceptions.InvalidStatus, match="403"):
         asyncio.run(connect({SECRET_HEADER: "guess"}))
-    assert asyncio.run(connect({SECRET_HEADER: session.viewer_secret})) > 0  # the proxy's way
+    assert asyncio.run(connect({SECRET_HEADER: session.viewer.secret})) > 0  # the proxy's way
 
 
 def _handshake(port: int, path: str) -> bytes:
@@ -303,8 +303,8 @@ def test_a_session_draws_only_while_watched_or_recorded(client):
     """Drawing a frame costs the game loop CPU, so nobody watching means nothing drawn."""
     sid = client.post("/api/sessions", json={"default_source": "idle"}).json()["id"]
     session = client.app.state.manager.get(sid)
-    drawn, draw = [], session.scene.update
-    session.scene.update = lambda frame: (drawn.append(frame), draw(frame))
+    drawn, draw = [], session.viewer.draw
+    session.viewer.draw = lambda frame: (drawn.append(frame), draw(frame))
 
     def frames_in(seconds: float) -> int:
         before = len(drawn)
@@ -317,7 +317,7 @@ def test_a_session_draws_only_while_watched_or_recorded(client):
         ws.receive_bytes()
         assert frames_in(0.5) >= 5  # 30 Hz
     deadline = time.time() + 5
-    while session.viser.get_clients() and time.time() < deadline:
+    while session.viewer.clients and time.time() < deadline:
         time.sleep(0.05)
     assert frames_in(0.3) == 0
     assert client.post(f"/api/sessions/{sid}/recording", json={"max_seconds": 5}).status_code == 201
