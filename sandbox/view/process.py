@@ -110,7 +110,7 @@ class ViewerProcess:
         try:
             return answer.result(REPLY_TIMEOUT)
         except TimeoutError as exc:
-            raise ViewerError(f"the viewer did not answer {kind!r} in {REPLY_TIMEOUT:.0f} s") from exc
+            raise ViewerError(f"no answer to {kind!r} in {REPLY_TIMEOUT:.0f} s") from exc
         finally:
             self._answers.pop(ask_id, None)
 
