@@ -35,35 +35,48 @@ def thread_seconds(pid: int) -> dict[int, float]:
     return seconds
 
 
-def rss_mib(pid: int) -> float:
-    """Resident memory of a process."""
-    with open(f"/proc/{pid}/status") as f:
-        kib = next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
+def process_seconds(pid: int) -> float:
+    """CPU seconds (user + system) of a whole process."""
+    with open(f"/proc/{pid}/stat") as f:
+        after_name = f.read().rsplit(")", 1)[1].split()
+    return (int(after_name[11]) + int(after_name[12])) * TICK_S
+
+
+def rss_mib(*pids: int) -> float:
+    """Resident memory of some processes, together."""
+    kib = 0
+    for pid in pids:
+        with open(f"/proc/{pid}/status") as f:
+            kib += next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
     return kib / 1024
 
 
 @dataclass
 class Samples:
-    """Cumulative CPU seconds at each sample time (time.time()), and the process's resident
-    memory then."""
+    """Cumulative CPU seconds at each sample time (time.time()): the machine's, each thread's
+    of a process, and the whole of its helper processes (a session's viewer); the resident
+    memory of the process and its helpers then."""
 
     times: list[float] = field(default_factory=list)
     busy: list[float] = field(default_factory=list)
     steal: list[float] = field(default_factory=list)
     threads: list[dict[int, float]] = field(default_factory=list)
+    helpers: list[float] = field(default_factory=list)
     rss_mib: list[float] = field(default_factory=list)
 
-    def take(self, pid: int) -> None:
+    def take(self, pid: int, helpers: tuple[int, ...] = ()) -> None:
         busy, steal = machine_seconds()
         self.times.append(time.time())
         self.busy.append(busy)
         self.steal.append(steal)
         self.threads.append(thread_seconds(pid))
-        self.rss_mib.append(rss_mib(pid))
+        self.helpers.append(sum(process_seconds(h) for h in helpers))
+        self.rss_mib.append(rss_mib(pid, *helpers))
 
     def between(self, start: float, end: float, names: dict[int, str]) -> dict | None:
         """CPU milliseconds spent from the last sample before `start` to the first after
-        `end`: the machine's (all cores), stolen, the process's, and its busiest threads'."""
+        `end`: the machine's (all cores), stolen, the process's, its busiest threads' and
+        its helper processes'."""
         a = max(bisect.bisect_right(self.times, start) - 1, 0)
         b = min(bisect.bisect_left(self.times, end), len(self.times) - 1)
         if b <= a:
@@ -79,4 +92,5 @@ class Samples:
             "stolen_ms": round((self.steal[b] - self.steal[a]) * 1e3),
             "process_ms": round(sum(used.values())),
             "threads_ms": {name: round(ms) for name, ms in busiest if ms > 0},
+            "helpers_ms": round((self.helpers[b] - self.helpers[a]) * 1e3),
         }

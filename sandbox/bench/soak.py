@@ -5,8 +5,8 @@ One 5 v 5 MLMove session in random mode (rounds restart on their own) at the cho
 every 3 s a viewer joins or leaves and a human takes CT0 for a second of keys and lets go
 (every 4th time flooding 1000 messages a second);
 every 10 s an edit (a player moved, the bombsite switched, a restart). The traffic comes from
-a child process, as a browser's would. Reports the service process's resident memory growth
-from the end of the warm-up, the worst and 99th-percentile tick lag (how late a tick of a
+a child process, as a browser's would. Reports the resident memory growth of the service and
+its session's viewer process from the end of the warm-up, the worst and 99th-percentile tick lag (how late a tick of a
 running round started against its 128 Hz × speed schedule; a round an edit restarts is on a new
 schedule), the garbage collector's pauses per generation, and the errors: failed requests,
 dropped sockets, game-loop failures and errors in the service's log. A line a minute on
@@ -117,10 +117,11 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
         end = begin + minutes * 60.0
         spawn = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(1, mp_context=spawn) as pool:
-            traffic = pool.submit(make_traffic, base, session.id, end, os.getpid())
+            pids = (os.getpid(), session.viewer.pid)  # the service and the session's viewer
+            traffic = pool.submit(make_traffic, base, session.id, end, pids)
             time.sleep(max(begin - time.time(), 0.0))
             session.clock.reset_lag()
-            rss0, ticks0, t0 = rss_mib(os.getpid()), session.clock.ticks_run, time.monotonic()
+            rss0, ticks0, t0 = rss_mib(*pids), session.clock.ticks_run, time.monotonic()
             t0_wall = time.time()
             names = _thread_names()
             pauses = GcPauses()
@@ -131,7 +132,9 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
                         with contextlib.suppress(concurrent.futures.TimeoutError):
                             traffic.result(timeout=60.0)
                         if not traffic.done():  # (its samples, once back, hold memory)
-                            _progress(time.monotonic() - t0, rss0, session.clock, pauses)
+                            _progress(
+                                time.monotonic() - t0, rss_mib(*pids) / rss0, session.clock, pauses
+                            )
                     made = traffic.result()
             finally:
                 gc.callbacks.remove(pauses)
@@ -200,34 +203,34 @@ def stalls(
     return {"stalls": len(groups), "worst_stalls": rows}
 
 
-def _progress(seconds: float, rss0: float, clock, pauses: GcPauses) -> None:
+def _progress(seconds: float, rss_ratio: float, clock, pauses: GcPauses) -> None:
     line = {
         "minutes": round(seconds / 60.0, 1),
-        "rss_growth_percent": round((rss_mib(os.getpid()) - rss0) / rss0 * 100.0, 2),
+        "rss_growth_percent": round((rss_ratio - 1.0) * 100.0, 2),
         "worst_tick_lag_ms": round(clock.worst_lag_ms, 2),
         **pauses.summary(),
     }
     print(json.dumps(line), file=sys.stderr, flush=True)
 
 
-def make_traffic(base: str, sid: str, end: float, service_pid: int) -> dict:
+def make_traffic(base: str, sid: str, end: float, pids: tuple[int, int]) -> dict:
     """In the child process: the viewer, human and edit traffic until `end` (time.time()),
-    and the service's CPU use sampled meanwhile."""
-    return asyncio.run(_traffic(base, sid, end, service_pid))
+    and the CPU use of the service and its viewer (pids) sampled meanwhile."""
+    return asyncio.run(_traffic(base, sid, end, pids))
 
 
-async def _sample(pid: int, samples: Samples) -> None:
+async def _sample(pids: tuple[int, int], samples: Samples) -> None:
     while True:
-        samples.take(pid)
+        samples.take(pids[0], helpers=pids[1:])
         await asyncio.sleep(SAMPLE_S)
 
 
-async def _traffic(base: str, sid: str, end: float, service_pid: int) -> dict:
+async def _traffic(base: str, sid: str, end: float, pids: tuple[int, int]) -> dict:
     ws_base = base.replace("http://", "ws://")
     errors: list[str] = []
     events: list[tuple[float, str]] = []  # (time.time(), what the traffic started doing)
     next_edit, cycle, edits, viewer = time.time() + EDIT_EVERY, 0, 0, None
-    sampler = asyncio.create_task(_sample(service_pid, cpu := Samples()))
+    sampler = asyncio.create_task(_sample(pids, cpu := Samples()))
     while time.time() < end:
         cycle += 1
         if viewer is None:

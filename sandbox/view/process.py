@@ -92,6 +92,10 @@ class ViewerProcess:
             raise ViewerError(f"the viewer process did not start: {exc}") from exc
         self._drawn.set()
 
+    @property
+    def pid(self) -> int:
+        return self._process.pid
+
     # --- commands ---------------------------------------------------------------------------
     def _send(self, *message) -> None:
         if self.error is not None:

@@ -4,12 +4,14 @@ growth, ticks on time."""
 
 import logging
 import os
+import subprocess
+import sys
 import threading
 import time
 
 import pytest
 
-from sandbox.bench.machine import Samples
+from sandbox.bench.machine import Samples, rss_mib
 from sandbox.bench.soak import LoggedErrors, bench_soak, stalls
 
 STOLEN_SHARE = 0.02  # of the machine's busy time; the hour's soak here lost 11% in all
@@ -61,17 +63,24 @@ def test_cpu_samples_name_the_thread_that_kept_the_cpu_busy():
             sum(range(1000))
 
     busy = threading.Thread(target=spin, name="spinner")
-    samples = Samples()
-    samples.take(os.getpid())
-    started = time.time()
-    busy.start()
-    time.sleep(0.5)
-    samples.take(os.getpid())  # sampled from this process here; the soak samples from outside
+    helper = subprocess.Popen([sys.executable, "-c", "while True: pass"])  # a busy viewer
+    try:
+        samples = Samples()
+        samples.take(os.getpid(), helpers=(helper.pid,))
+        started = time.time()
+        busy.start()
+        time.sleep(0.5)
+        samples.take(os.getpid(), helpers=(helper.pid,))  # the soak samples from outside
+        alone = rss_mib(os.getpid())
+    finally:
+        helper.kill()
+        helper.wait()
     stop.set()
     busy.join()
     used = samples.between(started, started + 0.3, {busy.native_id: "spinner"})
     assert list(used["threads_ms"])[0] == "spinner" and used["threads_ms"]["spinner"] >= 300
     assert used["process_ms"] >= used["threads_ms"]["spinner"] and used["stolen_ms"] >= 0
-    assert used["machine_busy_ms"] >= 0.8 * used["threads_ms"]["spinner"]
-    assert 10.0 < samples.rss_mib[-1] < 100_000.0  # this process's resident memory
+    assert used["helpers_ms"] >= 300  # the helper's CPU, counted apart from the threads'
+    assert used["machine_busy_ms"] >= 0.8 * (used["process_ms"] + used["helpers_ms"])
+    assert alone + 3.0 < samples.rss_mib[-1] < 100_000.0  # this process's memory and the helper's
     assert Samples().between(0.0, 1.0, {}) is None  # nothing sampled yet
