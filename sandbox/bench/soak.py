@@ -6,10 +6,11 @@ every 3 s a viewer joins or leaves and a human takes CT0 for a second of keys an
 (every 4th time flooding 1000 messages a second);
 every 10 s an edit (a player moved, the bombsite switched, a restart). The traffic comes from
 a child process, as a browser's would. Reports the resident memory growth of the service and
-its session's viewer process from the end of the warm-up, the worst and 99th-percentile tick lag (how late a tick of a
-running round started against its 128 Hz × speed schedule; a round an edit restarts is on a new
-schedule), the garbage collector's pauses per generation, and the errors: failed requests,
-dropped sockets, game-loop failures and errors in the service's log. A line a minute on
+its session's viewer process from the end of the warm-up, the worst and 99th-percentile tick
+lag (how late a tick of a running round started against its 128 Hz × speed schedule; a round an
+edit restarts is on a new schedule) until the traffic ends, the garbage collector's pauses per
+generation, and the errors: failed requests, dropped sockets, game-loop failures and errors in
+the service's log. A line a minute on
 stderr shows them so far.
 Stalls (runs of ticks over 20 ms late) are counted, and the worst listed with what the traffic
 started just before and where the CPU went meanwhile (the machine's stolen time, the service's
@@ -128,17 +129,22 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             gc.callbacks.append(pauses)
             try:
                 with LoggedErrors().watching() as logged:
-                    while not traffic.done():  # a line a minute, so a cut-short run still tells
+                    while time.time() < end:  # a line a minute, so a cut-short run still tells
                         with contextlib.suppress(concurrent.futures.TimeoutError):
-                            traffic.result(timeout=60.0)
-                        if not traffic.done():  # (its samples, once back, hold memory)
-                            _progress(
-                                time.monotonic() - t0, rss_mib(*pids) / rss0, session.clock, pauses
-                            )
+                            traffic.result(timeout=min(60.0, max(end - time.time(), 0.01)))
+                        if traffic.done():  # it failed (result() below says how)
+                            break
+                        _progress(
+                            time.monotonic() - t0, rss_mib(*pids) / rss0, session.clock, pauses
+                        )
+                    # the ticks' figures as the traffic ends: its samples, once back, take
+                    # the GIL to unpickle (an hour's delayed a tick by 26 ms) and hold memory
+                    wall, ticks = time.monotonic() - t0, session.clock.ticks_run
+                    worst, p99 = session.clock.worst_lag_ms, session.clock.lags.percentile(99)
+                    late, t1_wall = list(session.clock.late), time.time()
                     made = traffic.result()
             finally:
                 gc.callbacks.remove(pauses)
-        wall = time.monotonic() - t0
         names.update(_thread_names())
         # as the traffic's process read it at its end: the samples it sends back would add
         # tens of MB here (an hour's took 90 MB)
@@ -154,17 +160,17 @@ def bench_soak(minutes: float = 2.0, speed: float = 1.0, warmup: float = 10.0) -
             "rss_start_mib": rss0,
             "rss_end_mib": rss1,
             "rss_growth_percent": (rss1 - rss0) / rss0 * 100.0,
-            "worst_tick_lag_ms": session.clock.worst_lag_ms,
-            "p99_tick_lag_ms": session.clock.lags.percentile(99),
-            "ticks_run": session.clock.ticks_run - ticks0,
-            "ticks_per_second": (session.clock.ticks_run - ticks0) / wall,  # 128 × speed
+            "worst_tick_lag_ms": worst,
+            "p99_tick_lag_ms": p99,
+            "ticks_run": ticks - ticks0,
+            "ticks_per_second": (ticks - ticks0) / wall,  # 128 × speed
             **pauses.summary(),
             "cycles": made["cycles"],
             "edits": made["edits"],
             "errors": len(errors),
             "first_errors": errors[:5],
-            "cpu": made["cpu"].between(t0_wall, time.time(), names),  # the whole run
-            **stalls(session.clock.late, made["events"], t0_wall, made["cpu"], names),
+            "cpu": made["cpu"].between(t0_wall, t1_wall, names),  # the whole run
+            **stalls(late, made["events"], t0_wall, made["cpu"], names),
         }
 
 
