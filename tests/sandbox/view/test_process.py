@@ -67,9 +67,9 @@ def test_a_viewer_process_serves_frames_zooms_and_records(viewer, dust2):
             await asyncio.to_thread(wait_for, lambda: viewer.clients == 1)
             (camera,) = await asyncio.to_thread(viewer.cameras)
             assert camera["position"][2] == 10.0
-            viewer.zoom(0.0, 0.0, 2.0)
+            viewer.zoom(0.0, 0.0, 0.5)
             lower = await asyncio.to_thread(viewer.cameras)
-            assert 0.0 < lower[0]["position"][2] < 10.0  # zoomed in: the camera came down
+            assert lower[0]["position"][2] == pytest.approx(5.0)  # zoomed in: half as high
             received = 0
             viewer.draw(frame)
             with pytest.raises(TimeoutError):  # messages until the scene is sent, then quiet
