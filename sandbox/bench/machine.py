@@ -22,24 +22,27 @@ def machine_seconds() -> tuple[float, float]:
     return (user + nice + system + irq + softirq) * TICK_S, steal * TICK_S
 
 
+def _cpu_seconds(stat_path: str) -> float:
+    """CPU seconds (user + system) in a /proc stat file of a process or thread."""
+    with open(stat_path) as f:
+        after_name = f.read().rsplit(")", 1)[1].split()  # a name may hold spaces
+    return (int(after_name[11]) + int(after_name[12])) * TICK_S
+
+
 def thread_seconds(pid: int) -> dict[int, float]:
-    """CPU seconds (user + system) of each living thread of `pid`, by native thread id."""
+    """CPU seconds of each living thread of `pid`, by native thread id."""
     seconds = {}
     for tid in os.listdir(f"/proc/{pid}/task"):
         try:
-            with open(f"/proc/{pid}/task/{tid}/stat") as f:
-                after_name = f.read().rsplit(")", 1)[1].split()  # a name may hold spaces
+            seconds[int(tid)] = _cpu_seconds(f"/proc/{pid}/task/{tid}/stat")
         except OSError:  # the thread ended
             continue
-        seconds[int(tid)] = (int(after_name[11]) + int(after_name[12])) * TICK_S
     return seconds
 
 
 def process_seconds(pid: int) -> float:
-    """CPU seconds (user + system) of a whole process."""
-    with open(f"/proc/{pid}/stat") as f:
-        after_name = f.read().rsplit(")", 1)[1].split()
-    return (int(after_name[11]) + int(after_name[12])) * TICK_S
+    """CPU seconds of a whole process."""
+    return _cpu_seconds(f"/proc/{pid}/stat")
 
 
 def rss_mib(*pids: int) -> float:

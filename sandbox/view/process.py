@@ -74,7 +74,7 @@ class ViewerProcess:
         self.error: str | None = None
         self._closing = False
         self._drawn = threading.Event()  # the child is ready for the next frame
-        self._asked = itertools.count()
+        self._asked = itertools.count(1)  # 0 is the start's answer
         self._answers: dict[int, Future] = {}
         self._outbox: queue.SimpleQueue = queue.SimpleQueue()
         started = self._question(0)
@@ -108,7 +108,7 @@ class ViewerProcess:
 
     def _ask(self, kind: str, *args):
         """Send a command the child answers; its answer (ViewerError if it failed)."""
-        ask_id = next(self._asked) + 1  # 0 is the child's start
+        ask_id = next(self._asked)
         answer = self._question(ask_id)
         self._send(kind, ask_id, *args)
         try:

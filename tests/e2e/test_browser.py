@@ -19,6 +19,7 @@ from sandbox.bench.page import bluish, until_drawn, view_pixels, watch_start_up
 from sandbox.bench.serve import running_service
 from sandbox.view.scene import CAMERA_FOV, CAMERA_HEIGHT, SCALE, view_centre
 from tests.simulator.helpers import open_ground
+from tests.waiting import wait_for
 
 SHOTS = Path(__file__).resolve().parents[2] / "build" / "screenshots"
 
@@ -54,13 +55,6 @@ def call(base, method, path, body=None):
     )
     with urllib.request.urlopen(req, timeout=30) as r:
         return json.loads(r.read() or "null")
-
-
-def wait_for(condition, timeout: float = 10.0) -> None:
-    deadline = time.time() + timeout
-    while not condition():
-        assert time.time() < deadline, "timed out"
-        time.sleep(0.1)
 
 
 def rect(browser, selector: str) -> list[float]:

@@ -19,6 +19,7 @@ from sandbox.view.scene import build_frame
 from sandbox.view.settings import ViewSettings
 from simulator.scenario import RetakesConfig
 from simulator.sim import Simulator
+from tests.waiting import wait_for
 
 
 def a_frame(world):
@@ -28,13 +29,6 @@ def a_frame(world):
     agents.reset(obs)
     sources = {n: "rulemove" for n, ok in zip(obs.names, obs.present, strict=True) if ok}
     return build_frame(obs, agents, sources, [], ViewSettings())
-
-
-def wait_for(condition, timeout: float = 10.0) -> None:
-    deadline = time.time() + timeout
-    while not condition():
-        assert time.time() < deadline, "timed out"
-        time.sleep(0.02)
 
 
 def alive(pid: int) -> bool:
