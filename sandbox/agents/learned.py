@@ -36,7 +36,11 @@ def _policy_model(checkpoint: str, temperature: float) -> FastPolicyModel:
 
 class LearnedMove(MovementSource):
     """query(view) → each of the view's players' distribution over the movement classes at t.
-    argmax: answer the most likely class (one-hot) instead of the distribution to sample."""
+    argmax: answer the most likely class (one-hot) instead of the distribution to sample.
+    hold: mean number of decisions a player keeps its sampling quantile (1: a fresh draw at
+    every decision, as trained). Each decision still follows the model's distribution, but
+    consecutive ones agree where it is mixed (wait or go, this route or that), the way the
+    demonstrator's hidden plans make its moves agree."""
 
     shared_across_teams = True
 
@@ -47,12 +51,15 @@ class LearnedMove(MovementSource):
         checkpoint: str | Path = DEFAULT_CHECKPOINT,
         temperature: float = 1.0,
         argmax: bool = False,
+        hold: float = 1.0,
     ):
         if temperature <= 0:
             raise ValueError(f"temperature must be positive, got {temperature}")
+        if not hold >= 1:
+            raise ValueError(f"hold must be at least 1 decision, got {hold}")
         super().__init__(world, rng)
         self.model = _policy_model(str(checkpoint), float(temperature))
-        self.argmax = argmax
+        self.argmax, self.hold = argmax, float(hold)
         self.reset()
 
     def reset(self) -> None:
@@ -60,6 +67,7 @@ class LearnedMove(MovementSource):
         self._previous: np.ndarray | None = None  # last query's tokens (HISTORY models)
         self.distribution = np.zeros((PLAYER_SLOTS, len(HORIZONS), N_CLASSES), np.float32)
         self._queried_at = -1
+        self._quantile = self.rng.random(PLAYER_SLOTS)
 
     def observe(self, obs: Observation) -> None:
         self.features.observe(obs)
@@ -75,9 +83,23 @@ class LearnedMove(MovementSource):
             self._queried_at = obs.tick
         out = {}
         for name in view.players:
-            p = self.distribution[view.slot(name), 0]
-            out[name] = one_hot(int(np.argmax(p))) if self.argmax else p
+            slot = view.slot(name)
+            p = self.distribution[slot, 0]
+            if self.argmax:
+                out[name] = one_hot(int(np.argmax(p)))
+            elif self.hold > 1:
+                out[name] = one_hot(self._held_sample(slot, p))
+            else:
+                out[name] = p
         return out
+
+    def _held_sample(self, slot: int, p: np.ndarray) -> int:
+        """The class at the player's quantile of p; the quantile is redrawn with chance 1/hold."""
+        if self.rng.random() < 1.0 / self.hold:
+            self._quantile[slot] = self.rng.random()
+        cumulative = np.cumsum(p, dtype=np.float64)
+        index = np.searchsorted(cumulative, self._quantile[slot] * cumulative[-1], side="right")
+        return min(int(index), N_CLASSES - 1)
 
     def prefill(self, tick: int, distribution: np.ndarray) -> None:
         """Take this tick's (10, 3, N_CLASSES) distribution from a query batched across games (call

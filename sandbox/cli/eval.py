@@ -17,9 +17,10 @@ def eval_command(
     scenarios: Path = typer.Option(..., help="Folder of scenario files (*.json)."),
     agents: str = typer.Option(
         "mlmove,rulemove,gamebot",
-        help="Comma-separated [LABEL=]SOURCE[@CHECKPOINT][?temperature=T]; sources "
-        "mlmove, rulemove, gamebot, demonstrator (only mlmove takes a temperature); "
-        "e.g. mlmove,noattn=mlmove@runs/noattn/best.pt,mlmove?temperature=0.7.",
+        help="Comma-separated [LABEL=]SOURCE[@CHECKPOINT][?temperature=T&hold=K]; sources "
+        "mlmove, rulemove, gamebot, demonstrator (only mlmove takes sampling options: "
+        "a temperature, and a hold: mean decisions a player keeps its sampling quantile); "
+        "e.g. mlmove,noattn=mlmove@runs/noattn/best.pt,mlmove?temperature=0.7,mlmove?hold=8.",
     ),
     iterations: int = typer.Option(5, min=1, help="Rounds per scenario and configuration."),
     reference: Path = typer.Option(

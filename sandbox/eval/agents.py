@@ -1,10 +1,12 @@
 """Agent configurations under evaluation: `--agents mlmove,rulemove,noattn=mlmove@ckpt.pt`.
 
-Each item is [LABEL=]SOURCE[@CHECKPOINT][?temperature=T]. The label names the configuration
-in the report and its trace folder; by default it is the source, or SOURCE-<checkpoint stem>
-with a checkpoint, plus -tT with a temperature. A checkpoint (the ablations and size variants
-of Tables 7.3 and 7.5) and a sampling temperature (how the distribution over movement
-classes is sharpened before sampling) are only meaningful for the learned source.
+Each item is [LABEL=]SOURCE[@CHECKPOINT][?OPTION=VALUE[&...]] with the sampling options
+temperature=T and hold=K. The label names the configuration in the report and its trace
+folder; by default it is the source, or SOURCE-<checkpoint stem> with a checkpoint, plus -tT
+with a temperature and -hK with a hold. A checkpoint (the ablations and size variants of
+Tables 7.3 and 7.5), a sampling temperature (how the distribution over movement classes is
+sharpened before sampling) and a hold (mean decisions a player keeps its sampling quantile,
+LearnedMove) are only meaningful for the learned source.
 """
 
 from __future__ import annotations
@@ -35,17 +37,23 @@ class AgentConfig:
     source: str
     checkpoint: Path | None = None
     temperature: float | None = None  # None: the learned source's default
+    hold: float | None = None  # None: a fresh draw every decision
 
     @property
     def spec(self) -> str:
         """The canonical text of this configuration (stored so a resumed run can check it)."""
         where = f"@{self.checkpoint}" if self.checkpoint else ""
-        sharpen = f"?temperature={self.temperature:g}" if self.temperature is not None else ""
-        return f"{self.label}={self.source}{where}{sharpen}"
+        sampling = "&".join(f"{k}={v:g}" for k, v in self.sampling().items())
+        return f"{self.label}={self.source}{where}" + (f"?{sampling}" if sampling else "")
+
+    def sampling(self) -> dict[str, float]:
+        """The sampling options given (temperature, hold)."""
+        options = {"temperature": self.temperature, "hold": self.hold}
+        return {k: v for k, v in options.items() if v is not None}
 
     def source_options(self) -> dict[str, dict]:
         """AgentSystem source_options for every player on this configuration."""
-        options = {"checkpoint": self.checkpoint, "temperature": self.temperature}
+        options = {"checkpoint": self.checkpoint, **self.sampling()}
         options = {k: v for k, v in options.items() if v is not None}
         return {self.source: options} if options else {}
 
@@ -77,30 +85,42 @@ def parse_agent(item: str) -> AgentConfig:
         path = Path(checkpoint).expanduser().resolve()
         if not path.is_file():
             raise EvalError(f"{item!r}: checkpoint {path} is not a file")
-    temperature = _temperature(item, query) if query else None
-    if temperature is not None and source != LEARNED:
-        raise EvalError(f"{item!r}: only {LEARNED} takes sampling options (?temperature=T)")
+    sampling = _sampling(item, query) if query else {}
+    if sampling and source != LEARNED:
+        raise EvalError(f"{item!r}: only {LEARNED} takes sampling options (?temperature=T&hold=K)")
     default = f"{source}-{path.stem}" if path else source
-    label = label.strip() or default + (f"-t{temperature:g}" if temperature is not None else "")
+    suffix = "".join(f"-{k[0]}{v:g}" for k, v in sampling.items())
+    label = label.strip() or default + suffix
     if not _LABEL.fullmatch(label) or label in RESERVED:
         raise EvalError(
             f"bad label {label!r} in {item!r}: use letters, digits, '_', '.', '-' "
             f"(none of {', '.join(RESERVED)}), e.g. noattn={LEARNED}@/path/best.pt"
         )
-    return AgentConfig(label, source, path, temperature)
+    return AgentConfig(label, source, path, sampling.get("temperature"), sampling.get("hold"))
 
 
-def _temperature(item: str, query: str) -> float:
-    key, _, value = query.partition("=")
-    if key.strip() != "temperature":
-        raise EvalError(f"{item!r}: unknown option {key.strip()!r}; allowed: temperature")
-    try:
-        temperature = float(value)
-    except ValueError:
-        temperature = float("nan")
-    if not (math.isfinite(temperature) and temperature > 0):
-        raise EvalError(f"{item!r}: temperature must be a positive number, got {value!r}")
-    return temperature
+_SAMPLING = {  # option: (valid, what is allowed)
+    "temperature": (lambda x: x > 0, "a positive number"),
+    "hold": (lambda x: x >= 1, "a number of decisions, at least 1"),
+}
+
+
+def _sampling(item: str, query: str) -> dict[str, float]:
+    """temperature=T&hold=K → {name: value}, in _SAMPLING's order."""
+    given = {}
+    for part in query.split("&"):
+        key, _, value = (x.strip() for x in part.partition("="))
+        if key not in _SAMPLING:
+            raise EvalError(f"{item!r}: unknown option {key!r}; allowed: {', '.join(_SAMPLING)}")
+        valid, allowed = _SAMPLING[key]
+        try:
+            number = float(value)
+        except ValueError:
+            number = float("nan")
+        if not (math.isfinite(number) and valid(number)):
+            raise EvalError(f"{item!r}: {key} must be {allowed}, got {value!r}")
+        given[key] = number
+    return {k: given[k] for k in _SAMPLING if k in given}
 
 
 NOISE_FLOOR = AgentConfig("demonstrator", "demonstrator")

@@ -5,9 +5,9 @@ import pytest
 
 from model.data.curate import curate
 from model.live import LiveFeatures
-from model.movement import N_CLASSES
+from model.movement import N_CLASSES, STAND_STILL, encode
 from sandbox.agents import AgentSystem
-from sandbox.agents.learned import DEFAULT_CHECKPOINT
+from sandbox.agents.learned import DEFAULT_CHECKPOINT, LearnedMove
 from simulator.scenario import RetakesConfig
 from simulator.sim import Simulator
 
@@ -75,6 +75,20 @@ def test_mlmove_options_and_errors(dust2):
                 dust2, source_options={"mlmove": {"temperature": 0}}, default_source="mlmove"
             ),
         )
+
+
+def test_held_sampling_keeps_the_marginal_and_makes_decisions_agree(dust2):
+    """hold=8: each decision still follows the model (half stand still, half run east), but
+    a decision repeats the one before far more often than independent draws (one in two)."""
+    source = LearnedMove(dust2, np.random.default_rng(0), hold=8)
+    half = np.zeros(N_CLASSES)
+    half[[STAND_STILL, encode(0)]] = 0.5
+    choices = np.array([source._held_sample(3, half) for _ in range(4000)])
+    assert set(choices) == {STAND_STILL, encode(0)}
+    assert abs(np.mean(choices == STAND_STILL) - 0.5) < 0.1
+    assert np.mean(choices[1:] == choices[:-1]) > 0.85
+    with pytest.raises(ValueError, match="hold must be at least 1 decision"):
+        LearnedMove(dust2, np.random.default_rng(0), hold=0.5)
 
 
 def test_mlmove_plays_with_any_checkpoint_config(dust2, tmp_path):

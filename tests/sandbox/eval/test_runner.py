@@ -130,7 +130,8 @@ def test_agents_parse_labels_checkpoints_and_errors(tmp_path):
         ("rulemove?temperature=0.5", "only mlmove takes sampling options"),
         ("mlmove?temperature=0", "temperature must be a positive number"),
         ("mlmove?temperature=1&temperature=x", "temperature must be a positive number"),
-        ("mlmove?heat=2", "unknown option 'heat'; allowed: temperature"),
+        ("mlmove?heat=2", "unknown option 'heat'; allowed: temperature, hold"),
+        ("mlmove?hold=0.5", "hold must be a number of decisions, at least 1"),
     ):
         with pytest.raises(EvalError, match=message):
             parse_agents(text)
@@ -143,6 +144,11 @@ def test_sampling_options_reach_the_learned_policy(dust2):
     agents = AgentSystem(dust2, default_source="mlmove", source_options=cold.source_options())
     agents.reset(obs)
     assert {p.model.temperature for p in agents.instances.values()} == {0.5}
+    (held,) = parse_agents("mlmove?hold=8&temperature=0.7")
+    assert held.label == "mlmove-t0.7-h8" and held.spec == "mlmove-t0.7-h8=mlmove?temperature=0.7&hold=8"
+    agents = AgentSystem(dust2, default_source="mlmove", source_options=held.source_options())
+    agents.reset(obs)
+    assert {(p.model.temperature, p.hold) for p in agents.instances.values()} == {(0.7, 8.0)}
 
 
 def test_executors_run_every_task_and_raise_task_errors():
