@@ -145,7 +145,8 @@ def test_sampling_options_reach_the_learned_policy(dust2):
     agents.reset(obs)
     assert {p.model.temperature for p in agents.instances.values()} == {0.5}
     (held,) = parse_agents("mlmove?hold=8&temperature=0.7")
-    assert held.label == "mlmove-t0.7-h8" and held.spec == "mlmove-t0.7-h8=mlmove?temperature=0.7&hold=8"
+    assert held.label == "mlmove-t0.7-h8"
+    assert held.spec == "mlmove-t0.7-h8=mlmove?temperature=0.7&hold=8"
     agents = AgentSystem(dust2, default_source="mlmove", source_options=held.source_options())
     agents.reset(obs)
     assert {(p.model.temperature, p.hold) for p in agents.instances.values()} == {(0.7, 8.0)}
