@@ -113,3 +113,10 @@ ONE_HOT = np.eye(N_CLASSES)
 def one_hot(cls: int) -> np.ndarray:
     """A distribution that is certain of one class (a fresh array the caller may change)."""
     return ONE_HOT[cls].copy()
+
+
+def class_at(cumulative: np.ndarray, quantile: float) -> int:
+    """The class at `quantile` (0..1) of a distribution given by its cumulative sums (which
+    need not end at 1): how the agents draw a class, from a fresh or a held random number."""
+    index = int(np.searchsorted(cumulative, quantile * cumulative[-1], side="right"))
+    return min(index, N_CLASSES - 1)

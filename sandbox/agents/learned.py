@@ -16,7 +16,7 @@ from model.data.labels import HORIZONS
 from model.features import with_history
 from model.infer import FastPolicyModel
 from model.live import LiveFeatures
-from model.movement import N_CLASSES, one_hot
+from model.movement import N_CLASSES, class_at, one_hot
 from simulator.api import Observation
 from simulator.constants import PLAYER_SLOTS
 from simulator.map import Map
@@ -97,9 +97,7 @@ class LearnedMove(MovementSource):
         """The class at the player's quantile of p; the quantile is redrawn with chance 1/hold."""
         if self.rng.random() < 1.0 / self.hold:
             self._quantile[slot] = self.rng.random()
-        cumulative = np.cumsum(p, dtype=np.float64)
-        index = np.searchsorted(cumulative, self._quantile[slot] * cumulative[-1], side="right")
-        return min(int(index), N_CLASSES - 1)
+        return class_at(np.cumsum(p, dtype=np.float64), self._quantile[slot])
 
     def prefill(self, tick: int, distribution: np.ndarray) -> None:
         """Take this tick's (10, 3, N_CLASSES) distribution from a query batched across games (call

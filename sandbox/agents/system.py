@@ -8,7 +8,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from model.movement import N_CLASSES, STAND_STILL
+from model.movement import N_CLASSES, STAND_STILL, class_at
 from simulator.api import Command, Observation
 from simulator.constants import DECISION_TICKS, SLOT_NAMES, TICK_RATE
 from simulator.map import Map
@@ -257,8 +257,7 @@ class AgentSystem:
         total = float(cumulative[-1])  # nan or inf when any entry is
         if not (math.isfinite(total) and total > 0) or p.min() < 0:
             return STAND_STILL
-        index = int(np.searchsorted(cumulative, self.rng.random() * total, side="right"))
-        return min(index, N_CLASSES - 1)
+        return class_at(cumulative, self.rng.random())
 
     # --- branching --------------------------------------------------------------------------
     def snapshot(self) -> FrozenCopy:
