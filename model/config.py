@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from model.features import N_FEATURES
+from model.features import MOTION_WIDTH, N_FEATURES
 
 
 @dataclass(frozen=True)
@@ -17,6 +17,7 @@ class ModelConfig:
     feed_forward: int = 2048
     no_attention: bool = False  # NOATTN ablation: every token sees only itself
     history: bool = False  # HISTORY ablation: the previous sample's tokens as extra input
+    motion: bool = False  # with history: each player's displacement over those 125 ms too
     features: int = N_FEATURES
     dropout: float = 0.0
 
@@ -25,11 +26,23 @@ class ModelConfig:
             raise ValueError(f"width {self.width} must be divisible by heads {self.heads}")
         if min(self.layers, self.heads, self.width, self.feed_forward) < 1:
             raise ValueError("layers, heads, width and feed_forward must be positive")
+        if self.motion and not self.history:
+            raise ValueError(
+                "motion is the displacement since the history sample: it needs history"
+            )
 
     @property
     def input_width(self) -> int:
-        """Numbers per player token: the features, twice with HISTORY (now and 125 ms before)."""
-        return self.features * (2 if self.history else 1)
+        """Numbers per player token: the features, twice with HISTORY (now and 125 ms before),
+        then the displacement with motion."""
+        return self.features * (2 if self.history else 1) + (MOTION_WIDTH if self.motion else 0)
+
+    @property
+    def acting_horizon(self) -> int:
+        """The horizon (index into HORIZONS_MS) whose class a player executes. A label is the
+        class of the velocity at its sample, which a motion model reads from its input at t;
+        the command chosen at t shows in the velocity at t + 125 ms, so such models act on it."""
+        return 1 if self.motion else 0
 
     def to_dict(self) -> dict:
         return asdict(self)

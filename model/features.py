@@ -148,8 +148,20 @@ def expand(raw: np.ndarray) -> np.ndarray:
     return np.concatenate(parts, axis=-1).astype(np.float32)
 
 
-def with_history(tokens: np.ndarray, before: np.ndarray | None) -> np.ndarray:
+MOTION_WIDTH = 3
+MOTION_SCALE = 250.0 * 0.125  # units a running player covers in the 125 ms between queries
+
+
+def with_history(tokens: np.ndarray, before: np.ndarray | None, motion: bool = False) -> np.ndarray:
     """A HISTORY model's input: each token followed by the same player's token 125 ms earlier
     (the current one again where there is none). Training, live play and rollouts all pair
-    their tokens here."""
-    return np.concatenate([tokens, tokens if before is None else before], axis=-1)
+    their tokens here. motion: then also the player's displacement over those 125 ms (x, y, z
+    ÷ MOTION_SCALE, clipped to ±2): in the NeRF-encoded pair a run is a change of 0.015 in the
+    scaled position, too faint a signal for the model to read whether its player is moving."""
+    before = tokens if before is None else before
+    parts = [tokens, before]
+    if motion:
+        half_span = (BOUNDS_HI - BOUNDS_LO) / 2.0
+        moved = (tokens[..., :3] - before[..., :3]) * half_span / MOTION_SCALE
+        parts.append(np.clip(moved, -2.0, 2.0).astype(np.float32))
+    return np.concatenate(parts, axis=-1)

@@ -9,10 +9,10 @@ feature schema; loading into a mismatched model is refused with a message saying
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -70,9 +70,9 @@ def _train(datasets, run, model_config, config, progress, init) -> list[dict]:
         model = model_from_checkpoint(state).to(device)
         rows = state["metrics"]
     else:
-        model = (warm_start(init) if init else MovementModel(model_config or ModelConfig())).to(
-            device
-        )
+        model_config = model_config or ModelConfig()
+        model = warm_start(init, model_config.motion) if init else MovementModel(model_config)
+        model = model.to(device)
         state, rows = None, []
     stepped = model if ranks.world == 1 else DistributedDataParallel(model)
     optim = torch.optim.Adam(
@@ -85,7 +85,7 @@ def _train(datasets, run, model_config, config, progress, init) -> list[dict]:
             run / "run.json",
             {
                 "model": model.config.to_dict(),
-                "train": asdict(config),
+                "train": dataclasses.asdict(config),
                 "datasets": [str(d) for d in datasets],
                 "init": str(init) if init else None,
                 "processes": ranks.world,
@@ -140,7 +140,7 @@ def _device(config: TrainConfig, ranks: distributed.Ranks) -> torch.device:
     return torch.device("cpu")
 
 
-def _batches(dataset, split, config, seed, noise, device, history=False, ranks=None):
+def _batches(dataset, split, config, seed, noise, device, model_config, ranks=None):
     ranks = ranks or distributed.Ranks()
     for b in iterate_batches(
         dataset,
@@ -148,7 +148,8 @@ def _batches(dataset, split, config, seed, noise, device, history=False, ranks=N
         config.batch_size // ranks.world,
         seed=seed,
         position_noise=noise,
-        history=history,
+        history=model_config.history,
+        motion=model_config.motion,
         share=ranks.share,
     ):
         yield (
@@ -195,10 +196,10 @@ def _autocast_dtype(device: torch.device):
 def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, progress, ranks):
     model.train()
     total, count = 0.0, 0
-    seed, history = config.seed * 1000 + epoch, _config(model).history
+    seed = config.seed * 1000 + epoch
     per_epoch = batches_per_epoch(dataset, config, ranks)
     noise = config.position_noise
-    batches = _batches(dataset, "train", config, seed, noise, device, history, ranks)
+    batches = _batches(dataset, "train", config, seed, noise, device, _config(model), ranks)
     bar = tqdm(
         batches, desc=f"epoch {epoch + 1}", disable=not (progress and ranks.main), unit="batch"
     )
@@ -233,8 +234,9 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
     labelled = np.zeros(3)
     still = 0
     config = TrainConfig(batch_size=batch_size)
-    history = model.config.history
-    batches = (b for s in splits for b in _batches(dataset, s, config, 0, 0.0, device, history))
+    batches = (
+        b for s in splits for b in _batches(dataset, s, config, 0, 0.0, device, model.config)
+    )
     for k, (tokens, alive, labels) in enumerate(batches):
         if max_batches is not None and k >= max_batches:
             break
@@ -312,16 +314,33 @@ def load_model(path: Path, expect: ModelConfig | None = None) -> MovementModel:
     return model_from_checkpoint(_load(Path(path)), expect)
 
 
-def warm_start(path: Path) -> MovementModel:
+def warm_start(path: Path, motion: bool = False) -> MovementModel:
     """A checkpoint's model to fine-tune: an older feature schema is accepted when its tokens
-    are as wide as today's (the weights of the changed features are relearned)."""
+    are as wide as today's (the weights of the changed features are relearned). motion: give
+    a HISTORY model without it the displacement input (with_motion)."""
     state = _load(Path(path), check_features=False)
     if state["config"].get("features") != F.N_FEATURES:
         raise CheckpointError(
             f"{path} takes {state['config'].get('features')} features per token; "
             f"this code makes {F.N_FEATURES}, so it cannot start a run"
         )
-    return model_from_checkpoint(state)
+    model = model_from_checkpoint(state)
+    return with_motion(model) if motion and not model.config.motion else model
+
+
+def with_motion(model: MovementModel) -> MovementModel:
+    """The model with the displacement input added, its weights zero: it answers as before
+    until training teaches it what the displacement says."""
+    try:
+        config = dataclasses.replace(model.config, motion=True)
+    except ValueError as exc:
+        raise CheckpointError(f"cannot add motion to this checkpoint: {exc}") from exc
+    wider = MovementModel(config)
+    weights = model.state_dict()
+    first = weights["embed.0.weight"]
+    weights["embed.0.weight"] = torch.cat([first, first.new_zeros(len(first), F.MOTION_WIDTH)], 1)
+    wider.load_state_dict(weights)
+    return wider.eval()
 
 
 def _write_metrics(run: Path, rows: list[dict]) -> None:

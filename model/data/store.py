@@ -152,14 +152,18 @@ def iterate_batches(
     position_noise: float = 0.0,
     history: bool = False,
     share: tuple[int, int] = (0, 1),
+    motion: bool = False,
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
     masked), alive (B, 10). Shards (of all the datasets) and the samples within each are
     shuffled with the seed, so samples mix across the rounds of a shard.
-    position_noise: std (world units) of Gaussian noise added to positions before encoding.
+    position_noise: std (world units) of Gaussian noise added to positions before encoding;
+    a player's sample and its history sample get the same offset, so the noise moves the
+    pair and leaves the displacement between them as it was played.
     history: tokens (B, 10, 2 × N_FEATURES), each sample followed by the one 125 ms before it
-    in its round (itself where there is none), as the HISTORY ablation reads them.
+    in its round (itself where there is none), as the HISTORY ablation reads them; motion:
+    then the displacement between them (features.with_history).
     share: (rank, world) of data-parallel training: this rank's shards, every world-th one."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
@@ -180,10 +184,12 @@ def iterate_batches(
             rng.shuffle(keep)
         for start in range(0, len(keep), batch_size):
             idx = keep[start : start + batch_size]
-            tokens = _noisy_tokens(data["raw"][idx], position_noise, rng)
+            raw = data["raw"][idx]
+            offset = rng.normal(0.0, position_noise, raw[..., :3].shape) if position_noise else 0
+            tokens = _shifted_tokens(raw, offset)
             if previous is not None:
-                before = _noisy_tokens(data["raw"][previous[idx]], position_noise, rng)
-                tokens = F.with_history(tokens, before)
+                before = _shifted_tokens(data["raw"][previous[idx]], offset)
+                tokens = F.with_history(tokens, before, motion)
             yield {
                 "tokens": tokens,
                 "labels": data["labels"][idx].astype(np.int64),
@@ -198,10 +204,9 @@ def dataset_folders(folders: Path | Sequence[Path]) -> list[Path]:
     return [Path(f) for f in folders]
 
 
-def _noisy_tokens(raw: np.ndarray, noise: float, rng: np.random.Generator) -> np.ndarray:
-    if noise:
-        raw = raw.copy()
-        raw[..., :3] += rng.normal(0.0, noise, raw[..., :3].shape)
+def _shifted_tokens(raw: np.ndarray, offset) -> np.ndarray:
+    raw = raw.copy()
+    raw[..., :3] += offset
     return F.expand(raw)
 
 

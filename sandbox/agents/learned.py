@@ -84,7 +84,7 @@ class LearnedMove(MovementSource):
         out = {}
         for name in view.players:
             slot = view.slot(name)
-            p = self.distribution[slot, 0]
+            p = self.distribution[slot, self.model.model.config.acting_horizon]
             if self.argmax:
                 out[name] = one_hot(int(np.argmax(p)))
             elif self.hold > 1:
@@ -107,7 +107,8 @@ class LearnedMove(MovementSource):
     def tokens(self, obs: Observation) -> np.ndarray:
         """This tick's model input (with the previous query's tokens for HISTORY models)."""
         tokens = self.features.tokens(obs)
-        if not self.model.model.config.history:
+        config = self.model.model.config
+        if not config.history:
             return tokens
         before, self._previous = self._previous, tokens
-        return with_history(tokens, before)
+        return with_history(tokens, before, config.motion)

@@ -39,6 +39,13 @@ def train_cmd(
     history: bool = typer.Option(
         False, "--history", help="HISTORY ablation: the state 125 ms earlier as extra input."
     ),
+    motion: bool = typer.Option(
+        False,
+        "--motion",
+        help="Also each player's displacement over those 125 ms (implies --history); such "
+        "models act on the t + 125 ms horizon. With --init, added to a HISTORY checkpoint "
+        "at zero weight.",
+    ),
     epochs: int = typer.Option(None, min=1),
     batch_size: int = typer.Option(None, min=1),
     learning_rate: float = typer.Option(None, help="Peak rate (the constant one for 'constant')."),
@@ -71,7 +78,8 @@ def train_cmd(
         model = dataclasses.replace(
             base_model,
             no_attention=no_attention,
-            history=history,
+            history=history or motion,
+            motion=motion,
             **given(layers=layers, heads=heads, width=width, feed_forward=feed_forward),
         )
         config = dataclasses.replace(

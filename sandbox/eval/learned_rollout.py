@@ -51,16 +51,18 @@ class LearnedRollout:
         raw = np.repeat(samples.raw[at][None], k, axis=0)
         raw[..., :3] = state.positions
         alive = np.broadcast_to(state.alive, (k, PLAYER_SLOTS))
-        out[:] = self.model.query_many(self._tokens(state, F.expand(raw)), alive)[:, :, 0]
+        horizon = self.model.model.config.acting_horizon
+        out[:] = self.model.query_many(self._tokens(state, F.expand(raw)), alive)[:, :, horizon]
         return out
 
     def _tokens(self, state: RolloutState, tokens: np.ndarray) -> np.ndarray:
         """HISTORY models get the previous step's tokens beside the current ones (the current
         twice at a window's first step), as the live agent pairs its queries."""
-        if not self.model.model.config.history:
+        config = self.model.model.config
+        if not config.history:
             return tokens
         key = (id(state.round), state.start, state.step)
         previous = self._previous
         before = previous[1] if previous and previous[0] == (*key[:2], key[2] - 1) else None
         self._previous = (key, tokens)
-        return F.with_history(tokens, before)
+        return F.with_history(tokens, before, config.motion)

@@ -10,6 +10,7 @@ from typer.testing import CliRunner
 from model.config import ModelConfig, TrainConfig
 from model.data.curate import curate
 from model.data.store import DatasetWriter
+from model.net import MovementModel
 from model.train import CheckpointError, load_model, train, warm_start
 from sandbox.cli import app
 
@@ -115,6 +116,51 @@ def test_history_models_train_on_the_previous_sample(dataset, tmp_path):
     )
     assert np.isfinite(rows[0]["test_loss"])
     assert load_model(tmp_path / "h" / "best.pt").config.history
+
+
+def test_motion_is_the_played_displacement_even_under_position_noise(dataset):
+    from model.data.store import iterate_batches
+    from model.features import MOTION_SCALE, N_FEATURES, encode_positions
+
+    def first(noise):
+        kw = dict(shuffle=False, history=True, motion=True, position_noise=noise)
+        return next(iterate_batches(dataset, "train", 64, **kw))["tokens"]
+
+    clean, noisy = first(0.0), first(20.0)
+    assert clean.shape[-1] == 2 * N_FEATURES + 3
+    assert not np.allclose(clean[..., :3], noisy[..., :3])  # the pair is moved ...
+    assert np.allclose(clean[..., -3:], noisy[..., -3:], atol=1e-3)  # ... its displacement not
+    assert np.all(clean[0, :, -3:] == 0)  # the first sample of a round has no history
+    # sample 9 against sample 7, 125 ms before it: the displacement in units ÷ MOTION_SCALE
+    scaled = clean[9, :, :3] - clean[7, :, :3]
+    unit = (encode_positions(np.array([1.0, 1.0, 1.0])) - encode_positions(np.zeros(3)))[:3]
+    expected = np.clip(scaled / unit / MOTION_SCALE, -2, 2)
+    assert np.allclose(clean[9, :, -3:], expected, atol=1e-3)
+    assert np.any(np.abs(expected) > 0.2)  # the scripted players do move
+
+
+def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_path):
+    from model.train import with_motion
+
+    history = ModelConfig(layers=1, width=32, feed_forward=64, history=True)
+    train(dataset, tmp_path / "h", history, TrainConfig(epochs=1, batch_size=64), progress=False)
+    before = load_model(tmp_path / "h" / "best.pt")
+    after = warm_start(tmp_path / "h" / "best.pt", motion=True)
+    assert after.config.motion and after.config.acting_horizon == 1
+    tokens = torch.randn(2, 10, history.input_width)
+    alive = torch.ones(2, 10, dtype=torch.bool)
+    moved = torch.cat([tokens, torch.randn(2, 10, 3)], dim=-1)
+    assert torch.allclose(before(tokens, alive), after(moved, alive))  # answers as before
+    config = TrainConfig(epochs=1, batch_size=64, learning_rate=1e-3)
+    motion = ModelConfig(history=True, motion=True)  # fine-tuning keeps the checkpoint's sizes
+    init = tmp_path / "h" / "best.pt"
+    rows = train(dataset, tmp_path / "m", motion, config, progress=False, init=init)
+    assert np.isfinite(rows[0]["test_loss"])
+    assert load_model(tmp_path / "m" / "best.pt").config == after.config
+    with pytest.raises(CheckpointError, match="needs history"):
+        with_motion(MovementModel(TINY))
+    with pytest.raises(ValueError, match="needs history"):
+        ModelConfig(motion=True)
 
 
 def test_cosine_schedule_warms_up_then_decays_to_its_floor():

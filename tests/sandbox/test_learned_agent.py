@@ -107,3 +107,27 @@ def test_mlmove_plays_with_any_checkpoint_config(dust2, tmp_path):
     for _ in range(16 * 4):
         sim.step(agents.act(sim.observe()))
     assert agents.movement_distribution("CT0").shape == (3, N_CLASSES)
+
+
+def test_a_motion_model_moves_by_its_t125_horizon(dust2, tmp_path):
+    """A motion model reads t's label (the velocity at t) from its input, so its players
+    execute the t + 125 ms horizon: the class the command chosen at t produces."""
+    from model.config import ModelConfig
+    from model.net import MovementModel
+    from model.train import save_checkpoint
+    from sandbox.agents.view import TeamView
+
+    config = ModelConfig(layers=1, width=32, feed_forward=64, history=True, motion=True)
+    model = MovementModel(config)
+    save_checkpoint(
+        tmp_path / "m.pt", model, __import__("torch").optim.Adam(model.parameters()), []
+    )
+    source = LearnedMove(dust2, np.random.default_rng(0), checkpoint=tmp_path / "m.pt")
+    obs = Simulator(dust2).reset(RetakesConfig(), seed=2)
+    source.observe(obs)
+    assert source.tokens(obs).shape[-1] == config.input_width
+    per_horizon = np.zeros((10, 3, N_CLASSES), np.float32)
+    per_horizon[:, 0, STAND_STILL] = per_horizon[:, 1, encode(4)] = per_horizon[:, 2, 1] = 1.0
+    source.prefill(obs.tick, per_horizon)
+    view = TeamView(dust2, "CT", obs, None, ["CT0"], 0.0, None, [], {})
+    assert np.argmax(source.query(view)["CT0"]) == encode(4)
