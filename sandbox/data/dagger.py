@@ -75,9 +75,15 @@ class DaggerMove(MovementSource):
         return out
 
 
-def shadow_labels(samples: Samples, decisions: dict[int, np.ndarray], rate: int) -> np.ndarray:
+def shadow_labels(
+    samples: Samples, decisions: dict[int, np.ndarray], rate: int, acting_horizon: int = 0
+) -> np.ndarray:
     """(S, 10, 3) labels: per sample and horizon the shadow's latest decision at or before
-    that time; MISSING where curation masked the label or the shadow was not asked."""
+    that time; MISSING where curation masked the label or the shadow was not asked.
+    acting_horizon: the horizon the model executes (ModelConfig.acting_horizon) is labelled
+    with the decision at the sample's time, the others as many steps before or after it: a
+    motion model acts on t + 125 ms, whose label in self-play is the velocity that the command
+    chosen at t produces."""
     ticks = np.array(sorted(decisions))
     chosen = np.stack([decisions[t] for t in ticks]) if len(ticks) else None
     labels = np.full(samples.labels.shape, MISSING, dtype=np.int16)
@@ -85,6 +91,7 @@ def shadow_labels(samples: Samples, decisions: dict[int, np.ndarray], rate: int)
         return labels
     step = rate // SAMPLE_RATE
     for h, ahead in enumerate(HORIZONS):
+        ahead -= HORIZONS[acting_horizon]
         at = np.searchsorted(ticks, samples.tick + ahead * step, side="right") - 1
         found = np.where(at[:, None] >= 0, chosen[np.maximum(at, 0)], MISSING)
         labels[:, :, h] = found
@@ -118,7 +125,8 @@ def labelled_round(
     sim, mover = play_round(round_id, start, styles, checkpoint, expert_share)
     trace = sim.trace()
     samples = curate(trace, sim.world)
-    samples.labels = shadow_labels(samples, mover.decisions, trace.tick_rate)
+    acting = mover.learned.model.model.config.acting_horizon
+    samples.labels = shadow_labels(samples, mover.decisions, trace.tick_rate, acting)
     info = {
         "ticks": sim.tick,
         "result": sim.result.reason,

@@ -76,6 +76,8 @@ def test_horizon_labels_are_the_latest_decision_at_that_time():
     labels = shadow_labels(samples, decisions, rate=128)
     assert labels[:, 0].tolist() == [[0, 1, 2], [0, 1, 2], [1, 2, 3], [1, 2, 3]]
     assert labels[2, 4].tolist() == [MISSING, 2, 3] and (labels[3, 2] == MISSING).all()
+    acting_t125 = shadow_labels(samples, decisions, rate=128, acting_horizon=1)
+    assert acting_t125[:, 0].tolist() == [[MISSING, 0, 1], [MISSING, 0, 1], [0, 1, 2], [0, 1, 2]]
 
 
 def test_a_dagger_iteration_runs_end_to_end(tmp_path, tiny_checkpoint):
