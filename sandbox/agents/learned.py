@@ -75,6 +75,10 @@ class LearnedMove(MovementSource):
     def model_distribution(self, slot: int) -> np.ndarray:
         return self.distribution[slot]
 
+    @property
+    def acting_horizon(self) -> int:
+        return self.model.model.config.acting_horizon
+
     def query(self, view: TeamView) -> dict[str, np.ndarray]:
         obs = view.obs
         if self._queried_at != obs.tick:
@@ -84,7 +88,7 @@ class LearnedMove(MovementSource):
         out = {}
         for name in view.players:
             slot = view.slot(name)
-            p = self.distribution[slot, self.model.model.config.acting_horizon]
+            p = self.distribution[slot, self.acting_horizon]
             if self.argmax:
                 out[name] = one_hot(int(np.argmax(p)))
             elif self.hold > 1:

@@ -24,6 +24,7 @@ class MovementSource:
     samples the class the behaviour tree then moves by."""
 
     shared_across_teams: ClassVar[bool] = False  # one query can serve both teams
+    acting_horizon: int = 0  # the row of model_distribution that query() answers from
     drives_keys: ClassVar[bool] = False  # commands come from outside; no behaviour tree runs
 
     def __init__(self, world: Map, rng: np.random.Generator):

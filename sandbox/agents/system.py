@@ -298,6 +298,12 @@ class AgentSystem:
         dist = self.instances[self.assignment[name]].model_distribution(SLOT_NAMES.index(name))
         return None if dist is None else dist.copy()
 
+    def acted_distribution(self, name: str) -> np.ndarray | None:
+        """(N_CLASSES,) the horizon of movement_distribution that the player's moves are drawn
+        from (t; t + 125 ms for motion models), None as for movement_distribution."""
+        dist = self.movement_distribution(name)
+        return None if dist is None else dist[self.instances[self.assignment[name]].acting_horizon]
+
     def team_state(self, team: str) -> TeamState:
         if team not in self.coordinators:
             raise AgentError(f"unknown team {team!r}; teams are CT and T")

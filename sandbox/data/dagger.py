@@ -62,6 +62,10 @@ class DaggerMove(MovementSource):
     def model_distribution(self, slot: int) -> np.ndarray:
         return self.learned.model_distribution(slot)
 
+    @property
+    def acting_horizon(self) -> int:
+        return self.learned.acting_horizon
+
     def query(self, view) -> dict[str, np.ndarray]:
         student = self.learned.query(view)
         chosen = self.decisions.setdefault(view.obs.tick, np.full(PLAYER_SLOTS, MISSING))
@@ -125,8 +129,7 @@ def labelled_round(
     sim, mover = play_round(round_id, start, styles, checkpoint, expert_share)
     trace = sim.trace()
     samples = curate(trace, sim.world)
-    acting = mover.learned.model.model.config.acting_horizon
-    samples.labels = shadow_labels(samples, mover.decisions, trace.tick_rate, acting)
+    samples.labels = shadow_labels(samples, mover.decisions, trace.tick_rate, mover.acting_horizon)
     info = {
         "ticks": sim.tick,
         "result": sim.result.reason,

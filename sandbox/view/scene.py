@@ -408,8 +408,7 @@ def build_frame(obs: Observation, agents, sources: dict, kills: list, view: View
         slot = obs.slot(name)
         danger[name] = teams[obs.team[slot]].danger.get(slot, -1)
         aim[name] = agents.aim_point(name)
-        dist = agents.movement_distribution(name)
-        movement[name] = None if dist is None else dist[0]
+        movement[name] = agents.acted_distribution(name)
     return Frame(
         obs=obs,
         view=view,

@@ -131,3 +131,11 @@ def test_a_motion_model_moves_by_its_t125_horizon(dust2, tmp_path):
     source.prefill(obs.tick, per_horizon)
     view = TeamView(dust2, "CT", obs, None, ["CT0"], 0.0, None, [], {})
     assert np.argmax(source.query(view)["CT0"]) == encode(4)
+    agents = AgentSystem(
+        dust2, default_source="mlmove", source_options={"mlmove": {"checkpoint": tmp_path / "m.pt"}}
+    )
+    sim, _ = play(dust2, 2, agents)
+    for _ in range(16 * 2):
+        sim.step(agents.act(sim.observe()))
+    # the viewer draws the horizon the player's moves are drawn from
+    assert np.array_equal(agents.acted_distribution("CT0"), agents.movement_distribution("CT0")[1])
