@@ -40,7 +40,8 @@ HEAR_RANGE = 1200.0
 NEAR_ENEMY = 700.0
 CROUCH_RANGE = 200.0
 REACTIONS = ("retreat", "hold", "push")
-HOLD_DECISIONS = 2  # a shadow T standing still this many decisions holds where it stands
+HOLD_DECISIONS = 2  # a shadow T standing still this many decisions holds where it stands,
+HOLD_AWAY = 100.0  # once it is this many units (ground plane) from where it started
 
 
 @dataclass(frozen=True)
@@ -243,13 +244,19 @@ class ShadowDemonstrator(Demonstrator):
         return super()._move(view, name)
 
     def _follow_spot(self, view: TeamView, name: str) -> None:
-        """A T that has stood still for HOLD_DECISIONS decisions where a hold spot could be
-        holds there: that becomes the spot (the demonstrator's spot is hidden as its route)."""
+        """A T that has stood still for HOLD_DECISIONS decisions where a hold spot could be,
+        HOLD_AWAY from where it started, holds there: that becomes the spot (the
+        demonstrator's spot is hidden as its route). Standing where it started shows no
+        spot: the demonstrator stands there too while it waits out its start delay, and
+        taking such stands as holds made each DAgger round keep more Ts on the bomb."""
         st, obs, slot = self.state[name], view.obs, view.slot(name)
+        pos = obs.position[slot]
+        origin = st.setdefault("origin", pos.copy())
         still = view.moves.get(name, STAND_STILL) == STAND_STILL and view.speed(name) < 10.0
         st["still"] = st.get("still", 0) + 1 if still else 0
-        if st["still"] >= HOLD_DECISIONS and self._hold_areas(obs)[obs.area[slot]]:
-            st["spot"] = obs.position[slot].copy()
+        away = np.hypot(*(pos - origin)[:2]) >= HOLD_AWAY
+        if st["still"] >= HOLD_DECISIONS and away and self._hold_areas(obs)[obs.area[slot]]:
+            st["spot"] = pos.copy()
 
     def _follow_route(self, view: TeamView, name: str) -> None:
         st, world = self.state[name], self.world

@@ -132,3 +132,29 @@ def test_the_shadow_takes_the_route_the_player_walks_into(dust2):
     route = shadow.state["CT0"]["route"]
     assert route != long_route and "ShortStairs" in route
     assert route in (*OFFENSE_ROUTES["A"], *FLANKS["A"])
+
+
+def test_the_shadow_t_holds_where_it_stops_not_where_it_started(dust2):
+    sim = Simulator(dust2)
+    start = dust2.centres[dust2.areas_of_place("BombsiteA")[0]]
+    far = dust2.centres[dust2.areas_of_place("BombsiteB")[0]]  # a CT out of sight
+    players = [{"team": "T", "position": start.tolist()}, {"team": "CT", "position": far.tolist()}]
+    obs = sim.reset({"bombsite": "A", "players": players}, seed=0)
+    agents = AgentSystem(dust2, default_source="demonstrator", seed=0)
+    agents.reset(obs)
+    shadow = ShadowDemonstrator(dust2, np.random.default_rng(0))
+    agents.replace_source("demonstrator", shadow)
+    sim.step(agents.act(sim.observe()))
+    state = shadow.state["T0"]
+    state["delay_until"] = 1e9  # it keeps standing, as a player waiting to set off does
+    sampled = state["spot"].copy()
+    for _ in range(32):
+        sim.step(agents.act(sim.observe()))
+    assert np.array_equal(state["spot"], sampled)  # standing at the start shows no spot
+    holds = np.flatnonzero(shadow._hold_areas(sim.observe()))
+    gone = np.hypot(*(dust2.centres[holds, :2] - start[:2]).T)
+    there = dust2.centres[holds[np.argmax((gone > 250) & (gone < 600))]]
+    sim.set_state(players={"T0": {"position": there.tolist()}})  # it went there and stopped
+    for _ in range(32):
+        sim.step(agents.act(sim.observe()))
+    assert np.hypot(*(state["spot"] - there)[:2]) < 50
