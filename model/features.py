@@ -13,6 +13,12 @@ around the bomb and never reached it: the direction of a small offset was a fain
 the movement classes are directions, so schema 3 gives the direction itself and a distance
 that resolves the last few hundred units.
 
+Schema 4 adds how many of the player's team and of the enemy team are alive (÷ 5). Dead
+players are masked out of attention, so a 1-layer model could tell "every enemy is dead" only
+from the absence of their keys; its CTs then closed on the bomb after the last T died at a
+third of the demonstrator's speed. Schema 4's tokens are schema 3's with these two appended,
+so a schema-3 checkpoint warm-starts with their weights at zero.
+
 RAW_SCHEMA versions what datasets store (raw values per player), FEATURE_SCHEMA the tokens
 expand() makes from them (what a checkpoint was trained on): a new token encoding needs no
 new data.
@@ -23,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 RAW_SCHEMA = 2
-FEATURE_SCHEMA = 3
+FEATURE_SCHEMA = 4
 BOUNDS_LO = np.array([-2257.0, -1207.0, -204.0])
 BOUNDS_HI = np.array([1832.0, 3157.0, 236.0])
 FREQUENCIES = 10
@@ -40,7 +46,10 @@ FEATURE_NAMES = (
     + ("strategy",)
     + ("bomb_direction_x", "bomb_direction_y", "bomb_distance")
 )
+ADDED_IN_SCHEMA_4 = ("teammates_alive", "enemies_alive")
+FEATURE_NAMES += ADDED_IN_SCHEMA_4
 N_FEATURES = len(FEATURE_NAMES)
+N_FEATURES_SCHEMA_3 = N_FEATURES - len(ADDED_IN_SCHEMA_4)
 
 
 def encode_positions(pos: np.ndarray) -> np.ndarray:
@@ -135,8 +144,8 @@ def raw_tokens(
 
 
 def expand(raw: np.ndarray) -> np.ndarray:
-    """(..., N_RAW) -> (..., N_FEATURES) float32 model tokens (positions NeRF-encoded, the
-    bomb as direction and distance from the player)."""
+    """(..., 10, N_RAW) -> (..., 10, N_FEATURES) float32 model tokens (positions NeRF-encoded,
+    the bomb as direction and distance from the player, the living players of each side)."""
     pos = raw[..., :3].astype(np.float64)
     offset = raw[..., -3:] - pos
     ground = np.hypot(offset[..., 0], offset[..., 1])[..., None]
@@ -145,7 +154,17 @@ def expand(raw: np.ndarray) -> np.ndarray:
         BOMB_FAR / BOMB_NEAR
     )
     parts = [encode_positions(pos), raw[..., 3:-3], direction, distance[..., None]]
-    return np.concatenate(parts, axis=-1).astype(np.float32)
+    return np.concatenate(parts + list(living_counts(raw)), axis=-1).astype(np.float32)
+
+
+def living_counts(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(..., 10, N_RAW) -> the living players of each token's own team and of the enemy
+    team, each (..., 10, 1) ÷ 5."""
+    alive, is_t = raw[..., 3] > 0.5, raw[..., 4] > 0.5
+    t = np.sum(alive & is_t, axis=-1, keepdims=True)
+    ct = np.sum(alive & ~is_t, axis=-1, keepdims=True)
+    own, other = np.where(is_t, t, ct), np.where(is_t, ct, t)
+    return own[..., None] / 5.0, other[..., None] / 5.0
 
 
 MOTION_WIDTH = 3

@@ -315,32 +315,49 @@ def load_model(path: Path, expect: ModelConfig | None = None) -> MovementModel:
 
 
 def warm_start(path: Path, motion: bool = False) -> MovementModel:
-    """A checkpoint's model to fine-tune: an older feature schema is accepted when its tokens
-    are as wide as today's (the weights of the changed features are relearned). motion: give
-    a HISTORY model without it the displacement input (with_motion)."""
+    """A checkpoint's model to fine-tune. An older feature schema is accepted when its tokens
+    are as wide as today's (the weights of the changed features are relearned) or are schema
+    3's, today's without the features schema 4 appended (their weights start at zero).
+    motion: give a HISTORY model without it the displacement input."""
     state = _load(Path(path), check_features=False)
-    if state["config"].get("features") != F.N_FEATURES:
+    if state["config"].get("features") not in (F.N_FEATURES, F.N_FEATURES_SCHEMA_3):
         raise CheckpointError(
             f"{path} takes {state['config'].get('features')} features per token; "
             f"this code makes {F.N_FEATURES}, so it cannot start a run"
         )
     model = model_from_checkpoint(state)
-    return with_motion(model) if motion and not model.config.motion else model
-
-
-def with_motion(model: MovementModel) -> MovementModel:
-    """The model with the displacement input added, its weights zero: it answers as before
-    until training teaches it what the displacement says."""
     try:
-        config = dataclasses.replace(model.config, motion=True)
+        config = dataclasses.replace(
+            model.config, features=F.N_FEATURES, motion=model.config.motion or motion
+        )
     except ValueError as exc:
-        raise CheckpointError(f"cannot add motion to this checkpoint: {exc}") from exc
+        raise CheckpointError(f"cannot add motion to {path}: {exc}") from exc
+    return model if config == model.config else widened(model, config)
+
+
+def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
+    """The model taking config's wider input (more features, or the displacement), the
+    weights of the new inputs zero: it answers as before until training teaches it what
+    they say."""
     wider = MovementModel(config)
     weights = model.state_dict()
     first = weights["embed.0.weight"]
-    weights["embed.0.weight"] = torch.cat([first, first.new_zeros(len(first), F.MOTION_WIDTH)], 1)
+    old = {name: i for i, name in enumerate(_input_columns(model.config))}
+    grown = first.new_zeros(len(first), config.input_width)
+    for j, name in enumerate(_input_columns(config)):
+        if name in old:
+            grown[:, j] = first[:, old[name]]
+    weights["embed.0.weight"] = grown
     wider.load_state_dict(weights)
     return wider.eval()
+
+
+def _input_columns(config: ModelConfig) -> list[tuple[str, int]]:
+    """What each input of the embedding is: ("now" or "before", feature index), then
+    ("motion", axis). Feature indices carry across schemas because new ones are appended."""
+    blocks = ("now", "before") if config.history else ("now",)
+    columns = [(b, i) for b in blocks for i in range(config.features)]
+    return columns + [("motion", i) for i in range(F.MOTION_WIDTH if config.motion else 0)]
 
 
 def _write_metrics(run: Path, rows: list[dict]) -> None:

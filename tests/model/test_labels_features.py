@@ -88,7 +88,11 @@ def test_crosshair_angle_and_clamped_timers():
     assert named["crosshair_angle"] == 1.0 and named["since_shot"] == 1.0  # clamped
     assert named["site_b"] == 1.0 and named["bomb_time_left"] == pytest.approx(0.75)
     tokens = F.expand(raw)
-    assert tokens.shape == (1, 3, F.N_FEATURES) == (1, 3, 79)
+    assert tokens.shape == (1, 3, F.N_FEATURES) == (1, 3, 81)
+    counts = [(t[-2] * 5, t[-1] * 5) for t in tokens[0]]  # living teammates, enemies
+    assert counts == [(1, 2), (2, 1), (2, 1)]
+    raw[0, 2, F.RAW_NAMES.index("alive")] = 0.0  # T1 dies
+    assert F.expand(raw)[0, 0, -1] * 5 == pytest.approx(1) and F.expand(raw)[0, 1, -2] * 5 == 1
     bomb = dict(zip(F.FEATURE_NAMES, tokens[0, 1], strict=True))  # T0 at (500, 0, 0)
     assert (bomb["bomb_direction_x"], bomb["bomb_direction_y"]) == pytest.approx(
         (0.5**0.5, -(0.5**0.5)), abs=1e-6

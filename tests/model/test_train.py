@@ -1,6 +1,7 @@
 """Training: metrics, loss curve, best/last checkpoints, resume, safe and checked loading."""
 
 import csv
+import dataclasses
 
 import numpy as np
 import pytest
@@ -140,8 +141,6 @@ def test_motion_is_the_played_displacement_even_under_position_noise(dataset):
 
 
 def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_path):
-    from model.train import with_motion
-
     history = ModelConfig(layers=1, width=32, feed_forward=64, history=True)
     train(dataset, tmp_path / "h", history, TrainConfig(epochs=1, batch_size=64), progress=False)
     before = load_model(tmp_path / "h" / "best.pt")
@@ -157,10 +156,33 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
     rows = train(dataset, tmp_path / "m", motion, config, progress=False, init=init)
     assert np.isfinite(rows[0]["test_loss"])
     assert load_model(tmp_path / "m" / "best.pt").config == after.config
+    train(dataset, tmp_path / "plain", TINY, TrainConfig(epochs=1, batch_size=64), progress=False)
     with pytest.raises(CheckpointError, match="needs history"):
-        with_motion(MovementModel(TINY))
+        warm_start(tmp_path / "plain" / "best.pt", motion=True)
     with pytest.raises(ValueError, match="needs history"):
         ModelConfig(motion=True)
+
+
+def test_a_schema_3_checkpoint_warm_starts_with_the_living_counts_at_zero_weight(tmp_path):
+    from model import features as F
+    from model.train import save_checkpoint
+
+    old = ModelConfig(layers=1, width=32, feed_forward=64, history=True, motion=True)
+    old = MovementModel(dataclasses.replace(old, features=F.N_FEATURES_SCHEMA_3))
+    save_checkpoint(tmp_path / "s3.pt", old, torch.optim.Adam(old.parameters()), [])
+    state = torch.load(tmp_path / "s3.pt", weights_only=True)
+    state["feature_schema"] = 3
+    torch.save(state, tmp_path / "s3.pt")
+    with pytest.raises(CheckpointError, match="feature schema 3"):
+        load_model(tmp_path / "s3.pt")  # cannot run on today's tokens
+    new = warm_start(tmp_path / "s3.pt")
+    assert new.config.features == F.N_FEATURES == F.N_FEATURES_SCHEMA_3 + 2
+    tokens = torch.randn(2, 10, new.config.input_width)
+    alive = torch.ones(2, 10, dtype=torch.bool)
+    n, k = F.N_FEATURES, F.N_FEATURES_SCHEMA_3
+    schema_3 = torch.cat([tokens[..., :k], tokens[..., n : n + k], tokens[..., -3:]], dim=-1)
+    assert torch.allclose(old(schema_3, alive), new(tokens, alive), atol=1e-5)
+    assert torch.all(new.embed[0].weight[:, [k, k + 1, n + k, n + k + 1]] == 0)  # the counts
 
 
 def test_cosine_schedule_warms_up_then_decays_to_its_floor():
