@@ -322,8 +322,9 @@ def warm_start(path: Path, motion: bool = False) -> MovementModel:
     state = _load(Path(path), check_features=False)
     if state["config"].get("features") not in (F.N_FEATURES, F.N_FEATURES_SCHEMA_3):
         raise CheckpointError(
-            f"{path} takes {state['config'].get('features')} features per token; "
-            f"this code makes {F.N_FEATURES}, so it cannot start a run"
+            f"{path} takes {state['config'].get('features')} features per token; a run "
+            f"starts from {F.N_FEATURES} (this code's) or {F.N_FEATURES_SCHEMA_3} (schema 3's), "
+            "so it cannot start a run"
         )
     model = model_from_checkpoint(state)
     try:
