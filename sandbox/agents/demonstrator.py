@@ -96,8 +96,10 @@ class Demonstrator(MovementSource):
     def _start(self, view: TeamView, name: str) -> None:
         cfg, rng = self.config, self.rng
         state = {
+            "started": view.now,
             "delay_until": view.now + rng.uniform(0, cfg.start_delay_max),
             "waypoint": 0,
+            "arrived": -np.inf,  # when it reached its latest waypoint
             "wait_until": 0.0,
             "reaction": None,
             "reaction_until": 0.0,
@@ -158,7 +160,10 @@ class Demonstrator(MovementSource):
             st["reaction"] = REACTIONS[self._softmax_choice(np.log(weights + 1e-12))]
             st["reaction_until"] = view.now + self.config.reaction_time
         stature = self._stature(view, name, pos)
-        if st["reaction"] is not None and view.now < st["reaction_until"] and threat is not None:
+        st["reacting"] = (
+            st["reaction"] is not None and view.now < st["reaction_until"] and threat is not None
+        )
+        if st["reacting"]:
             away = pos - threat if st["reaction"] == "retreat" else threat - pos
             if st["reaction"] == "hold":
                 return STAND_STILL
@@ -179,6 +184,7 @@ class Demonstrator(MovementSource):
         last = len(route) - 1
         if st["waypoint"] < last and obs.area[slot] in waypoint_areas(world, route[st["waypoint"]]):
             st["waypoint"] += 1
+            st["arrived"] = view.now
             if self.rng.random() < self.config.wait_probability:
                 st["wait_until"] = view.now + self.rng.uniform(0, self.config.wait_time_max)
         if st["waypoint"] == last:
@@ -234,14 +240,60 @@ class ShadowDemonstrator(Demonstrator):
     walking into a waypoint of another route (the bombsite itself aside) switches the plan to
     that route from there on, as if it had chosen that route, instead of steering back to the
     route it sampled at the start (where a player starts counts as entering nothing); its T
-    plans take the spot where the player holds."""
+    plans take the spot where the player holds; its timers (start delay, waits at waypoints)
+    and reactions follow the player's stops and goes."""
 
     def _move(self, view: TeamView, name: str) -> int:
         if view.team == "CT":
             self._follow_route(view, name)
         else:
             self._follow_spot(view, name)
-        return super()._move(view, name)
+        self._follow_stops(view, name)
+        st = self.state[name]
+        st["asked"], st["said"] = view.now, super()._move(view, name)
+        return st["said"]
+
+    def _follow_stops(self, view: TeamView, name: str) -> None:
+        """Make the hidden timers agree with what the player did since the last decision.
+        With timers of its own the shadow told a moving player to stop and a standing one to
+        go at random: in DAgger rounds a CT that stood was labelled "stand still" next 40% of
+        the time (the demonstrator's own rounds: 86%), which taught the model to dither. So
+        where the player did not do what the shadow said: one that moved has ended its start
+        delay and any wait; one that stood is in the start delay or a wait still possible
+        then, its end drawn again from that time on (so the next label says "go" at the rate
+        the demonstrator sets off). A reaction becomes "hold", a push or a retreat the same
+        way."""
+        st, cfg = self.state[name], self.config
+        if "said" not in st:
+            return
+        before, move = st["asked"], decode(view.moves.get(name, STAND_STILL))
+        if self._follow_reaction(view, name, move) or move.moving == decode(st["said"]).moving:
+            return
+        if move.moving:
+            st["set_off"] = True
+            st["delay_until"] = min(st["delay_until"], before)
+            st["wait_until"] = min(st["wait_until"], before)
+            return
+        delay_end = st["started"] + cfg.start_delay_max
+        wait_end = st["arrived"] + cfg.wait_time_max
+        if not st.get("set_off") and before < delay_end:
+            st["delay_until"] = self.rng.uniform(before, delay_end)
+        elif view.team == "CT" and before < wait_end:
+            st["wait_until"] = self.rng.uniform(before, wait_end)
+
+    def _follow_reaction(self, view: TeamView, name: str, move) -> bool:
+        """Where the last decision was a reaction: standing was holding, moving toward the
+        threat pushing, away retreating. True when it was."""
+        st, slot = self.state[name], view.slot(name)
+        threat = self._threat(view, slot)
+        if not st.get("reacting") or threat is None:
+            return False
+        if not move.moving:
+            st["reaction"] = "hold"
+        else:
+            toward = np.dot(threat[:2] - view.obs.position[slot, :2], _unit(move.angle))
+            st["reaction"] = "push" if toward > 0 else "retreat"
+        return True
 
     def _follow_spot(self, view: TeamView, name: str) -> None:
         """A T that has stood still for HOLD_DECISIONS decisions where a hold spot could be,
@@ -275,3 +327,7 @@ class ShadowDemonstrator(Demonstrator):
             return
         r, k = min(entered, key=lambda rk: (routes[rk[0]] != route, rk))
         st["route"], st["waypoint"] = routes[r], k
+
+
+def _unit(angle: float) -> np.ndarray:
+    return np.array([np.cos(angle), np.sin(angle)])

@@ -12,13 +12,16 @@ from model.config import ModelConfig
 from model.data.curate import Samples, curate
 from model.data.labels import MISSING
 from model.data.store import iterate_batches, read_manifest
+from model.movement import STAND_STILL, encode, one_hot
 from model.net import MovementModel
 from model.train import load_model, save_checkpoint
 from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import FLANKS, ShadowDemonstrator
 from sandbox.agents.rulemove import OFFENSE_ROUTES
+from sandbox.agents.source import MovementSource
 from sandbox.cli import app
-from sandbox.data.dagger import play_round, shadow_labels
+from sandbox.data.dagger import DaggerMove, play_round, shadow_labels
+from simulator.constants import TICK_RATE
 from simulator.scenario import RetakesConfig
 from simulator.sim import Simulator
 
@@ -158,3 +161,56 @@ def test_the_shadow_t_holds_where_it_stops_not_where_it_started(dust2):
     for _ in range(32):
         sim.step(agents.act(sim.observe()))
     assert np.hypot(*(state["spot"] - there)[:2]) < 50
+
+
+class _Always(MovementSource):
+    """A student that gives every player the same command all round."""
+
+    def __init__(self, world, cls: int):
+        super().__init__(world, np.random.default_rng(0))
+        self.cls = cls
+
+    def query(self, view):
+        return {name: one_hot(self.cls) for name in view.players}
+
+
+def _shadow_decisions(dust2, student: int, delay: float, seconds: float = 4.0):
+    """(times s, CT0's shadow decisions, the CT shadow) while CT0 does `student` from the
+    start, with the shadow's start delay set to `delay`."""
+    sim = Simulator(dust2)
+    spawn = dust2.centres[dust2.areas_of_place("CTSpawn")[0]]
+    far = dust2.centres[dust2.areas_of_place("BombsiteB")[0]]  # a T out of sight
+    players = [{"team": "CT", "position": spawn.tolist()}, {"team": "T", "position": far.tolist()}]
+    obs = sim.reset({"bombsite": "A", "players": players}, seed=0)
+    agents = AgentSystem(dust2, default_source="demonstrator", seed=0)
+    agents.reset(obs)
+    shadows = {
+        team: ShadowDemonstrator(dust2, np.random.default_rng(k))
+        for k, team in enumerate(("CT", "T"))
+    }
+    mover = DaggerMove(_Always(dust2, student), shadows, np.random.default_rng(2), 0.0)
+    agents.replace_source("demonstrator", mover)
+    sim.step(agents.act(sim.observe()))
+    state = shadows["CT"].state["CT0"]
+    state["delay_until"] = state["started"] + delay
+    while sim.tick < seconds * TICK_RATE:
+        sim.step(agents.act(sim.observe()))
+    ticks = np.array(sorted(mover.decisions))
+    slot = obs.names.index("CT0")
+    return ticks / TICK_RATE, np.array([mover.decisions[t][slot] for t in ticks]), shadows["CT"]
+
+
+def test_the_shadow_ends_its_start_delay_when_the_player_sets_off(dust2):
+    times, chosen, _ = _shadow_decisions(dust2, encode(0), delay=1.9, seconds=3.0)
+    assert chosen[0] == STAND_STILL  # its own delay, before it saw the player move
+    assert (chosen[1:] != STAND_STILL).all()  # not "stop" to a player already on its way
+
+
+def test_a_standing_player_keeps_the_shadow_waiting_while_the_demonstrator_could(dust2):
+    times, chosen, shadow = _shadow_decisions(dust2, STAND_STILL, delay=0.0, seconds=4.5)
+    cfg = shadow.config
+    early = (times > 0.2) & (times < cfg.start_delay_max - 0.25)
+    assert np.mean(chosen[early] == STAND_STILL) > 0.6  # mostly "wait", as its delay may last
+    assert (chosen[early] != STAND_STILL).any()  # and "go" at the rate the demonstrator sets off
+    late = times > max(cfg.start_delay_max, cfg.wait_time_max) + 0.2
+    assert late.any() and (chosen[late] != STAND_STILL).all()  # no wait lasts this long
