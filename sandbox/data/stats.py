@@ -11,13 +11,14 @@ import numpy as np
 from matplotlib.figure import Figure  # the object API: no pyplot state, no GUI backend
 from PIL import Image
 
-from model.data.labels import MISSING
+from model.data.labels import HORIZONS, MISSING, SAMPLE_RATE
 from model.data.store import check_shards, load_shard, read_manifest
-from model.movement import N_CLASSES, decode
+from model.movement import N_CLASSES, STAND_STILL, decode
 from simulator.files import write_json
 from simulator.map import load_map
 
 GRID = 128  # density bins across the 1024-px radar
+STOOD = 10.0  # u/s: a player under this planar speed over the last 125 ms stood
 
 
 def collect(folder: Path) -> dict:
@@ -29,9 +30,11 @@ def collect(folder: Path) -> dict:
     everywhere = {"CT": [], "T": []}
     alive_at_start = {"CT": [], "T": []}
     classes = np.zeros(N_CLASSES, dtype=np.int64)
+    persistence = np.zeros((2, 2, 2), dtype=np.int64)  # team, stood/moved, labels / still ones
     for shard in manifest["shards"]:
         data = load_shard(folder / shard["file"])
         raw, alive, labels, tick = data["raw"], data["alive"], data["labels"], data["tick"]
+        persistence += _persistence(raw, alive, labels, data["round"], tick)
         is_t = raw[..., 4] > 0.5
         first = tick == 0
         for team, mask in (("CT", ~is_t), ("T", is_t)):
@@ -50,11 +53,33 @@ def collect(folder: Path) -> dict:
         "manifest": manifest,
         **cat,
         "classes": classes,
+        "persistence": persistence,
         "round_seconds": lengths,
         "alive_at_start": {
             t: np.concatenate(v) if v else np.zeros(0, int) for t, v in alive_at_start.items()
         },
     }
+
+
+def _persistence(raw, alive, labels, rounds, tick) -> np.ndarray:
+    """(team, stood / moved, [labels, "stand still" labels]) counts of the label 125 ms ahead
+    by what the player did over the last 125 ms: how long the labels keep a stand or a run (a
+    teacher's own rounds keep a stand; labels that say "go" and "stop" at random teach a
+    model to dither)."""
+    lag = HORIZONS[1]  # samples in 125 ms
+    now, then = np.arange(lag, len(tick)), np.arange(len(tick) - lag)
+    step = np.diff(tick)[now - 1]
+    even = (rounds[now] == rounds[then]) & (step > 0) & (tick[now] - tick[then] == lag * step)
+    now, then = now[even], then[even]
+    speed = np.hypot(*np.moveaxis(raw[now, :, :2] - raw[then, :, :2], -1, 0)) * SAMPLE_RATE / lag
+    label = labels[now, :, 1]
+    known = alive[now] & alive[then] & (label != MISSING)
+    out = np.zeros((2, 2, 2), dtype=np.int64)
+    for team in (0, 1):
+        for moved in (0, 1):
+            here = known & ((raw[now, :, 4] > 0.5) == team) & ((speed >= STOOD) == moved)
+            out[team, moved] = here.sum(), (here & (label == STAND_STILL)).sum()
+    return out
 
 
 def write_stats(folder: Path, out: Path) -> dict:
@@ -85,6 +110,13 @@ def write_stats(folder: Path, out: Path) -> dict:
         },
         "stand_still_fraction": float(stats["classes"][0] / max(stats["classes"].sum(), 1)),
         "jump_fraction": float(stats["classes"][49:].sum() / max(stats["classes"].sum(), 1)),
+        "still_next": {
+            team: {
+                kind: float(n[1] / n[0]) if n[0] else None
+                for kind, n in zip(("after_standing", "after_moving"), per_team, strict=True)
+            }
+            for team, per_team in zip(("CT", "T"), stats["persistence"], strict=True)
+        },
         "classes": stats["classes"].tolist(),
     }
     write_json(out / "summary.json", summary)

@@ -35,6 +35,9 @@ def test_generate_resumes_and_stats_draw_pictures(tmp_path):
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output)
     assert summary["rounds"] == 3 and 0 <= summary["stand_still_fraction"] <= 1
+    for team in ("CT", "T"):  # the demonstrator keeps a stand and keeps a run
+        still_next = summary["still_next"][team]
+        assert still_next["after_standing"] > 0.7 and still_next["after_moving"] < 0.3
     for name in (
         "density_starts",
         "density_everywhere",
