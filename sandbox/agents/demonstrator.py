@@ -285,13 +285,14 @@ class ShadowDemonstrator(Demonstrator):
         """Where the last decision was a reaction: standing was holding, moving toward the
         threat pushing, away retreating. True when it was."""
         st, slot = self.state[name], view.slot(name)
-        threat = self._threat(view, slot)
-        if not st.get("reacting") or threat is None:
+        threat = self._threat(view, slot) if st.get("reacting") else None
+        if threat is None:
             return False
         if not move.moving:
             st["reaction"] = "hold"
         else:
-            toward = np.dot(threat[:2] - view.obs.position[slot, :2], _unit(move.angle))
+            heading = np.array([np.cos(move.angle), np.sin(move.angle)])
+            toward = np.dot(threat[:2] - view.obs.position[slot, :2], heading)
             st["reaction"] = "push" if toward > 0 else "retreat"
         return True
 
@@ -327,7 +328,3 @@ class ShadowDemonstrator(Demonstrator):
             return
         r, k = min(entered, key=lambda rk: (routes[rk[0]] != route, rk))
         st["route"], st["waypoint"] = routes[r], k
-
-
-def _unit(angle: float) -> np.ndarray:
-    return np.array([np.cos(angle), np.sin(angle)])

@@ -117,16 +117,23 @@ def test_a_dagger_iteration_runs_end_to_end(tmp_path, tiny_checkpoint):
     assert result.exit_code == 2 and "not a loadable checkpoint" in result.output
 
 
-def test_the_shadow_takes_the_route_the_player_walks_into(dust2):
+def _moved_by(dust2, players: list[dict], source: MovementSource):
+    """(sim, first observation, agents) of a round on A with every player moved by source,
+    one tick in."""
     sim = Simulator(dust2)
-    spawn = dust2.centres[dust2.areas_of_place("CTSpawn")[0]].tolist()
-    obs = sim.reset({"bombsite": "A", "players": [{"team": "CT", "position": spawn}]}, seed=0)
+    obs = sim.reset({"bombsite": "A", "players": players}, seed=0)
     agents = AgentSystem(dust2, default_source="demonstrator", seed=0)
     agents.reset(obs)
-    shadow = ShadowDemonstrator(dust2, np.random.default_rng(0))
-    agents.replace_source("demonstrator", shadow)
-    long_route = OFFENSE_ROUTES["A"][0]
+    agents.replace_source("demonstrator", source)
     sim.step(agents.act(sim.observe()))
+    return sim, obs, agents
+
+
+def test_the_shadow_takes_the_route_the_player_walks_into(dust2):
+    spawn = dust2.centres[dust2.areas_of_place("CTSpawn")[0]].tolist()
+    shadow = ShadowDemonstrator(dust2, np.random.default_rng(0))
+    sim, _, agents = _moved_by(dust2, [{"team": "CT", "position": spawn}], shadow)
+    long_route = OFFENSE_ROUTES["A"][0]
     shadow.state["CT0"].update(route=long_route, waypoint=0)  # it planned to go long
     short = dust2.centres[dust2.areas_of_place("ShortStairs")[0]]
     sim.set_state(players={"CT0": {"position": short.tolist()}})  # the player went short
@@ -138,16 +145,11 @@ def test_the_shadow_takes_the_route_the_player_walks_into(dust2):
 
 
 def test_the_shadow_t_holds_where_it_stops_not_where_it_started(dust2):
-    sim = Simulator(dust2)
     start = dust2.centres[dust2.areas_of_place("BombsiteA")[0]]
     far = dust2.centres[dust2.areas_of_place("BombsiteB")[0]]  # a CT out of sight
     players = [{"team": "T", "position": start.tolist()}, {"team": "CT", "position": far.tolist()}]
-    obs = sim.reset({"bombsite": "A", "players": players}, seed=0)
-    agents = AgentSystem(dust2, default_source="demonstrator", seed=0)
-    agents.reset(obs)
     shadow = ShadowDemonstrator(dust2, np.random.default_rng(0))
-    agents.replace_source("demonstrator", shadow)
-    sim.step(agents.act(sim.observe()))
+    sim, _, agents = _moved_by(dust2, players, shadow)
     state = shadow.state["T0"]
     state["delay_until"] = 1e9  # it keeps standing, as a player waiting to set off does
     sampled = state["spot"].copy()
@@ -177,20 +179,15 @@ class _Always(MovementSource):
 def _shadow_decisions(dust2, student: int, delay: float, seconds: float = 4.0):
     """(times s, CT0's shadow decisions, the CT shadow) while CT0 does `student` from the
     start, with the shadow's start delay set to `delay`."""
-    sim = Simulator(dust2)
     spawn = dust2.centres[dust2.areas_of_place("CTSpawn")[0]]
     far = dust2.centres[dust2.areas_of_place("BombsiteB")[0]]  # a T out of sight
     players = [{"team": "CT", "position": spawn.tolist()}, {"team": "T", "position": far.tolist()}]
-    obs = sim.reset({"bombsite": "A", "players": players}, seed=0)
-    agents = AgentSystem(dust2, default_source="demonstrator", seed=0)
-    agents.reset(obs)
     shadows = {
         team: ShadowDemonstrator(dust2, np.random.default_rng(k))
         for k, team in enumerate(("CT", "T"))
     }
     mover = DaggerMove(_Always(dust2, student), shadows, np.random.default_rng(2), 0.0)
-    agents.replace_source("demonstrator", mover)
-    sim.step(agents.act(sim.observe()))
+    sim, obs, agents = _moved_by(dust2, players, mover)
     state = shadows["CT"].state["CT0"]
     state["delay_until"] = state["started"] + delay
     while sim.tick < seconds * TICK_RATE:
