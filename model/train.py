@@ -42,10 +42,12 @@ def train(
     progress: bool = True,
     init: Path | None = None,
     nproc: int = 1,
+    init_feed_forward: int | None = None,
 ) -> list[dict]:
     """Train (or resume) a run on one dataset or several aggregated ones; returns the metrics
     rows of every epoch so far. init: start from that checkpoint's weights (fine-tuning, e.g.
-    a DAgger iteration), with a fresh optimizer; the model configuration is the checkpoint's.
+    a DAgger iteration), with a fresh optimizer; the model configuration is the checkpoint's,
+    its feed-forward grown to init_feed_forward units when that is given (warm_start).
     nproc > 1: data-parallel in that many local processes (model/distributed.py); under
     torchrun the processes are torchrun's."""
     config = config or TrainConfig()
@@ -53,13 +55,14 @@ def train(
     for folder in datasets:
         check_shards(folder)  # fail early on a foreign or damaged dataset
     _check_split(datasets, config, nproc)  # here, before any process starts
+    args = (datasets, Path(run), model_config, config, progress, init, init_feed_forward)
     if nproc > 1:
-        distributed.spawn(nproc, _train, datasets, Path(run), model_config, config, progress, init)
+        distributed.spawn(nproc, _train, *args)
         return _load(Path(run) / "last.pt")["metrics"]
-    return _train(datasets, Path(run), model_config, config, progress, init)
+    return _train(*args)
 
 
-def _train(datasets, run, model_config, config, progress, init) -> list[dict]:
+def _train(datasets, run, model_config, config, progress, init, init_feed_forward) -> list[dict]:
     ranks = distributed.current()
     _check_split(datasets, config, ranks.world)  # torchrun's processes come here directly
     run.mkdir(parents=True, exist_ok=True)
@@ -71,7 +74,10 @@ def _train(datasets, run, model_config, config, progress, init) -> list[dict]:
         rows = state["metrics"]
     else:
         model_config = model_config or ModelConfig()
-        model = warm_start(init, model_config.motion) if init else MovementModel(model_config)
+        if init:
+            model = warm_start(init, model_config.motion, init_feed_forward)
+        else:
+            model = MovementModel(model_config)
         model = model.to(device)
         state, rows = None, []
     stepped = model if ranks.world == 1 else DistributedDataParallel(model)
@@ -314,11 +320,12 @@ def load_model(path: Path, expect: ModelConfig | None = None) -> MovementModel:
     return model_from_checkpoint(_load(Path(path)), expect)
 
 
-def warm_start(path: Path, motion: bool = False) -> MovementModel:
+def warm_start(path: Path, motion: bool = False, feed_forward: int | None = None) -> MovementModel:
     """A checkpoint's model to fine-tune. An older feature schema is accepted when its tokens
     are as wide as today's (the weights of the changed features are relearned) or are schema
     3's, today's without the features schema 4 appended (their weights start at zero).
-    motion: give a HISTORY model without it the displacement input."""
+    motion: give a HISTORY model without it the displacement input. feed_forward: widen every
+    encoder layer's feed-forward to this many units (grown_feed_forward)."""
     state = _load(Path(path), check_features=False)
     if state["config"].get("features") not in (F.N_FEATURES, F.N_FEATURES_SCHEMA_3):
         raise CheckpointError(
@@ -333,7 +340,34 @@ def warm_start(path: Path, motion: bool = False) -> MovementModel:
         )
     except ValueError as exc:
         raise CheckpointError(f"cannot add motion to {path}: {exc}") from exc
-    return model if config == model.config else widened(model, config)
+    model = model if config == model.config else widened(model, config)
+    if feed_forward is None or feed_forward == model.config.feed_forward:
+        return model
+    if feed_forward < model.config.feed_forward:
+        raise CheckpointError(
+            f"{path} has a feed-forward of {model.config.feed_forward} units; a warm start "
+            f"can widen it, not narrow it to {feed_forward}"
+        )
+    return grown_feed_forward(model, feed_forward)
+
+
+def grown_feed_forward(model: MovementModel, units: int) -> MovementModel:
+    """The model with each encoder layer's feed-forward widened to `units`: the old units keep
+    their weights, the new ones start with fresh input weights and zero output weights, so it
+    answers as before and training grows the new units from there."""
+    grown = MovementModel(dataclasses.replace(model.config, feed_forward=units))
+    weights = grown.state_dict()
+    for name, old in model.state_dict().items():
+        new = weights[name]
+        if name.endswith("linear2.weight"):
+            new.zero_()
+            new[:, : old.shape[1]] = old
+        elif name.endswith(("linear1.weight", "linear1.bias")):
+            new[: old.shape[0]] = old
+        else:
+            weights[name] = old
+    grown.load_state_dict(weights)
+    return grown.eval()
 
 
 def widened(model: MovementModel, config: ModelConfig) -> MovementModel:

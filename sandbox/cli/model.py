@@ -23,7 +23,9 @@ def train_cmd(
     ),
     out: Path = typer.Option(..., help="Run folder (resumed from last.pt if present)."),
     init: Path = typer.Option(
-        None, help="Start from this checkpoint's weights and architecture (fine-tuning)."
+        None,
+        help="Start from this checkpoint's weights and architecture (fine-tuning); with "
+        "--feed-forward, its feed-forward widened to that many units.",
     ),
     recipe: str = typer.Option(
         "cpu",
@@ -69,6 +71,11 @@ def train_cmd(
 
     if recipe not in RECIPES:
         fail(f"unknown recipe {recipe!r}; recipes: {', '.join(RECIPES)}")
+    if init is not None and (layers or heads or width or no_attention):
+        fail(
+            "--init takes the checkpoint's architecture: of the model options only "
+            "--feed-forward (wider) and --motion can change it"
+        )
     base_model, base_train = RECIPES[recipe]
 
     def given(**values):
@@ -94,7 +101,8 @@ def train_cmd(
                 warmup_steps=warmup_steps,
             ),
         )
-        rows = train(datasets, out, model, config, init=init, nproc=nproc)
+        grow = feed_forward if init is not None else None
+        rows = train(datasets, out, model, config, init=init, nproc=nproc, init_feed_forward=grow)
     except (ValueError, DatasetError, CheckpointError) as exc:
         fail(str(exc))
     typer.echo(json.dumps(rows[-1]))

@@ -185,6 +185,30 @@ def test_a_schema_3_checkpoint_warm_starts_with_the_living_counts_at_zero_weight
     assert torch.all(new.embed[0].weight[:, [k, k + 1, n + k, n + k + 1]] == 0)  # the counts
 
 
+def test_a_warm_start_widens_the_feed_forward_and_answers_as_before(dataset, tmp_path):
+    train(dataset, tmp_path / "small", TINY, TrainConfig(epochs=1, batch_size=64), progress=False)
+    small = load_model(tmp_path / "small" / "best.pt")
+    wide = warm_start(tmp_path / "small" / "best.pt", feed_forward=256)
+    assert wide.config == dataclasses.replace(TINY, feed_forward=256)
+    tokens = torch.randn(3, 10, TINY.input_width)
+    alive = torch.rand(3, 10) > 0.3
+    assert torch.allclose(small(tokens, alive), wide(tokens, alive), atol=1e-5)
+    layer = wide.encoder.layers[0]
+    assert torch.all(layer.linear2.weight[:, 64:] == 0)  # new units add nothing yet
+    assert layer.linear1.weight[64:].abs().sum() > 0  # but get gradients
+    with pytest.raises(CheckpointError, match="can widen it, not narrow it to 32"):
+        warm_start(tmp_path / "small" / "best.pt", feed_forward=32)
+    init = ["--init", str(tmp_path / "small" / "best.pt"), "--epochs", "1", "--batch-size", "64"]
+    run = ["model", "train", str(dataset), "--out", str(tmp_path / "wide"), *init]
+    result = CliRunner().invoke(app, [*run, "--feed-forward", "256", "--learning-rate", "1e-3"])
+    assert result.exit_code == 0, result.output
+    trained = load_model(tmp_path / "wide" / "best.pt")
+    assert trained.config.feed_forward == 256
+    assert trained.encoder.layers[0].linear2.weight[:, 64:].abs().sum() > 0  # the new units learn
+    result = CliRunner().invoke(app, [*run, "--layers", "2"])
+    assert result.exit_code == 2 and "only --feed-forward (wider) and --motion" in result.output
+
+
 def test_cosine_schedule_warms_up_then_decays_to_its_floor():
     config = TrainConfig(learning_rate=1e-3, schedule="cosine", warmup_steps=10)
     rates = [config.rate(k, 110) for k in range(111)]
