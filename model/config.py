@@ -18,6 +18,7 @@ class ModelConfig:
     no_attention: bool = False  # NOATTN ablation: every token sees only itself
     history: bool = False  # HISTORY ablation: the previous sample's tokens as extra input
     motion: bool = False  # with history: each player's displacement over those 125 ms too
+    stood: bool = False  # with history: how long each player has stood still (up to 5 s) too
     features: int = N_FEATURES
     dropout: float = 0.0
 
@@ -30,12 +31,15 @@ class ModelConfig:
             raise ValueError(
                 "motion is the displacement since the history sample: it needs history"
             )
+        if self.stood and not self.history:
+            raise ValueError("stood counts the history samples stood still: it needs history")
 
     @property
     def input_width(self) -> int:
         """Numbers per player token: the features, twice with HISTORY (now and 125 ms before),
-        then the displacement with motion."""
-        return self.features * (2 if self.history else 1) + (MOTION_WIDTH if self.motion else 0)
+        then the displacement with motion, then the time stood still with stood."""
+        pair = self.features * (2 if self.history else 1)
+        return pair + (MOTION_WIDTH if self.motion else 0) + (1 if self.stood else 0)
 
     @property
     def acting_horizon(self) -> int:

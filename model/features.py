@@ -171,16 +171,46 @@ MOTION_WIDTH = 3
 MOTION_SCALE = 250.0 * 0.125  # units a running player covers in the 125 ms between queries
 
 
-def with_history(tokens: np.ndarray, before: np.ndarray | None, motion: bool = False) -> np.ndarray:
+STOOD_STEPS = 40  # decisions (125 ms each): how long a player has stood is counted up to 5 s
+STILL_BELOW = 2.5  # units moved in 125 ms (20 units/s): a player moving less stands still
+
+
+def with_history(
+    tokens: np.ndarray,
+    before: np.ndarray | None,
+    motion: bool = False,
+    stood: np.ndarray | None = None,
+) -> np.ndarray:
     """A HISTORY model's input: each token followed by the same player's token 125 ms earlier
     (the current one again where there is none). Training, live play and rollouts all pair
     their tokens here. motion: then also the player's displacement over those 125 ms (x, y, z
     ÷ MOTION_SCALE, clipped to ±2): in the NeRF-encoded pair a run is a change of 0.015 in the
-    scaled position, too faint a signal for the model to read whether its player is moving."""
+    scaled position, too faint a signal for the model to read whether its player is moving.
+    stood: (..., 10) decisions each player has stood still in a row (stood_steps), appended
+    ÷ STOOD_STEPS: how long a wait or a hold has lasted, which the pair cannot show."""
     before = tokens if before is None else before
     parts = [tokens, before]
     if motion:
-        half_span = (BOUNDS_HI - BOUNDS_LO) / 2.0
-        moved = (tokens[..., :3] - before[..., :3]) * half_span / MOTION_SCALE
+        moved = _displacement(tokens, before) / MOTION_SCALE
         parts.append(np.clip(moved, -2.0, 2.0).astype(np.float32))
+    if stood is not None:
+        parts.append((np.asarray(stood)[..., None] / STOOD_STEPS).astype(np.float32))
     return np.concatenate(parts, axis=-1)
+
+
+def _displacement(tokens: np.ndarray, before: np.ndarray) -> np.ndarray:
+    """(..., 10, 3) world units each player moved from `before` to `tokens`."""
+    return (tokens[..., :3] - before[..., :3]) * ((BOUNDS_HI - BOUNDS_LO) / 2.0)
+
+
+def stood_still(tokens: np.ndarray, before: np.ndarray | None) -> np.ndarray:
+    """(..., 10) bool: moved less than STILL_BELOW between the pair (False without one)."""
+    if before is None:
+        return np.zeros(tokens.shape[:-1], dtype=bool)
+    return np.linalg.norm(_displacement(tokens, before), axis=-1) < STILL_BELOW
+
+
+def stood_steps(count: np.ndarray, still: np.ndarray) -> np.ndarray:
+    """The next count of decisions stood still in a row: one more where the player stood
+    still (up to STOOD_STEPS), zero where it moved."""
+    return np.where(still, np.minimum(count + 1, STOOD_STEPS), 0)

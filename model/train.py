@@ -75,7 +75,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
     else:
         model_config = model_config or ModelConfig()
         if init:
-            model = warm_start(init, model_config.motion, init_feed_forward)
+            model = warm_start(init, model_config.motion, init_feed_forward, model_config.stood)
         else:
             model = MovementModel(model_config)
         model = model.to(device)
@@ -156,6 +156,7 @@ def _batches(dataset, split, config, seed, noise, device, model_config, ranks=No
         position_noise=noise,
         history=model_config.history,
         motion=model_config.motion,
+        stood=model_config.stood,
         share=ranks.share,
     ):
         yield (
@@ -320,12 +321,15 @@ def load_model(path: Path, expect: ModelConfig | None = None) -> MovementModel:
     return model_from_checkpoint(_load(Path(path)), expect)
 
 
-def warm_start(path: Path, motion: bool = False, feed_forward: int | None = None) -> MovementModel:
+def warm_start(
+    path: Path, motion: bool = False, feed_forward: int | None = None, stood: bool = False
+) -> MovementModel:
     """A checkpoint's model to fine-tune. An older feature schema is accepted when its tokens
     are as wide as today's (the weights of the changed features are relearned) or are schema
     3's, today's without the features schema 4 appended (their weights start at zero).
-    motion: give a HISTORY model without it the displacement input. feed_forward: widen every
-    encoder layer's feed-forward to this many units (grown_feed_forward)."""
+    motion, stood: give a HISTORY model without them the displacement input, the time stood
+    still input. feed_forward: widen every encoder layer's feed-forward to this many units
+    (grown_feed_forward)."""
     state = _load(Path(path), check_features=False)
     if state["config"].get("features") not in (F.N_FEATURES, F.N_FEATURES_SCHEMA_3):
         raise CheckpointError(
@@ -336,10 +340,13 @@ def warm_start(path: Path, motion: bool = False, feed_forward: int | None = None
     model = model_from_checkpoint(state)
     try:
         config = dataclasses.replace(
-            model.config, features=F.N_FEATURES, motion=model.config.motion or motion
+            model.config,
+            features=F.N_FEATURES,
+            motion=model.config.motion or motion,
+            stood=model.config.stood or stood,
         )
     except ValueError as exc:
-        raise CheckpointError(f"cannot add motion to {path}: {exc}") from exc
+        raise CheckpointError(f"cannot add motion or stood to {path}: {exc}") from exc
     model = model if config == model.config else widened(model, config)
     if feed_forward is None or feed_forward == model.config.feed_forward:
         return model
@@ -389,10 +396,12 @@ def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
 
 def _input_columns(config: ModelConfig) -> list[tuple[str, int]]:
     """What each input of the embedding is: ("now" or "before", feature index), then
-    ("motion", axis). Feature indices carry across schemas because new ones are appended."""
+    ("motion", axis), then ("stood", 0). Feature indices carry across schemas because new
+    ones are appended."""
     blocks = ("now", "before") if config.history else ("now",)
     columns = [(b, i) for b in blocks for i in range(config.features)]
-    return columns + [("motion", i) for i in range(F.MOTION_WIDTH if config.motion else 0)]
+    columns += [("motion", i) for i in range(F.MOTION_WIDTH if config.motion else 0)]
+    return columns + ([("stood", 0)] if config.stood else [])
 
 
 def _write_metrics(run: Path, rows: list[dict]) -> None:

@@ -153,6 +153,7 @@ def iterate_batches(
     history: bool = False,
     share: tuple[int, int] = (0, 1),
     motion: bool = False,
+    stood: bool = False,
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
@@ -163,7 +164,8 @@ def iterate_batches(
     pair and leaves the displacement between them as it was played.
     history: tokens (B, 10, 2 × N_FEATURES), each sample followed by the one 125 ms before it
     in its round (itself where there is none), as the HISTORY ablation reads them; motion:
-    then the displacement between them (features.with_history).
+    then the displacement between them (features.with_history); stood: then how many
+    decisions each player had stood still in a row (_stood_counts).
     share: (rank, world) of data-parallel training: this rank's shards, every world-th one."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
@@ -180,6 +182,7 @@ def iterate_batches(
         data = load_shard(path)
         keep = np.flatnonzero(in_split[data["round"]])
         previous = _previous_samples(data["round"], data["tick"]) if history else None
+        counts = _stood_counts(data["raw"], previous) if stood else None
         if shuffle:
             rng.shuffle(keep)
         for start in range(0, len(keep), batch_size):
@@ -189,7 +192,8 @@ def iterate_batches(
             tokens = _shifted_tokens(raw, offset)
             if previous is not None:
                 before = _shifted_tokens(data["raw"][previous[idx]], offset)
-                tokens = F.with_history(tokens, before, motion)
+                stood_for = None if counts is None else counts[idx]
+                tokens = F.with_history(tokens, before, motion, stood_for)
             yield {
                 "tokens": tokens,
                 "labels": data["labels"][idx].astype(np.int64),
@@ -218,6 +222,20 @@ def _previous_samples(rounds: np.ndarray, ticks: np.ndarray) -> np.ndarray:
     prev = np.maximum(idx - HORIZONS[1], 0)
     ok = (rounds[prev] == rounds) & (ticks[prev] < ticks) & (idx >= HORIZONS[1])
     return np.where(ok, prev, idx)
+
+
+def _stood_counts(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
+    """(S, 10) decisions each player had stood still in a row at each sample, counted as the
+    live agent counts its queries (features.stood_steps), along the samples 125 ms apart."""
+    idx = np.arange(len(previous))
+    moved = np.linalg.norm(raw[:, :, :3] - raw[previous, :, :3], axis=-1)
+    still = (moved < F.STILL_BELOW) & (previous != idx)[:, None]
+    count, active, at = np.zeros(still.shape, np.int64), still.copy(), idx
+    for _ in range(F.STOOD_STEPS):
+        count += active
+        at = previous[at]
+        active &= still[at]
+    return count
 
 
 SHARD_ARRAYS = ("raw", "labels", "alive", "round", "tick")

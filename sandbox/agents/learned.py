@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from model.data.labels import HORIZONS
-from model.features import with_history
+from model.features import stood_steps, stood_still, with_history
 from model.infer import FastPolicyModel
 from model.live import LiveFeatures
 from model.movement import N_CLASSES, class_at, one_hot
@@ -65,6 +65,7 @@ class LearnedMove(MovementSource):
     def reset(self) -> None:
         self.features = LiveFeatures(self.world)
         self._previous: np.ndarray | None = None  # last query's tokens (HISTORY models)
+        self._stood = np.zeros(PLAYER_SLOTS, np.int64)  # decisions stood still in a row
         self.distribution = np.zeros((PLAYER_SLOTS, len(HORIZONS), N_CLASSES), np.float32)
         self._queried_at = -1
         self._quantile = self.rng.random(PLAYER_SLOTS)
@@ -115,4 +116,5 @@ class LearnedMove(MovementSource):
         if not config.history:
             return tokens
         before, self._previous = self._previous, tokens
-        return with_history(tokens, before, config.motion)
+        self._stood = stood_steps(self._stood, stood_still(tokens, before))
+        return with_history(tokens, before, config.motion, self._stood if config.stood else None)

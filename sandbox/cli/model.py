@@ -48,6 +48,12 @@ def train_cmd(
         "models act on the t + 125 ms horizon. With --init, added to a HISTORY checkpoint "
         "at zero weight.",
     ),
+    stood: bool = typer.Option(
+        False,
+        "--stood",
+        help="Also how long each player has stood still, up to 5 s (implies --history). With "
+        "--init, added to a checkpoint at zero weight.",
+    ),
     epochs: int = typer.Option(None, min=1),
     batch_size: int = typer.Option(None, min=1),
     learning_rate: float = typer.Option(None, help="Peak rate (the constant one for 'constant')."),
@@ -74,7 +80,7 @@ def train_cmd(
     if init is not None and (layers or heads or width or no_attention):
         fail(
             "--init takes the checkpoint's architecture: of the model options only "
-            "--feed-forward (wider) and --motion can change it"
+            "--feed-forward (wider), --motion and --stood can change it"
         )
     base_model, base_train = RECIPES[recipe]
 
@@ -85,8 +91,9 @@ def train_cmd(
         model = dataclasses.replace(
             base_model,
             no_attention=no_attention,
-            history=history or motion,
+            history=history or motion or stood,
             motion=motion,
+            stood=stood,
             **given(layers=layers, heads=heads, width=width, feed_forward=feed_forward),
         )
         config = dataclasses.replace(

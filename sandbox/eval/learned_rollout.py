@@ -33,7 +33,7 @@ class LearnedRollout:
         self.world = world
         self.model = FastPolicyModel(load_model(Path(checkpoint)), temperature)
         self._cached: tuple[LoggedRound, Samples] | None = None
-        self._previous: tuple[tuple, np.ndarray] | None = None  # (window step, tokens)
+        self._previous: tuple | None = None  # (window step, tokens, decisions stood still)
 
     def _samples(self, logged: LoggedRound) -> Samples:
         if self._cached is None or self._cached[0] is not logged:
@@ -57,12 +57,15 @@ class LearnedRollout:
 
     def _tokens(self, state: RolloutState, tokens: np.ndarray) -> np.ndarray:
         """HISTORY models get the previous step's tokens beside the current ones (the current
-        twice at a window's first step), as the live agent pairs its queries."""
+        twice at a window's first step), as the live agent pairs its queries; the time stood
+        still counts from a window's first step."""
         config = self.model.model.config
         if not config.history:
             return tokens
         key = (id(state.round), state.start, state.step)
         previous = self._previous
-        before = previous[1] if previous and previous[0] == (*key[:2], key[2] - 1) else None
-        self._previous = (key, tokens)
-        return F.with_history(tokens, before, config.motion)
+        follows = previous and previous[0] == (*key[:2], key[2] - 1)
+        before, count = (previous[1], previous[2]) if follows else (None, 0)
+        count = F.stood_steps(count, F.stood_still(tokens, before))
+        self._previous = (key, tokens, count)
+        return F.with_history(tokens, before, config.motion, count if config.stood else None)

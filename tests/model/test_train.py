@@ -140,6 +140,30 @@ def test_motion_is_the_played_displacement_even_under_position_noise(dataset):
     assert np.any(np.abs(expected) > 0.2)  # the scripted players do move
 
 
+def test_training_counts_the_time_stood_still_as_the_live_agent_does(dataset):
+    """The stood input of each sample is what the live agent's count (features.stood_steps
+    over its 125 ms queries) would be there, even under position noise."""
+    from model import features as F
+    from model.data.store import iterate_batches
+
+    kw = dict(shuffle=False, history=True, motion=True, stood=True, position_noise=20.0)
+    batch = next(iterate_batches(dataset, "train", 200, **kw))
+    tokens, stood = batch["tokens"], batch["tokens"][..., -1] * F.STOOD_STEPS
+    assert tokens.shape[-1] == 2 * F.N_FEATURES + 4
+    n = F.N_FEATURES
+    for parity in (0, 1):  # the live agent's queries: every other 16 Hz sample
+        count = np.zeros(10)
+        for k in range(parity, len(tokens), 2):
+            now, before = tokens[k, :, :n], tokens[k, :, n : 2 * n]  # the pair: same noise
+            if np.array_equal(now, before):  # paired with itself: a round's first samples
+                count, before = np.zeros(10), None
+            count = F.stood_steps(count, F.stood_still(now, before))
+            assert np.allclose(stood[k], count, atol=1e-4), f"sample {k}"
+    alive = batch["alive"]
+    assert stood[alive].max() >= 8 and np.mean(stood[alive] == 0) > 0.2  # stands and moves
+    assert np.all(stood[:2] == 0)  # no history at the start of the round
+
+
 def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_path):
     history = ModelConfig(layers=1, width=32, feed_forward=64, history=True)
     train(dataset, tmp_path / "h", history, TrainConfig(epochs=1, batch_size=64), progress=False)
@@ -150,6 +174,10 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
     alive = torch.ones(2, 10, dtype=torch.bool)
     moved = torch.cat([tokens, torch.randn(2, 10, 3)], dim=-1)
     assert torch.allclose(before(tokens, alive), after(moved, alive))  # answers as before
+    both = warm_start(tmp_path / "h" / "best.pt", motion=True, stood=True)
+    assert both.config.input_width == history.input_width + 4
+    stood = torch.cat([moved, torch.rand(2, 10, 1)], dim=-1)
+    assert torch.allclose(before(tokens, alive), both(stood, alive), atol=1e-6)
     config = TrainConfig(epochs=1, batch_size=64, learning_rate=1e-3)
     motion = ModelConfig(history=True, motion=True)  # fine-tuning keeps the checkpoint's sizes
     init = tmp_path / "h" / "best.pt"
@@ -159,8 +187,12 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
     train(dataset, tmp_path / "plain", TINY, TrainConfig(epochs=1, batch_size=64), progress=False)
     with pytest.raises(CheckpointError, match="needs history"):
         warm_start(tmp_path / "plain" / "best.pt", motion=True)
+    with pytest.raises(CheckpointError, match="needs history"):
+        warm_start(tmp_path / "plain" / "best.pt", stood=True)
     with pytest.raises(ValueError, match="needs history"):
         ModelConfig(motion=True)
+    with pytest.raises(ValueError, match="needs history"):
+        ModelConfig(stood=True)
 
 
 def test_a_schema_3_checkpoint_warm_starts_with_the_living_counts_at_zero_weight(tmp_path):
@@ -206,7 +238,8 @@ def test_a_warm_start_widens_the_feed_forward_and_answers_as_before(dataset, tmp
     assert trained.config.feed_forward == 256
     assert trained.encoder.layers[0].linear2.weight[:, 64:].abs().sum() > 0  # the new units learn
     result = CliRunner().invoke(app, [*run, "--layers", "2"])
-    assert result.exit_code == 2 and "only --feed-forward (wider) and --motion" in result.output
+    assert result.exit_code == 2
+    assert "only --feed-forward (wider), --motion and --stood" in result.output
 
 
 def test_cosine_schedule_warms_up_then_decays_to_its_floor():

@@ -139,3 +139,38 @@ def test_a_motion_model_moves_by_its_t125_horizon(dust2, tmp_path):
         sim.step(agents.act(sim.observe()))
     # the viewer draws the horizon the player's moves are drawn from
     assert np.array_equal(agents.acted_distribution("CT0"), agents.movement_distribution("CT0")[1])
+
+
+def test_a_stood_model_counts_how_long_each_player_has_stood_still(dust2, tmp_path):
+    """The last input of a stood model is the decisions its player has stood still in a row
+    ÷ STOOD_STEPS: zero while it moves, growing by one per standing decision."""
+    from model import features as F
+    from model.config import ModelConfig
+    from model.net import MovementModel
+    from model.train import save_checkpoint
+
+    config = ModelConfig(layers=1, width=32, feed_forward=64, history=True, stood=True)
+    model = MovementModel(config)
+    save_checkpoint(
+        tmp_path / "s.pt", model, __import__("torch").optim.Adam(model.parameters()), []
+    )
+    source = LearnedMove(dust2, np.random.default_rng(0), checkpoint=tmp_path / "s.pt")
+    agents = AgentSystem(dust2, default_source="rulemove", seed=4)
+    sim, _ = play(dust2, 4, agents)
+    counts, speeds = [], []
+    while sim.result is None and sim.observe().tick < 64 * 12:
+        obs = sim.observe()
+        source.observe(obs)
+        if obs.tick % 16 == 0:
+            tokens = source.tokens(obs)
+            assert tokens.shape[-1] == config.input_width
+            counts.append(tokens[:, -1] * F.STOOD_STEPS)
+            speeds.append(np.linalg.norm(obs.velocity[:, :2], axis=-1) * obs.alive)
+        sim.step(agents.act(obs))
+    counts, speeds = np.array(counts), np.array(speeds)
+    assert counts[0].max() == 0  # no history yet
+    steps, later = np.round(np.diff(counts, axis=0)), np.round(counts[1:])
+    counted = (steps == 1) | ((steps == 0) & (later == F.STOOD_STEPS))
+    assert np.all(counted[later > 0])  # one more per standing decision, or held at the cap
+    assert np.all(counts[1:][speeds[1:] > 100] == 0)  # running living players have not stood
+    assert counts.max() >= 8  # the RuleMove players wait, so some count up
