@@ -77,7 +77,7 @@ def train_cmd(
 
     if recipe not in RECIPES:
         fail(f"unknown recipe {recipe!r}; recipes: {', '.join(RECIPES)}")
-    if init is not None and (layers or heads or width or no_attention):
+    if init is not None and (layers or heads or width or no_attention or history):
         fail(
             "--init takes the checkpoint's architecture: of the model options only "
             "--feed-forward (wider), --motion and --stood can change it"

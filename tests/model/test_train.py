@@ -237,9 +237,10 @@ def test_a_warm_start_widens_the_feed_forward_and_answers_as_before(dataset, tmp
     trained = load_model(tmp_path / "wide" / "best.pt")
     assert trained.config.feed_forward == 256
     assert trained.encoder.layers[0].linear2.weight[:, 64:].abs().sum() > 0  # the new units learn
-    result = CliRunner().invoke(app, [*run, "--layers", "2"])
-    assert result.exit_code == 2
-    assert "only --feed-forward (wider), --motion and --stood" in result.output
+    for option in (["--layers", "2"], ["--history"]):  # not silently ignored
+        result = CliRunner().invoke(app, [*run, *option])
+        assert result.exit_code == 2
+        assert "only --feed-forward (wider), --motion and --stood" in result.output
 
 
 def test_cosine_schedule_warms_up_then_decays_to_its_floor():
