@@ -175,22 +175,39 @@ class Demonstrator(MovementSource):
         return move_toward(pos, point, view.speed(name), moving, stature)
 
     def _next_point(self, view: TeamView, name: str):
-        obs, slot, st, world = view.obs, view.slot(name), self.state[name], self.world
-        follower = self.followers[name]
+        obs, slot, st = view.obs, view.slot(name), self.state[name]
         if view.team == "T":
+            follower = self.followers[name]
             follower.set_goal(st["spot"])
             return follower.next_point(obs.position[slot], obs.area[slot])
-        route = st["route"]
-        last = len(route) - 1
-        if st["waypoint"] < last and obs.area[slot] in waypoint_areas(world, route[st["waypoint"]]):
-            st["waypoint"] += 1
-            st["arrived"] = view.now
-            if self.rng.random() < self.config.wait_probability:
-                st["wait_until"] = view.now + self.rng.uniform(0, self.config.wait_time_max)
-        if st["waypoint"] == last:
+        last = len(st["route"]) - 1
+        waypoint = waypoint_areas(self.world, st["route"][st["waypoint"]])
+        if st["waypoint"] < last and obs.area[slot] in waypoint:
+            self._reach_waypoint(view, name)
+        point = self._route_point(view, name)
+        if point is None and st["waypoint"] < last:
+            # at the waypoint's spot without entering its place (the spot can lie over a gap
+            # between areas or on a ledge above): standing there would wait for ever
+            self._reach_waypoint(view, name)
+            point = self._route_point(view, name)
+        return point
+
+    def _reach_waypoint(self, view: TeamView, name: str) -> None:
+        st = self.state[name]
+        st["waypoint"] += 1
+        st["arrived"] = view.now
+        if self.rng.random() < self.config.wait_probability:
+            st["wait_until"] = view.now + self.rng.uniform(0, self.config.wait_time_max)
+
+    def _route_point(self, view: TeamView, name: str):
+        """Where to head for the current waypoint: the nearest of its areas' centres, or the
+        bomb for the last; None when there."""
+        obs, slot, st, world = view.obs, view.slot(name), self.state[name], self.world
+        follower = self.followers[name]
+        if st["waypoint"] == len(st["route"]) - 1:
             follower.set_goal(obs.bomb_position)
         else:
-            areas = waypoint_areas(world, route[st["waypoint"]])
+            areas = waypoint_areas(world, st["route"][st["waypoint"]])
             follower.set_goal(
                 world.centres[areas[np.argmin(world.geodesic[obs.area[slot], areas])]]
             )
