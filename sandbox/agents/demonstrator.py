@@ -181,8 +181,8 @@ class Demonstrator(MovementSource):
             follower.set_goal(st["spot"])
             return follower.next_point(obs.position[slot], obs.area[slot])
         last = len(st["route"]) - 1
-        waypoint = waypoint_areas(self.world, st["route"][st["waypoint"]])
-        if st["waypoint"] < last and obs.area[slot] in waypoint:
+        areas = waypoint_areas(self.world, st["route"][st["waypoint"]])
+        if st["waypoint"] < last and obs.area[slot] in areas:
             self._reach_waypoint(view, name)
         point = self._route_point(view, name)
         if point is None and st["waypoint"] < last:

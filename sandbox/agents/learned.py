@@ -116,5 +116,7 @@ class LearnedMove(MovementSource):
         if not config.history:
             return tokens
         before, self._previous = self._previous, tokens
+        if not config.stood:
+            return with_history(tokens, before, config.motion)
         self._stood = stood_steps(self._stood, stood_still(tokens, before))
-        return with_history(tokens, before, config.motion, self._stood if config.stood else None)
+        return with_history(tokens, before, config.motion, self._stood)

@@ -66,6 +66,6 @@ class LearnedRollout:
         previous = self._previous
         follows = previous and previous[0] == (*key[:2], key[2] - 1)
         before, count = (previous[1], previous[2]) if follows else (None, 0)
-        count = F.stood_steps(count, F.stood_still(tokens, before))
+        count = F.stood_steps(count, F.stood_still(tokens, before)) if config.stood else None
         self._previous = (key, tokens, count)
-        return F.with_history(tokens, before, config.motion, count if config.stood else None)
+        return F.with_history(tokens, before, config.motion, count)
