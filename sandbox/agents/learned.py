@@ -116,7 +116,7 @@ class LearnedMove(MovementSource):
         if not config.history:
             return tokens
         before, self._previous = self._previous, tokens
-        if not config.stood:
-            return with_history(tokens, before, config.motion)
-        self._stood = stood_steps(self._stood, stood_still(tokens, before))
-        return with_history(tokens, before, config.motion, self._stood)
+        stood = None
+        if config.stood:
+            stood = self._stood = stood_steps(self._stood, stood_still(tokens, before))
+        return with_history(tokens, before, config.motion, stood)

@@ -13,8 +13,7 @@ from model.data.curate import Samples, curate
 from model.data.labels import MISSING
 from model.data.store import iterate_batches, read_manifest
 from model.movement import STAND_STILL, encode, one_hot
-from model.net import MovementModel
-from model.train import load_model, save_checkpoint
+from model.train import load_model
 from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import FLANKS, ShadowDemonstrator
 from sandbox.agents.rulemove import OFFENSE_ROUTES
@@ -24,6 +23,7 @@ from sandbox.data.dagger import DaggerMove, play_round, shadow_labels
 from simulator.constants import TICK_RATE
 from simulator.scenario import RetakesConfig
 from simulator.sim import Simulator
+from tests.checkpoint_helpers import random_checkpoint
 
 TINY = ModelConfig(layers=1, width=16, feed_forward=16)
 
@@ -31,10 +31,7 @@ TINY = ModelConfig(layers=1, width=16, feed_forward=16)
 @pytest.fixture(scope="module")
 def tiny_checkpoint(tmp_path_factory):
     torch.manual_seed(0)
-    model = MovementModel(TINY)
-    path = tmp_path_factory.mktemp("tiny") / "tiny.pt"
-    save_checkpoint(path, model, torch.optim.Adam(model.parameters()), [])
-    return path
+    return random_checkpoint(tmp_path_factory.mktemp("tiny") / "tiny.pt", TINY)
 
 
 def _agreement(samples: Samples, labels: np.ndarray) -> float:

@@ -2,20 +2,18 @@
 
 import numpy as np
 import pytest
-import torch
 
 from model import features as F
 from model.config import ModelConfig
 from model.data.curate import curate
 from model.live import LiveFeatures
 from model.movement import N_CLASSES, STAND_STILL, encode
-from model.net import MovementModel
-from model.train import save_checkpoint
 from sandbox.agents import AgentSystem
 from sandbox.agents.learned import DEFAULT_CHECKPOINT, LearnedMove
 from sandbox.agents.view import TeamView
 from simulator.scenario import RetakesConfig
 from simulator.sim import Simulator
+from tests.checkpoint_helpers import random_checkpoint
 
 
 def play(world, seed, agents):
@@ -100,16 +98,9 @@ def test_held_sampling_keeps_the_marginal_and_makes_decisions_agree(dust2):
 SMALL = dict(layers=1, width=32, feed_forward=64)
 
 
-def _random_checkpoint(path, config: ModelConfig):
-    """A checkpoint of an untrained model of this configuration."""
-    model = MovementModel(config)
-    save_checkpoint(path, model, torch.optim.Adam(model.parameters()), [])
-    return path
-
-
 def test_mlmove_plays_with_any_checkpoint_config(dust2, tmp_path):
     """Ablation variants (here HISTORY with random weights) drop into the same agent."""
-    path = _random_checkpoint(tmp_path / "h.pt", ModelConfig(**SMALL, history=True))
+    path = random_checkpoint(tmp_path / "h.pt", ModelConfig(**SMALL, history=True))
     agents = AgentSystem(
         dust2, default_source="mlmove", source_options={"mlmove": {"checkpoint": path}}
     )
@@ -123,7 +114,7 @@ def test_a_motion_model_moves_by_its_t125_horizon(dust2, tmp_path):
     """A motion model reads t's label (the velocity at t) from its input, so its players
     execute the t + 125 ms horizon: the class the command chosen at t produces."""
     config = ModelConfig(**SMALL, history=True, motion=True)
-    path = _random_checkpoint(tmp_path / "m.pt", config)
+    path = random_checkpoint(tmp_path / "m.pt", config)
     source = LearnedMove(dust2, np.random.default_rng(0), checkpoint=path)
     obs = Simulator(dust2).reset(RetakesConfig(), seed=2)
     source.observe(obs)
@@ -147,7 +138,7 @@ def test_a_stood_model_counts_how_long_each_player_has_stood_still(dust2, tmp_pa
     """The last input of a stood model is the decisions its player has stood still in a row
     ÷ STOOD_STEPS: zero while it moves, growing by one per standing decision."""
     config = ModelConfig(**SMALL, history=True, stood=True)
-    path = _random_checkpoint(tmp_path / "s.pt", config)
+    path = random_checkpoint(tmp_path / "s.pt", config)
     source = LearnedMove(dust2, np.random.default_rng(0), checkpoint=path)
     agents = AgentSystem(dust2, default_source="rulemove", seed=4)
     sim, _ = play(dust2, 4, agents)

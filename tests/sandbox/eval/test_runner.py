@@ -209,18 +209,16 @@ def test_lockstep_games_batch_the_model_and_play_as_alone(tmp_path):
 
 
 def test_a_history_model_rolls_out_too(tmp_path, dust2):
-    import torch
-
     from model.config import ModelConfig
-    from model.net import MovementModel
-    from model.train import save_checkpoint
+    from tests.checkpoint_helpers import random_checkpoint
 
-    model = MovementModel(ModelConfig(layers=1, width=32, feed_forward=64, history=True))
-    save_checkpoint(tmp_path / "h.pt", model, torch.optim.Adam(model.parameters()), [])
+    path = random_checkpoint(
+        tmp_path / "h.pt", ModelConfig(layers=1, width=32, feed_forward=64, history=True)
+    )
     out = tmp_path / "round.parquet"
     scenario = bundled_scenarios()["a_three_way_retake"]
     play_round(RoundTask(REFERENCE_AGENT, None, scenario, 3, out, 6 * 128, 1))
-    errors = trajectory_errors(load_traces([out]), LearnedRollout(dust2, tmp_path / "h.pt"), k=2)
+    errors = trajectory_errors(load_traces([out]), LearnedRollout(dust2, path), k=2)
     assert errors.shape == (1, 2) and np.isfinite(errors).all()
 
 
