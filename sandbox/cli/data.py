@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 
@@ -42,48 +43,87 @@ def data_generate(
     typer.echo(json.dumps(counts))
 
 
+CHECKPOINT = typer.Option(..., help="The model that drives (e.g. RUN/best.pt).")
+ROUNDS = typer.Option(..., min=1, help="Rounds to play (ids seed-0 .. seed-N-1).")
+OUT = typer.Option(..., help="Dataset folder (resumed if it exists).")
+STARTS = typer.Option("retakes", help="As for `data generate`: SOURCE[:WEIGHT],...")
+WORKERS = typer.Option(1, min=1, help="Processes (or local Ray CPUs).")
+SEED = typer.Option(0, help="Run seed: round ids, starts, styles, split.")
+
+
 @data_app.command("dagger")
 def data_dagger(
-    checkpoint: Path = typer.Option(..., help="The model that drives (e.g. RUN/best.pt)."),
-    rounds: int = typer.Option(..., min=1, help="Rounds to play (ids seed-0 .. seed-N-1)."),
-    out: Path = typer.Option(..., help="Dataset folder (resumed if it exists)."),
-    starts: str = typer.Option("retakes", help="As for `data generate`: SOURCE[:WEIGHT],..."),
+    checkpoint: Path = CHECKPOINT,
+    rounds: int = ROUNDS,
+    out: Path = OUT,
+    starts: str = STARTS,
     expert_share: float = typer.Option(
         0.0, min=0.0, max=1.0, help="Chance per decision that the demonstrator moves instead."
     ),
-    workers: int = typer.Option(1, min=1, help="Processes (or local Ray CPUs)."),
-    seed: int = typer.Option(0, help="Run seed: round ids, starts, styles, split."),
+    workers: int = WORKERS,
+    seed: int = SEED,
     executor: str = EXECUTOR,
     address: str = ADDRESS,
 ) -> None:
     """DAgger rounds: the model plays both teams while a shadow demonstrator labels every
     decision; curated into a dataset to train on beside the behaviour-cloning one."""
-    import functools
+    from sandbox.data.dagger import labelled_round
 
+    source = f"DAgger: {checkpoint.name} drives, shadow demonstrator labels"
+    play = functools.partial(labelled_round, expert_share=expert_share)
+    _student_rounds(
+        play, source, checkpoint, rounds, out, starts, seed, (executor, workers, address)
+    )
+
+
+@data_app.command("catk")
+def data_catk(
+    checkpoint: Path = CHECKPOINT,
+    rounds: int = ROUNDS,
+    out: Path = OUT,
+    starts: str = STARTS,
+    top_k: int = typer.Option(
+        3,
+        min=1,
+        max=97,
+        help="Each decision plays the closest to the teacher's path of the "
+        "model's K most likely classes.",
+    ),
+    workers: int = WORKERS,
+    seed: int = SEED,
+    executor: str = EXECUTOR,
+    address: str = ADDRESS,
+) -> None:
+    """CAT-K rounds: the demonstrator plays a round, then the model plays it again from the
+    same start, pulled along the demonstrator's path (closest among its top-K classes) and
+    labelled toward it; curated into a dataset to train on beside the behaviour-cloning one."""
+    from sandbox.data.catk import labelled_round
+
+    source = f"CAT-K: {checkpoint.name} drives along the demonstrator's path, top {top_k}"
+    play = functools.partial(labelled_round, top_k=top_k)
+    _student_rounds(
+        play, source, checkpoint, rounds, out, starts, seed, (executor, workers, address)
+    )
+
+
+def _student_rounds(play, source, checkpoint, rounds, out, starts, seed, runner) -> None:
+    """Rounds the model at `checkpoint` drives, labelled by `play` (DAgger, CAT-K), into the
+    dataset at `out`; a bad checkpoint or --starts fails before any round is played."""
     from model.data.store import DatasetError
     from model.train import CheckpointError, load_model
-    from sandbox.data.dagger import labelled_round
     from sandbox.data.generate import StartError, StartMix, generate
 
     try:
-        load_model(checkpoint)  # refuse a bad checkpoint before any round is played
-        play = functools.partial(
-            labelled_round, checkpoint=checkpoint.resolve(), expert_share=expert_share
-        )
+        load_model(checkpoint)
+        play = functools.partial(play, checkpoint=checkpoint.resolve())
         mix = StartMix.parse(starts)
-        runner = executor_from(executor, workers, address)
+        executor = executor_from(*runner)
         try:
             counts = generate(
-                out,
-                rounds,
-                starts=mix,
-                seed=seed,
-                play=play,
-                source=f"DAgger: {checkpoint.name} drives, shadow demonstrator labels",
-                executor=runner,
+                out, rounds, starts=mix, seed=seed, play=play, source=source, executor=executor
             )
         finally:
-            close(runner)
+            close(executor)
     except (DatasetError, StartError, CheckpointError) as exc:
         fail(str(exc))
     typer.echo(json.dumps(counts))

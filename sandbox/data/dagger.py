@@ -35,25 +35,21 @@ from .generate import STYLES, THINK_EVERY, new_round, round_seed, run_round
 LEARNED = "mlmove"
 
 
-class DaggerMove(MovementSource):
-    """The movement source of a DAgger round: answers with the learned model's distribution
-    (or, at rate expert_share, the shadow's choice) and records the shadow's choice for every
-    player at every decision (`decisions`: tick -> (10,) class, -1 where not asked)."""
+class StudentMove(MovementSource):
+    """A learned model drives every player while something else says what the teacher would
+    do: `decisions` holds that label for every player at every decision (tick -> (10,)
+    class, MISSING where there is none). DAgger and CAT-K rounds differ in where the label
+    comes from and which class is played."""
 
     shared_across_teams = True
 
-    def __init__(self, learned, shadows: dict, rng: np.random.Generator, expert_share: float):
-        if not 0.0 <= expert_share <= 1.0:
-            raise ValueError(f"expert_share must lie in 0..1, got {expert_share}")
+    def __init__(self, learned, rng: np.random.Generator):
         super().__init__(learned.world, rng)
-        self.learned, self.shadows = learned, shadows
-        self.expert_share = expert_share
+        self.learned = learned
         self.decisions: dict[int, np.ndarray] = {}
 
     def reset(self) -> None:
         self.learned.reset()
-        for shadow in self.shadows.values():
-            shadow.reset()
         self.decisions = {}
 
     def observe(self, obs) -> None:
@@ -66,9 +62,30 @@ class DaggerMove(MovementSource):
     def acting_horizon(self) -> int:
         return self.learned.acting_horizon
 
+    def labels_at(self, tick: int) -> np.ndarray:
+        """This decision's (10,) labels, to fill in."""
+        return self.decisions.setdefault(tick, np.full(PLAYER_SLOTS, MISSING))
+
+
+class DaggerMove(StudentMove):
+    """The movement source of a DAgger round: answers with the learned model's distribution
+    (or, at rate expert_share, the shadow's choice) and labels every player at every decision
+    with the shadow's choice."""
+
+    def __init__(self, learned, shadows: dict, rng: np.random.Generator, expert_share: float):
+        if not 0.0 <= expert_share <= 1.0:
+            raise ValueError(f"expert_share must lie in 0..1, got {expert_share}")
+        super().__init__(learned, rng)
+        self.shadows, self.expert_share = shadows, expert_share
+
+    def reset(self) -> None:
+        super().reset()
+        for shadow in self.shadows.values():
+            shadow.reset()
+
     def query(self, view) -> dict[str, np.ndarray]:
         student = self.learned.query(view)
-        chosen = self.decisions.setdefault(view.obs.tick, np.full(PLAYER_SLOTS, MISSING))
+        chosen = self.labels_at(view.obs.tick)
         out = {}
         for name, dist in self.shadows[view.team].query(view).items():
             p = np.asarray(dist, dtype=np.float64)
@@ -127,6 +144,12 @@ def labelled_round(
     """A DAgger round's samples (tokens by curation, labels by the shadow) and its manifest
     entry (datagen.generate's `play`)."""
     sim, mover = play_round(round_id, start, styles, checkpoint, expert_share)
+    info = {"labels": "shadow demonstrator", "expert_share": expert_share}
+    return relabelled(sim, mover, checkpoint, info)
+
+
+def relabelled(sim: Simulator, mover: StudentMove, checkpoint: Path, info: dict):
+    """A student-driven round's samples, labelled by mover.decisions, and its manifest entry."""
     trace = sim.trace()
     samples = curate(trace, sim.world)
     samples.labels = shadow_labels(samples, mover.decisions, trace.tick_rate, mover.acting_horizon)
@@ -134,8 +157,7 @@ def labelled_round(
         "ticks": sim.tick,
         "result": sim.result.reason,
         "think_every": THINK_EVERY,
-        "labels": "shadow demonstrator",
         "checkpoint": str(checkpoint),
-        "expert_share": expert_share,
+        **info,
     }
     return samples, info
