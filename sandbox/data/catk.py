@@ -61,6 +61,7 @@ def _class_wishes() -> tuple[np.ndarray, np.ndarray]:
 
 WISH_DIRECTION, WISH_FACTOR = _class_wishes()
 JUMPS = np.array([decode(c).jump for c in range(N_CLASSES)])
+STATURES = np.array([decode(c).stature if c else -1 for c in range(N_CLASSES)])
 
 
 def predicted_positions(position, velocity, max_speed: float, ticks: int) -> np.ndarray:
@@ -146,8 +147,14 @@ class CatkMove(StudentMove):
 
     @staticmethod
     def _label(error: np.ndarray, teacher: int) -> int:
-        """The class closest to the teacher's path; the teacher's own class where it is within
-        KEEP_TEACHER of that."""
+        """The class closest to the teacher's path at the teacher's stature (or standing
+        still); the teacher's own class where it is within KEEP_TEACHER of that. Of all
+        statures the closest is mostly a run (a player that lags must catch up), which taught
+        the model to run where the teacher walks near enemies."""
+        if decode(teacher).moving:
+            keep = STATURES[teacher] == STATURES
+            keep[STAND_STILL] = True
+            error = np.where(keep, error, np.inf)
         best = int(np.argmin(error))
         return teacher if error[teacher] <= error[best] + KEEP_TEACHER else best
 

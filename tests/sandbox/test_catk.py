@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 from model.config import ModelConfig
 from model.data.labels import MISSING, trace_classes
 from model.data.store import iterate_batches, read_manifest
-from model.movement import N_CLASSES, STAND_STILL, encode
+from model.movement import N_CLASSES, RUN, STAND_STILL, WALK, encode
 from sandbox.cli import app
 from sandbox.data.catk import WISH_DIRECTION, WISH_FACTOR, CatkMove, play_round, predicted_positions
 from sandbox.data.generate import play_round as teacher_round
@@ -120,3 +120,13 @@ def test_a_catk_iteration_runs_end_to_end(tmp_path, tiny_checkpoint):
         + ["--rounds", "1", "--out", str(tmp_path / "x")],
     )  # fmt: skip
     assert result.exit_code == 2 and "not a loadable checkpoint" in result.output
+
+
+def test_labels_keep_the_teachers_stature():
+    error = np.full(N_CLASSES, 50.0)
+    error[encode(0, RUN)], error[encode(1, WALK)], error[encode(0, WALK)] = 1.0, 20.0, 30.0
+    # a lagging player catches up fastest running, but the teacher walked: walk toward it
+    assert CatkMove._label(error, encode(0, WALK)) == encode(1, WALK)
+    error[encode(0, WALK)] = 25.0  # within KEEP_TEACHER of the best walk: the teacher's own
+    assert CatkMove._label(error, encode(0, WALK)) == encode(0, WALK)
+    assert CatkMove._label(error, STAND_STILL) == encode(0, RUN)  # it stood: any stature
