@@ -7,8 +7,8 @@ teacher's own rounds). A CAT-K round instead plays the teacher's round from the 
 first, then lets the model drive from that start while it is pulled along the teacher's
 recorded path: at every decision each player plays, among the model's K most likely classes,
 the one whose predicted position 125 ms on lies closest to where the teacher's player was
-then, and is labelled with the class (of all) that gets closest: the teacher's own class
-where that is as good. The labels so carry the plan the teacher actually had, and the states
+then, and is labelled with the class that gets closest at the teacher's stature (or
+standing still): the teacher's own class where that is nearly as good. The labels so carry the plan the teacher actually had, and the states
 are the model's own, kept near the teacher's by the top-K choice.
 
 A player is labelled only while its teacher counterpart is alive 125 ms on and within
@@ -177,7 +177,7 @@ def labelled_round(
     round_id: str, start, styles: tuple[str, str], checkpoint: Path, top_k: int = 3
 ) -> tuple:
     """A CAT-K round's samples (tokens by curation, labels toward the teacher's path) and its
-    manifest entry (datagen.generate's `play`)."""
+    manifest entry (sandbox.data.generate's `play`)."""
     sim, mover = play_round(round_id, start, styles, checkpoint, top_k)
     info = {"labels": "closest to the teacher's path (CAT-K)", "top_k": top_k}
     return relabelled(sim, mover, checkpoint, info)
