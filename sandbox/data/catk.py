@@ -8,8 +8,9 @@ first, then lets the model drive from that start while it is pulled along the te
 recorded path: at every decision each player plays, among the model's K most likely classes,
 the one whose predicted position 125 ms on lies closest to where the teacher's player was
 then, and is labelled with the class that gets closest at the teacher's stature (or
-standing still): the teacher's own class where that is nearly as good. The labels so carry the plan the teacher actually had, and the states
-are the model's own, kept near the teacher's by the top-K choice.
+standing still): the teacher's own class where that is nearly as good. The labels so carry
+the plan the teacher actually had, and the states are the model's own, kept near the
+teacher's by the top-K choice.
 
 A player is labelled only while its teacher counterpart is alive 125 ms on and within
 MAX_DEVIATION of it now; otherwise (the rounds' fights diverged) it plays the model's sample.
