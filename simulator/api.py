@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 
@@ -102,8 +103,16 @@ class RoundResult:
     end_tick: int
 
 
-_TEAMS = np.array(("", *L.TEAM_NAMES), dtype=object)  # index (team + 1) × present
-_WEAPONS = np.array(WEAPON_NAMES, dtype=object)
+@functools.lru_cache(maxsize=256)
+def _team_names(team: tuple[int, ...], present: tuple[int, ...]) -> tuple[str, ...]:
+    """Team names of the slots ("" for an empty one): they change only when the roster
+    does, so each distinct roster is looked up once."""
+    return tuple(L.TEAM_NAMES[t] if p == 1 else "" for t, p in zip(team, present, strict=True))
+
+
+@functools.lru_cache(maxsize=256)
+def _weapon_names(weapons: tuple[int, ...]) -> tuple[str, ...]:
+    return tuple(WEAPON_NAMES[w] for w in weapons)
 
 
 @dataclass(frozen=True)
@@ -141,35 +150,41 @@ class Observation:
 
     @classmethod
     def from_arrays(cls, pf, pi, gf, gi, events, result) -> Observation:
-        return cls(
-            tick=int(gi[L.TICK]),
+        # one copy of each state block, then a contiguous row per field: every observe()
+        # of every agent tick pays for this (a field's own numpy op costs ~3 µs)
+        f, i, g = pf.T.copy(), pi.T.copy(), gi.tolist()
+        flags = i == 1
+        obs = object.__new__(cls)  # the fields as __init__ would set them, without its
+        obs.__dict__.update(  # per-field frozen setattr (a third of the cost)
+            tick=g[L.TICK],
             names=L.SLOT_NAMES,
-            present=pi[:, L.PRESENT] == 1,
-            alive=pi[:, L.ALIVE] == 1,
-            team=tuple(_TEAMS[(pi[:, L.TEAM] + 1) * pi[:, L.PRESENT]].tolist()),
-            is_t=(pi[:, L.TEAM] == 1) & (pi[:, L.PRESENT] == 1),
+            present=flags[L.PRESENT],
+            alive=flags[L.ALIVE],
+            team=_team_names(tuple(i[L.TEAM].tolist()), tuple(i[L.PRESENT].tolist())),
+            is_t=flags[L.TEAM] & flags[L.PRESENT],
             position=pf[:, L.X : L.Z + 1].copy(),
             velocity=pf[:, L.VX : L.VZ + 1].copy(),
-            yaw=pf[:, L.YAW].copy(),
-            pitch=pf[:, L.PITCH].copy(),
-            aim_punch=pf[:, [L.PUNCH_PITCH, L.PUNCH_YAW]],
-            health=pf[:, L.HEALTH].copy(),
-            armor=pf[:, L.ARMOR].copy(),
-            helmet=pi[:, L.HELMET] == 1,
-            defuse_kit=pi[:, L.KIT] == 1,
-            weapon=tuple(_WEAPONS[pi[:, L.WEAPON]].tolist()),
-            ammo=pi[:, L.AMMO].copy(),
-            walking=pi[:, L.WALKING] == 1,
-            crouching=pf[:, L.DUCK] >= 0.5,
-            airborne=pi[:, L.ON_GROUND] == 0,
-            defusing=pi[:, L.DEFUSING] == 1,
-            area=pi[:, L.AREA].copy(),
-            bombsite=L.SITE_NAMES[gi[L.SITE]],
+            yaw=f[L.YAW],
+            pitch=f[L.PITCH],
+            aim_punch=pf[:, L.PUNCH_PITCH : L.PUNCH_YAW + 1].copy(),
+            health=f[L.HEALTH],
+            armor=f[L.ARMOR],
+            helmet=flags[L.HELMET],
+            defuse_kit=flags[L.KIT],
+            weapon=_weapon_names(tuple(i[L.WEAPON].tolist())),
+            ammo=i[L.AMMO],
+            walking=flags[L.WALKING],
+            crouching=f[L.DUCK] >= 0.5,
+            airborne=i[L.ON_GROUND] == 0,
+            defusing=flags[L.DEFUSING],
+            area=i[L.AREA],
+            bombsite=L.SITE_NAMES[g[L.SITE]],
             bomb_position=gf[:3].copy(),
-            seconds_to_explosion=max(gi[L.EXPLODE_TICK] - gi[L.TICK], 0) / TICK_RATE,
+            seconds_to_explosion=max(g[L.EXPLODE_TICK] - g[L.TICK], 0) / TICK_RATE,
             events=tuple(events),
             result=result,
         )
+        return obs
 
     def slot(self, name: str) -> int:
         return self.names.index(name)

@@ -8,6 +8,7 @@ import pytest
 
 from simulator import _layout as L
 from simulator.api import Command, CommandError
+from simulator.constants import TICK_RATE
 from simulator.scenario import RetakesConfig, ScenarioError, parse_scenario
 from simulator.sim import Simulator
 from tests.simulator.helpers import make_scenario, open_ground
@@ -201,3 +202,23 @@ def test_command_checks_catch_each_bad_value_and_buttons_pack_bits():
             Command(**{name: value}).check("CT0")
     assert Command(walk=True, use=True).buttons == L.B_WALK | L.B_USE
     assert Command(crouch=1, jump=True, fire=True, reload=True).buttons == 2 | 4 | 8 | 16
+
+
+def test_observation_is_a_snapshot_of_the_state(dust2):
+    """observe() reads the state arrays field by field; later ticks must not reach back."""
+    sim = scripted_round(dust2, 5, ticks=200)
+    g = sim.games
+    pf, pi = g.pf[0].copy(), g.pi[0].copy()
+    obs = sim.observe()
+    assert np.array_equal(obs.position, pf[:, L.X : L.Z + 1])
+    assert np.array_equal(obs.aim_punch, pf[:, [L.PUNCH_PITCH, L.PUNCH_YAW]])
+    assert np.array_equal(obs.health, pf[:, L.HEALTH]) and np.array_equal(obs.area, pi[:, L.AREA])
+    assert np.array_equal(obs.alive, pi[:, L.ALIVE] == 1)
+    assert np.array_equal(obs.is_t, (pi[:, L.TEAM] == 1) & (pi[:, L.PRESENT] == 1))
+    assert obs.team == ("CT",) * 5 + ("T",) * 5 and obs.tick == 200
+    assert obs.seconds_to_explosion == (g.gi[0, L.EXPLODE_TICK] - 200) / TICK_RATE
+    before = {k: np.copy(getattr(obs, k)) for k in ("position", "yaw", "ammo", "alive", "health")}
+    for _ in range(64):
+        sim.step({n: {"forward": 1.0, "yaw_delta": 2.0, "fire": True} for n in obs.names})
+    assert all(np.array_equal(getattr(obs, k), v) for k, v in before.items())
+    assert not np.array_equal(sim.observe().yaw, obs.yaw)
