@@ -53,8 +53,9 @@ def _fixed_commands(games) -> None:
 
 
 def bench_sim(seed: int = 0, batch: int = 64) -> dict[str, float]:
-    """A 10-player round through the Agent API (recording a trace), then `batch` games stepped
-    together by one kernel call per tick; one thread, fixed commands, 40 s rounds."""
+    """A 10-player round through the Agent API (recording a trace), what one observe() costs
+    (every agent tick pays it), then `batch` games stepped together by one kernel call per
+    tick; one thread, fixed commands, 40 s rounds."""
     from simulator.constants import ROUND_TIME, TICK_RATE
     from simulator.games import Games
     from simulator.sim import Simulator
@@ -70,6 +71,7 @@ def bench_sim(seed: int = 0, batch: int = 64) -> dict[str, float]:
     sim.run(int(ROUND_TIME * TICK_RATE))
     single = time.perf_counter() - t0
     game_seconds = sim.tick / TICK_RATE
+    observe_us = median_us(sim.observe, 2000)
 
     games = Games(world, batch, np.random.default_rng(seed))
     for b in range(batch):
@@ -88,6 +90,7 @@ def bench_sim(seed: int = 0, batch: int = 64) -> dict[str, float]:
         "round_seconds": game_seconds,
         "round_wall_s": single,
         "round_result": sim.result.reason if sim.result else "",
+        "observe_us": observe_us,
         "player_ticks_per_s_batch64": player_ticks / batch_s,
         "batch": batch,
         "batch_wall_s": batch_s,
