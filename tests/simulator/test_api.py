@@ -1,5 +1,6 @@
 """The Agent API: determinism, snapshots, dropped commands, state editing, errors."""
 
+import dataclasses
 import json
 import warnings
 
@@ -210,6 +211,8 @@ def test_observation_is_a_snapshot_of_the_state(dust2):
     g = sim.games
     pf, pi = g.pf[0].copy(), g.pi[0].copy()
     obs = sim.observe()
+    # from_arrays fills the fields without __init__: a field it forgets must fail here
+    assert set(vars(obs)) == {f.name for f in dataclasses.fields(obs)}
     assert np.array_equal(obs.position, pf[:, L.X : L.Z + 1])
     assert np.array_equal(obs.aim_punch, pf[:, [L.PUNCH_PITCH, L.PUNCH_YAW]])
     assert np.array_equal(obs.health, pf[:, L.HEALTH]) and np.array_equal(obs.area, pi[:, L.AREA])
