@@ -12,7 +12,7 @@ from scipy.stats import wasserstein_distance
 
 from simulator.trace import Trace
 
-from . import combat, occupancy, rounds, teamwork, trajectory
+from . import combat, motion, occupancy, rounds, teamwork, trajectory
 from .registry import MetricOptions, MetricResult, register
 
 
@@ -60,6 +60,32 @@ def shots_per_kill_wasserstein(
     return _wasserstein(
         [combat.shots_per_kill(t) for t in traces], [combat.shots_per_kill(t) for t in reference]
     )
+
+
+@register("speed_wasserstein")
+def speed_wasserstein(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """CT + T 1-D Wasserstein distance of living players' planar speeds (units/s)."""
+    test, ref = (motion.pooled(motion.team_speeds, t) for t in (traces, reference))
+    parts = [_wasserstein([a], [b]) for a, b in zip(test, ref, strict=True)]
+    return MetricResult.of(sum(float(p.value) for p in parts), all(p.valid for p in parts))
+
+
+@register("still_share")
+def still_share(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per team (CT, T): the share of living players' time spent standing."""
+    return MetricResult.of(motion.still_shares(traces))
+
+
+@register("stop_seconds")
+def stop_seconds(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per team (CT, T): the mean length of a stop, in seconds."""
+    return MetricResult.of(motion.mean_stops(traces))
 
 
 def _configuration_error(

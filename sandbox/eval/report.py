@@ -20,6 +20,7 @@ from simulator.files import atomic_write
 from simulator.map import load_map
 
 from .agents import LEARNED, REFERENCE
+from .motion import STILL_SPEED
 from .occupancy import GRID
 from .scores import BASELINE_ORDER
 from .teamwork import FLANKS, SPREADS
@@ -205,6 +206,39 @@ def outcome_table(metrics: dict) -> str:
         ["configuration", "CT win %", "round length (s)", "kills per round"],
         rows,
         "Outcomes (per-iteration means, median ± IQR over iterations)",
+    )
+
+
+def movement_table(metrics: dict) -> str:
+    """How players move beside how the reference's move: speed distance (and its multiple of
+    the noise floor's, when there is one), share of time standing and mean stop, per team."""
+    if "still_share" not in metrics["reference"]["entries"]:
+        return ""  # scored before these metrics existed
+    ratios = (metrics.get("noise_floor") or {}).get("ratios", {})
+    rows = []
+    for label, config in [*metrics["configurations"].items(), (REFERENCE, metrics["reference"])]:
+        speed = config["summary"].get("speed_wasserstein")
+        ratio = ratios.get(label, {}).get("speed_wasserstein")
+        cells = [
+            "" if speed is None else _fmt(speed) + ("" if ratio is None else f" ({ratio:.2f}×)")
+        ]
+        entries = config["entries"]
+        cells += [_fmt(_scaled(e, 100), 0) for e in entries["still_share"]]
+        cells += [_fmt(e, 2) for e in entries["stop_seconds"]]
+        rows.append([html.escape(label), *cells])
+    return _table(
+        [
+            "configuration",
+            "speed distance (units/s)",
+            "CT standing %",
+            "T standing %",
+            "CT mean stop (s)",
+            "T mean stop (s)",
+        ],  # fmt: skip
+        rows,
+        "Movement — CT + T 1-D Wasserstein distance of living players' speeds to the "
+        "reference's (× the noise floor's), the share of living time spent standing (under "
+        f"{STILL_SPEED:g} units/s) and the mean length of a stop; median ± IQR over iterations",
     )
 
 
@@ -428,6 +462,7 @@ def build_report(out: Path) -> Path:
         teamwork_table(metrics),
         trajectory_table(metrics),
         outcome_table(metrics),
+        movement_table(metrics),
         *(
             f'<figure><img src="{name}" alt="{caption}"><figcaption>{caption}</figcaption></figure>'
             for name, caption in figures

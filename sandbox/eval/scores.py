@@ -39,7 +39,8 @@ from .trajectory import WINDOW_STEPS
 
 METRIC_RATE = 16  # Hz
 PER_ROUND = ("ct_win", "round_length", "kills_per_round")  # summarised by their mean per run
-DESCRIPTIVE = ("mistake_rounds", *PER_ROUND)  # of the traces alone: also given for the reference
+# of the traces alone: also given for the reference
+DESCRIPTIVE = ("mistake_rounds", "still_share", "stop_seconds", *PER_ROUND)
 TRAJECTORY = ("min_jade", "min_jfde")  # rolled out from the reference (trajectory tasks)
 BASELINE_ORDER = ("ground_truth", "stand_still", "starting_command", "nearest_neighbour")
 
@@ -275,6 +276,7 @@ FIDELITY_METRICS = (
     "kill_location_emd",
     "lifetime_wasserstein",
     "shots_per_kill_wasserstein",
+    "speed_wasserstein",
 )
 
 

@@ -28,6 +28,8 @@ def test_report_builds_from_a_tiny_run(tmp_path):
         tmp_path, agents, runs, reference, SerialExecutor(), rollout_rounds=0, progress=False
     )
     assert summary["configurations"]["gamebot"]["summary"]["occupancy_emd"]["n"] == 2
+    standing = [e["median"] for e in summary["reference"]["entries"]["still_share"]]
+    assert len(standing) == 2 and all(0.0 < s < 1.0 for s in standing)  # CT, T of the reference
     summary.update(
         scenarios=len(files),
         iterations=2,
@@ -39,7 +41,14 @@ def test_report_builds_from_a_tiny_run(tmp_path):
     write_json(tmp_path / "metrics.json", summary)
 
     page = report.build_report(tmp_path).read_text()
-    for text in ("Table 7.1", "Table 7.2", "paper 14.7 ± 1.7", "paper 87", "not measured"):
+    for text in (
+        "Table 7.1",
+        "Table 7.2",
+        "paper 14.7 ± 1.7",
+        "paper 87",
+        "not measured",
+        "Movement",
+    ):
         assert text in page
     assert "Table 7.6" not in page  # no rollouts asked for
     for name in FIGURES:

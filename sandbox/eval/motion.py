@@ -1,0 +1,62 @@
+"""How players move, per team: the planar speeds of the living and the lengths of their stops.
+
+Map occupancy says where players are; these say how they get there. A model that draws "wait
+or go" afresh at every decision creeps at middle speeds and stops briefly where its teacher
+runs or stands (MODEL_CARD.md, "What it still gets wrong"): its speeds and stops show it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from simulator.trace import Trace
+
+from .rounds import DEFENSE, OFFENSE
+
+STILL_SPEED = 10.0  # units/s: a living player slower than this stands (is in a stop)
+TEAMS = (OFFENSE, DEFENSE)  # CT, T
+
+
+def planar_speeds(trace: Trace) -> np.ndarray:
+    """(T, 10) ground-plane speed of each slot in units/s."""
+    v = trace.velocities
+    return np.hypot(v[..., 0], v[..., 1])
+
+
+def team_speeds(trace: Trace) -> list[np.ndarray]:
+    """Per team, the planar speed of every living player at every sample."""
+    speed, on = planar_speeds(trace), trace.alive
+    return [speed[:, trace.teams == t][on[:, trace.teams == t]] for t in TEAMS]
+
+
+def team_stops(trace: Trace) -> list[np.ndarray]:
+    """Per team, the seconds of each stop: a run of samples in which a player is alive and
+    standing (cut by death and by the end of the trace)."""
+    still = trace.alive & (planar_speeds(trace) < STILL_SPEED)
+    out = []
+    for t in TEAMS:
+        rows = np.pad(still[:, trace.teams == t].T, ((0, 0), (1, 1)))  # False around each player
+        edges = np.diff(rows.astype(np.int8), axis=1)
+        starts, ends = np.nonzero(edges == 1)[1], np.nonzero(edges == -1)[1]  # row-major: paired
+        out.append((ends - starts) / trace.tick_rate)
+    return out
+
+
+def pooled(per_trace: Callable[[Trace], list[np.ndarray]], traces: Sequence[Trace]):
+    """Per team, one function's arrays of every trace concatenated."""
+    parts = [per_trace(trace) for trace in traces]
+    return [np.concatenate([np.zeros(0), *(p[t] for p in parts)]) for t in TEAMS]
+
+
+def still_shares(traces: Sequence[Trace]) -> np.ndarray:
+    """(2,) per team: the share of living player time spent standing; NaN for a team with none."""
+    speeds = pooled(team_speeds, traces)
+    return np.array([np.mean(s < STILL_SPEED) if len(s) else np.nan for s in speeds])
+
+
+def mean_stops(traces: Sequence[Trace]) -> np.ndarray:
+    """(2,) per team: the mean length of a stop in seconds; NaN for a team that never stops."""
+    stops = pooled(team_stops, traces)
+    return np.array([np.mean(s) if len(s) else np.nan for s in stops])
