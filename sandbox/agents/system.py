@@ -188,9 +188,11 @@ class AgentSystem:
         for source in self.distinct_instances():
             source.observe(obs)
         seen = enemy_sight(self.world, obs)
+        anyone_seen = bool(seen.any())  # most ticks nobody sees an enemy: skip the per-player work
         self._listen(obs, now)
-        for c in self.coordinators.values():
-            c.hear(obs, seen, now)
+        if anyone_seen:
+            for c in self.coordinators.values():
+                c.hear(obs, seen, now)
         if self.decides_at(obs.tick):
             self._decide(obs, seen, now)
         commands = {}
@@ -204,7 +206,7 @@ class AgentSystem:
                 if command is not None:
                     commands[name] = command
                 continue
-            visible = np.flatnonzero(seen[slot]).tolist()  # seen pairs are living enemies
+            visible = np.flatnonzero(seen[slot]).tolist() if anyone_seen else []  # living enemies
             ctx = PlayerContext(
                 slot, obs, visible, now, self.blackboards[name], self.coordinators[team], self.world
             )
