@@ -234,7 +234,7 @@ def movement_table(metrics: dict) -> str:
             "T standing %",
             "CT mean stop (s)",
             "T mean stop (s)",
-        ],  # fmt: skip
+        ],
         rows,
         "Movement — CT + T 1-D Wasserstein distance of living players' speeds to the "
         "reference's (× the noise floor's), the share of living time spent standing (under "
