@@ -3,6 +3,12 @@
 Logs record no keys, so our traces and real games are labelled the same way: the movement
 class at each 16 Hz sample from the velocity at that sample, and the labels 125 ms and
 250 ms later are those of the later samples.
+
+Ours, not SPEC §4's: a player on the ground whose velocity changed over the last tick exactly
+as friction alone changes it has released its keys, whatever its speed, and is labelled
+"stand still". By speed alone a stop shows only once friction has brought a running player
+under 10% of its speed, about 0.35 s after the keys were let go: the t + 125 ms label of the
+decision to stop said "keep running", so a model acting on it never began a stop at speed.
 """
 
 from __future__ import annotations
@@ -10,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from model.movement import CROUCH, RUN, STAND_STILL, WALK, direction_bin, encode
-from simulator.constants import CROUCH_FACTOR, WALK_FACTOR
+from simulator.constants import CROUCH_FACTOR, FRICTION, STOP_SPEED, TICK_RATE, WALK_FACTOR
 from simulator.trace import Trace
 from simulator.weapons import W_SPEED, WEAPON_TABLE
 
@@ -21,6 +27,7 @@ AIRBORNE_MOVING = 3.0  # u/s
 JUMP_VZ = 10.0  # u/s: a jump when vertical velocity exceeds this ...
 JUMP_WINDOW = 0.25  # s: ... within this long after the sample
 MISSING = -1
+COAST_TOLERANCE = 0.5  # u/s per velocity component: a recorded velocity's rounding
 
 
 def movement_classes(
@@ -30,14 +37,16 @@ def movement_classes(
     crouching: np.ndarray,
     airborne: np.ndarray,
     jumping: np.ndarray,
+    coasting: np.ndarray | bool = False,
 ) -> np.ndarray:
-    """Classes for arrays of samples (any leading shape; velocity has a last axis of 3)."""
+    """Classes for arrays of samples (any leading shape; velocity has a last axis of 3).
+    coasting: slowing under friction alone (coasting()), so standing still at any speed."""
     vx, vy = velocity[..., 0], velocity[..., 1]
     speed = np.hypot(vx, vy)
     stature = np.where(crouching, CROUCH, np.where(walking, WALK, RUN))
     factor = np.choose(stature, [1.0, WALK_FACTOR, CROUCH_FACTOR])
     threshold = np.where(airborne, AIRBORNE_MOVING, MOVING_FRACTION * max_speed * factor)
-    moving = speed >= threshold
+    moving = (speed >= threshold) & ~np.asarray(coasting)
     cls = encode(direction_bin(vx, vy), stature, jumping)
     return np.where(moving, cls, STAND_STILL)
 
@@ -56,7 +65,41 @@ def trace_classes(trace: Trace) -> np.ndarray:
         trace.column("duck") >= 0.5,
         trace.column("on_ground") == 0,
         jumps_ahead(trace.column("vz"), trace.tick_rate),
+        coasting(trace),
     )
+
+
+def coasting(trace: Trace) -> np.ndarray:
+    """(T, P) bool: on the ground over the last trace tick, with a velocity that friction alone
+    (the simulator's and Source's: FRICTION, STOP_SPEED) makes from the one before. A player
+    that presses a key gains speed along it each tick, unless it is already faster than the
+    stance allows there (slowing from a run to a walk): that counts as moving. False at the
+    first tick and in traces whose tick does not span whole simulation ticks."""
+    out = np.zeros((trace.n_ticks, trace.positions.shape[1]), dtype=bool)
+    steps = TICK_RATE / trace.tick_rate
+    if trace.n_ticks < 2 or steps != int(steps):
+        return out
+    v = trace.velocities[..., :2].astype(np.float64)
+    expected = v[:-1]
+    for _ in range(int(steps)):
+        expected = friction(expected, 1.0 / TICK_RATE)
+    ground = trace.column("on_ground") == 1
+    stance = np.where(
+        trace.column("duck") >= 0.5,
+        CROUCH_FACTOR,
+        np.where(trace.column("walking") == 1, WALK_FACTOR, 1.0),
+    )
+    slow_enough = np.hypot(*np.moveaxis(expected, -1, 0)) < (max_speeds(trace) * stance)[1:]
+    exact = np.all(np.abs(v[1:] - expected) <= COAST_TOLERANCE, axis=-1)
+    out[1:] = ground[1:] & ground[:-1] & slow_enough & exact
+    return out
+
+
+def friction(v: np.ndarray, dt: float) -> np.ndarray:
+    """(..., 2) ground velocities after one tick of ground friction (simulator.physics)."""
+    speed = np.hypot(v[..., 0], v[..., 1])[..., None]
+    new = np.maximum(speed - np.maximum(speed, STOP_SPEED) * FRICTION * dt, 0.0)
+    return np.where(speed < 0.1, 0.0, v * new / np.maximum(speed, 1e-9))
 
 
 def jumps_ahead(vz: np.ndarray, tick_rate: int) -> np.ndarray:

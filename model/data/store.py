@@ -24,7 +24,7 @@ from .curate import Samples
 from .labels import HORIZONS, MISSING
 
 DATASET_SCHEMA = 1
-LABEL_SCHEMA = 1
+LABEL_SCHEMA = 2  # 2: released keys stand still at any speed (labels.coasting)
 SHARD_SAMPLES = 20_000
 
 

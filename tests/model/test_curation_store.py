@@ -107,6 +107,12 @@ def test_foreign_or_broken_datasets_are_rejected(tmp_path):
     )
     with pytest.raises(DatasetError, match="raw_schema is 99"):
         read_manifest(tmp_path)
+    # labels from before released keys stood still (labels.coasting) are another schema
+    (tmp_path / "manifest.json").write_text(
+        json.dumps({"schema": 1, "raw_schema": F.RAW_SCHEMA, "label_schema": 1})
+    )
+    with pytest.raises(DatasetError, match="label_schema is 1, this code reads 2"):
+        read_manifest(tmp_path)
     with pytest.raises(DatasetError, match="split must be"):
         next(iterate_batches(tmp_path, "validation", 8))
 

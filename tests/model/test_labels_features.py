@@ -6,8 +6,17 @@ import numpy as np
 import pytest
 
 from model import features as F
-from model.data.labels import MISSING, horizon_labels, jumps_ahead, movement_classes
+from model.data.labels import (
+    MISSING,
+    coasting,
+    horizon_labels,
+    jumps_ahead,
+    movement_classes,
+    trace_classes,
+)
 from model.movement import decode, encode
+from simulator.sim import Simulator
+from tests.simulator.helpers import make_scenario, open_ground
 
 
 def classify(vx, vy, walking=False, crouching=False, airborne=False, jumping=False, vmax=225.0):
@@ -101,3 +110,28 @@ def test_crosshair_angle_and_clamped_timers():
     assert bomb["bomb_distance"] == pytest.approx(
         math.log1p(math.dist((500, -500, 20), (0, 0, 0)) / F.BOMB_NEAR) / far, abs=1e-6
     )
+
+
+def test_released_keys_label_stand_still_at_speed(dust2):
+    """Friction alone slowing a player means its keys are up: "stand still" from the first
+    tick, not ~0.35 s later when the speed drops under 10%; slowing from a run to a walk with
+    the keys held stays moving."""
+    sim = Simulator(dust2)
+    sim.reset(make_scenario([{"team": "CT", "position": tuple(open_ground(dust2)), "yaw": 90.0}]))
+    sim.step({"CT0": {"forward": 1.0}})
+    sim.run(127)  # full speed
+    sim.step({"CT0": {}})
+    sim.run(63)  # coasting for 0.5 s
+    sim.step({"CT0": {"forward": 1.0}})
+    sim.run(63)
+    sim.step({"CT0": {"forward": 1.0, "walk": True}})
+    sim.run(31)
+    trace = sim.trace()
+    speed = np.hypot(trace.velocities[:, 0, 0], trace.velocities[:, 0, 1])
+    classes = trace_classes(trace)[:, 0]
+    # trace tick k + 1 holds the state after the command of step k
+    assert speed[129] > 200 and speed[160] > 25  # still fast after the release
+    assert (classes[129:193] == 0).all()
+    assert (classes[100:129] == encode(4, 0)).all() and (classes[196:257] == encode(4, 0)).all()
+    assert (classes[257:289] == encode(4, 1)).all()  # slowing to a walk: keys held
+    assert coasting(trace)[129:193, 0].all() and not coasting(trace)[257:289, 0].any()
