@@ -87,13 +87,20 @@ def _accelerate(vx, vy, wx, wy, wish_speed, accel, rate_speed):
     return vx + gain * wx, vy + gain * wy
 
 
+@numba.vectorize(["float64(float64)"], cache=True)
+def friction_speed(speed):
+    """Ground speed after one tick of friction (a ufunc: movement labels apply it to arrays)."""
+    if speed < 0.1:
+        return 0.0
+    return max(speed - max(speed, STOP_SPEED) * FRICTION * DT, 0.0)
+
+
 @numba.njit(cache=True)
 def _friction(vx, vy):
     speed = math.hypot(vx, vy)
     if speed < 0.1:
         return 0.0, 0.0
-    control = max(speed, STOP_SPEED)
-    new = max(speed - control * FRICTION * DT, 0.0)
+    new = friction_speed(speed)
     return vx * new / speed, vy * new / speed
 
 

@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from model.movement import CROUCH, RUN, STAND_STILL, WALK, direction_bin, encode
-from simulator.constants import CROUCH_FACTOR, FRICTION, STOP_SPEED, TICK_RATE, WALK_FACTOR
+from simulator.constants import CROUCH_FACTOR, TICK_RATE, WALK_FACTOR
+from simulator.physics import friction_speed
 from simulator.trace import Trace
 from simulator.weapons import W_SPEED, WEAPON_TABLE
 
@@ -27,7 +28,13 @@ AIRBORNE_MOVING = 3.0  # u/s
 JUMP_VZ = 10.0  # u/s: a jump when vertical velocity exceeds this ...
 JUMP_WINDOW = 0.25  # s: ... within this long after the sample
 MISSING = -1
+STANCE_FACTORS = (1.0, WALK_FACTOR, CROUCH_FACTOR)  # of the max speed, indexed by stature
 COAST_TOLERANCE = 0.5  # u/s per velocity component: a recorded velocity's rounding
+
+
+def statures(walking: np.ndarray, crouching: np.ndarray) -> np.ndarray:
+    """RUN, WALK or CROUCH per sample: crouch beats walk when both are set."""
+    return np.where(crouching, CROUCH, np.where(walking, WALK, RUN))
 
 
 def movement_classes(
@@ -43,8 +50,8 @@ def movement_classes(
     coasting: slowing under friction alone (coasting()), so standing still at any speed."""
     vx, vy = velocity[..., 0], velocity[..., 1]
     speed = np.hypot(vx, vy)
-    stature = np.where(crouching, CROUCH, np.where(walking, WALK, RUN))
-    factor = np.choose(stature, [1.0, WALK_FACTOR, CROUCH_FACTOR])
+    stature = statures(walking, crouching)
+    factor = np.choose(stature, STANCE_FACTORS)
     threshold = np.where(airborne, AIRBORNE_MOVING, MOVING_FRACTION * max_speed * factor)
     moving = (speed >= threshold) & ~np.asarray(coasting)
     cls = encode(direction_bin(vx, vy), stature, jumping)
@@ -71,7 +78,7 @@ def trace_classes(trace: Trace) -> np.ndarray:
 
 def coasting(trace: Trace) -> np.ndarray:
     """(T, P) bool: on the ground over the last trace tick, with a velocity that friction alone
-    (the simulator's and Source's: FRICTION, STOP_SPEED) makes from the one before. A player
+    (simulator.physics.friction_speed, Source's) makes from the one before. A player
     that presses a key gains speed along it each tick, unless it is already faster than the
     stance allows there (slowing from a run to a walk): that counts as moving. False at the
     first tick and in traces whose tick does not span whole simulation ticks."""
@@ -82,24 +89,15 @@ def coasting(trace: Trace) -> np.ndarray:
     v = trace.velocities[..., :2].astype(np.float64)
     expected = v[:-1]
     for _ in range(int(steps)):
-        expected = friction(expected, 1.0 / TICK_RATE)
+        speed = np.hypot(expected[..., 0], expected[..., 1])[..., None]
+        expected = expected * (friction_speed(speed) / np.maximum(speed, 1e-9))
     ground = trace.column("on_ground") == 1
-    stance = np.where(
-        trace.column("duck") >= 0.5,
-        CROUCH_FACTOR,
-        np.where(trace.column("walking") == 1, WALK_FACTOR, 1.0),
-    )
+    stature = statures(trace.column("walking") == 1, trace.column("duck") >= 0.5)
+    stance = np.choose(stature, STANCE_FACTORS)
     slow_enough = np.hypot(*np.moveaxis(expected, -1, 0)) < (max_speeds(trace) * stance)[1:]
     exact = np.all(np.abs(v[1:] - expected) <= COAST_TOLERANCE, axis=-1)
     out[1:] = ground[1:] & ground[:-1] & slow_enough & exact
     return out
-
-
-def friction(v: np.ndarray, dt: float) -> np.ndarray:
-    """(..., 2) ground velocities after one tick of ground friction (simulator.physics)."""
-    speed = np.hypot(v[..., 0], v[..., 1])[..., None]
-    new = np.maximum(speed - np.maximum(speed, STOP_SPEED) * FRICTION * dt, 0.0)
-    return np.where(speed < 0.1, 0.0, v * new / np.maximum(speed, 1e-9))
 
 
 def jumps_ahead(vz: np.ndarray, tick_rate: int) -> np.ndarray:
