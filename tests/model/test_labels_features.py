@@ -14,7 +14,7 @@ from model.data.labels import (
     movement_classes,
     trace_classes,
 )
-from model.movement import decode, encode
+from model.movement import STAND_STILL, decode, encode
 from simulator.sim import Simulator
 from tests.simulator.helpers import make_scenario, open_ground
 
@@ -131,7 +131,7 @@ def test_released_keys_label_stand_still_at_speed(dust2):
     classes = trace_classes(trace)[:, 0]
     # trace tick k + 1 holds the state after the command of step k
     assert speed[129] > 200 and speed[160] > 25  # still fast after the release
-    assert (classes[129:193] == 0).all()
+    assert (classes[129:193] == STAND_STILL).all()
     assert (classes[100:129] == encode(4, 0)).all() and (classes[196:257] == encode(4, 0)).all()
     assert (classes[257:289] == encode(4, 1)).all()  # slowing to a walk: keys held
     assert coasting(trace)[129:193, 0].all() and not coasting(trace)[257:289, 0].any()
