@@ -42,6 +42,9 @@ CROUCH_RANGE = 200.0
 REACTIONS = ("retreat", "hold", "push")
 HOLD_DECISIONS = 2  # a shadow T standing still this many decisions holds where it stands,
 HOLD_AWAY = 100.0  # once it is this many units (ground plane) from where it started
+HEADING_DECAY = 0.875  # per decision: a shadow's heading tally remembers about a second,
+HEADING_TRAVEL = 100.0  # judged once the player covered this many units (decayed) in it:
+OFF_PLAN, ON_PLAN = 0.5, 0.8  # the share of them that brought it closer to a goal
 
 
 @dataclass(frozen=True)
@@ -114,16 +117,25 @@ class Demonstrator(MovementSource):
         self.followers[name] = PathFollower(self.world)
 
     def _sample_route(self, view: TeamView, name: str) -> tuple:
-        world, obs = self.world, view.obs
-        routes = list(OFFENSE_ROUTES[obs.bombsite])
+        routes = list(OFFENSE_ROUTES[view.obs.bombsite])
         if self.rng.random() < self.config.flank_probability:
-            routes += FLANKS[obs.bombsite]
-        area = obs.area[view.slot(name)]
+            routes += FLANKS[view.obs.bombsite]
+        return routes[self._softmax_choice(self._route_logits(view, name, routes))]
+
+    def _route_logits(self, view: TeamView, name: str, routes) -> np.ndarray:
+        """The route choice's logits: shorter walks to a route's first waypoint are likelier."""
+        world, area = self.world, view.obs.area[view.slot(name)]
         cost = np.array([world.geodesic[area, waypoint_areas(world, r[0])].min() for r in routes])
         cost = np.where(np.isfinite(cost), cost, 1e6)
-        return routes[self._softmax_choice(-cost / (500.0 * self.config.route_temperature))]
+        return -cost / (500.0 * self.config.route_temperature)
 
     def _sample_spot(self, view: TeamView, name: str) -> np.ndarray:
+        cand, score = self._spot_scores(view)
+        return self.world.centres[cand[self._softmax_choice(score)]]
+
+    def _spot_scores(self, view: TeamView) -> tuple[np.ndarray, np.ndarray]:
+        """(hold areas, the spot choice's logits): cover from the enemy's possible areas,
+        with noise."""
         world, obs = self.world, view.obs
         cand = np.flatnonzero(self._hold_areas(obs))
         threat = view.coordinator.possible_anywhere()
@@ -133,7 +145,7 @@ class Demonstrator(MovementSource):
             else np.zeros(len(cand))
         )
         score = -self.config.cover_weight * 10.0 * exposure + self.rng.normal(0, 0.5, len(cand))
-        return world.centres[cand[self._softmax_choice(score)]]
+        return cand, score
 
     def _hold_areas(self, obs) -> np.ndarray:
         """(areas,) bool: where a T may hold: within HOLD_RANGE walking of the bomb and seeing
@@ -145,8 +157,7 @@ class Demonstrator(MovementSource):
         return near
 
     def _softmax_choice(self, logits: np.ndarray) -> int:
-        p = np.exp(logits - logits.max())
-        return int(self.rng.choice(len(p), p=p / p.sum()))
+        return int(self.rng.choice(len(logits), p=_softmax(logits)))
 
     # --- per decision -----------------------------------------------------------------------
     def _move(self, view: TeamView, name: str) -> int:
@@ -258,13 +269,15 @@ class ShadowDemonstrator(Demonstrator):
     that route from there on, as if it had chosen that route, instead of steering back to the
     route it sampled at the start (where a player starts counts as entering nothing); its T
     plans take the spot where the player holds; its timers (start delay, waits at waypoints)
-    and reactions follow the player's stops and goes."""
+    and reactions follow the player's stops and goes; and a player heading for another
+    route or spot than the shadow drew is taken to follow that one."""
 
     def _move(self, view: TeamView, name: str) -> int:
         if view.team == "CT":
             self._follow_route(view, name)
         else:
             self._follow_spot(view, name)
+        self._follow_heading(view, name)
         self._follow_stops(view, name)
         st = self.state[name]
         st["asked"], st["said"] = view.now, super()._move(view, name)
@@ -326,12 +339,86 @@ class ShadowDemonstrator(Demonstrator):
         st["still"] = st.get("still", 0) + 1 if still else 0
         away = np.hypot(*(pos - origin)[:2]) >= HOLD_AWAY
         if st["still"] >= HOLD_DECISIONS and away and self._hold_areas(obs)[obs.area[slot]]:
-            st["spot"] = pos.copy()
+            st["spot"], st["held"] = pos.copy(), True
+
+    def _follow_heading(self, view: TeamView, name: str) -> None:
+        """Make the hidden goal (a CT's route, a T's spot) one the player is heading for.
+        The shadow draws its own, so a student that set off toward another was labelled
+        toward the shadow's until it walked into a waypoint of its own route or held (in
+        15 DAgger rounds, 19% of the moving labels of CTs bound for a first waypoint
+        pointed over 90° from the player's velocity; with this, 15%). When over the last
+        second the player closed under OFF_PLAN of the distance it covered on the shadow's
+        goal and ON_PLAN or more on others, the goal becomes one of those, drawn as the
+        demonstrator draws: the teacher's choice given where its player went. Reactions, a
+        CT on its last leg and a T that held somewhere keep their goal."""
+        st, obs, slot = self.state[name], view.obs, view.slot(name)
+        pos = obs.position[slot].copy()
+        last, st["last_position"] = st.get("last_position"), pos
+        goals, current = self._goal_areas(view, name)
+        if last is None or st.get("reacting") or current is None:
+            st["travel"], st["closed"] = 0.0, np.zeros(len(goals))
+            return
+        before, now = self._goal_distances(last, goals), self._goal_distances(pos, goals)
+        reach = np.isfinite(before) & np.isfinite(now)  # a goal out of reach closes nothing
+        closed = np.subtract(before, now, out=np.zeros(len(goals)), where=reach)
+        st["closed"] = HEADING_DECAY * st["closed"] + closed
+        st["travel"] = HEADING_DECAY * st["travel"] + np.hypot(*(pos - last)[:2])
+        share = st["closed"] / max(st["travel"], HEADING_TRAVEL)
+        on = np.flatnonzero(share >= ON_PLAN)
+        if share[current] >= OFF_PLAN or not on.size:
+            return
+        if view.team == "CT":
+            routes = self._routes(view)
+            p = st["route_prior"][on]
+            st["route"], st["waypoint"] = routes[on[self.rng.choice(len(on), p=p / p.sum())]], 0
+        else:
+            _, score = self._spot_scores(view)
+            st["spot"] = self.world.centres[goals[on[self._softmax_choice(score[on - 1])]][0]]
+        st["travel"], st["closed"] = 0.0, np.zeros(len(goals))
+
+    def _goal_areas(self, view: TeamView, name: str) -> tuple[list[np.ndarray], int | None]:
+        """(the goals the player may be heading for, as area arrays; the index of the
+        shadow's, None where it keeps its goal). A CT's: each route's next waypoint (on its
+        own route the current one, on the others the first); a T's: its spot, then every
+        hold area."""
+        st, world = self.state[name], self.world
+        if view.team == "T":
+            spot = world.nearest_area(st["spot"] + [0.0, 0.0, 1.0])
+            cand = np.flatnonzero(self._hold_areas(view.obs))
+            return [spot, *cand[:, None]], None if st.get("held") else 0
+        routes = self._routes(view)
+        if "route_prior" not in st:  # from where it started, as the demonstrator drew
+            st["route_prior"] = self._route_prior(view, name, routes)
+        current = routes.index(st["route"])
+        steps = [0] * len(routes)
+        steps[current] = st["waypoint"]
+        nexts = [waypoint_areas(world, r[k]) for r, k in zip(routes, steps, strict=True)]
+        last_leg = st["waypoint"] == len(st["route"]) - 1
+        return nexts, None if last_leg else current
+
+    def _goal_distances(self, point: np.ndarray, goals: list[np.ndarray]) -> np.ndarray:
+        """(len(goals),) walking distance from point to the nearest area of each goal."""
+        flat = np.concatenate(goals)
+        starts = np.cumsum([0] + [len(g) for g in goals[:-1]])
+        return np.minimum.reduceat(self.world.walking_distances(point, flat), starts)
+
+    def _route_prior(self, view: TeamView, name: str, routes) -> np.ndarray:
+        """(len(routes),) the probability the demonstrator's _sample_route gives each of the
+        main routes, then the flanks."""
+        main = len(OFFENSE_ROUTES[view.obs.bombsite])
+        flank = self.config.flank_probability
+        prior = flank * _softmax(self._route_logits(view, name, routes))
+        prior[:main] += (1 - flank) * _softmax(self._route_logits(view, name, routes[:main]))
+        return prior
+
+    @staticmethod
+    def _routes(view: TeamView) -> tuple:
+        return (*OFFENSE_ROUTES[view.obs.bombsite], *FLANKS[view.obs.bombsite])
 
     def _follow_route(self, view: TeamView, name: str) -> None:
         st, world = self.state[name], self.world
         area = view.obs.area[view.slot(name)]
-        routes = (*OFFENSE_ROUTES[view.obs.bombsite], *FLANKS[view.obs.bombsite])
+        routes = self._routes(view)
         inside = {
             (r, k)
             for r, route in enumerate(routes)
@@ -345,3 +432,8 @@ class ShadowDemonstrator(Demonstrator):
             return
         r, k = min(entered, key=lambda rk: (routes[rk[0]] != route, rk))
         st["route"], st["waypoint"] = routes[r], k
+
+
+def _softmax(logits: np.ndarray) -> np.ndarray:
+    p = np.exp(logits - logits.max())
+    return p / p.sum()

@@ -128,13 +128,17 @@ class Map:
     def walking_distance(self, point, goal: int) -> float:
         """Walking distance from a point to the centre of area `goal`: through the point's
         area or one of its neighbours, whichever is shorter (finer than area-to-area)."""
-        self._check_areas([goal])
+        return float(self.walking_distances(point, [goal])[0])
+
+    def walking_distances(self, point, goals) -> np.ndarray:
+        """(len(goals),) walking distance from a point to the centre of each goal area, as
+        walking_distance."""
+        self._check_areas(goals)
         p = _points(point)[0]
         area = int(self.nearest_area(p)[0])
         near = np.r_[area, self._neighbours(area)]
-        return float(
-            np.min(np.linalg.norm(self.centres[near] - p, axis=1) + self.geodesic[near, goal])
-        )
+        legs = np.linalg.norm(self.centres[near] - p, axis=1)
+        return np.min(legs[:, None] + self.geodesic[np.ix_(near, np.asarray(goals))], axis=0)
 
     @functools.cached_property
     def adjacency(self) -> np.ndarray:

@@ -16,6 +16,7 @@ from model.movement import STAND_STILL, encode, one_hot
 from model.train import load_model
 from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import FLANKS, ShadowDemonstrator
+from sandbox.agents.routing import PathFollower, move_toward
 from sandbox.agents.rulemove import OFFENSE_ROUTES
 from sandbox.agents.source import MovementSource
 from sandbox.cli import app
@@ -208,3 +209,71 @@ def test_a_standing_player_keeps_the_shadow_waiting_while_the_demonstrator_could
     assert (chosen[early] != STAND_STILL).any()  # and "go" at the rate the demonstrator sets off
     late = times > max(cfg.start_delay_max, cfg.wait_time_max) + 0.2
     assert late.any() and (chosen[late] != STAND_STILL).all()  # no wait lasts this long
+
+
+class _Toward(MovementSource):
+    """A student that runs every player to one point (`point`) by the shortest path."""
+
+    def __init__(self, world, point):
+        super().__init__(world, np.random.default_rng(0))
+        self.point, self.followers = np.asarray(point, dtype=float), {}
+
+    def query(self, view):
+        out = {}
+        for name in view.players:
+            slot = view.slot(name)
+            follower = self.followers.setdefault(name, PathFollower(self.world))
+            follower.set_goal(self.point)
+            target = follower.next_point(view.obs.position[slot], view.obs.area[slot])
+            out[name] = one_hot(move_toward(view.obs.position[slot], target, 250.0, False))
+        return out
+
+
+def _heading_round(dust2, team: str, start):
+    """(sim, agents, the student, the shadow's state of team's player, its slot) of a round
+    on A in which a student runs that player from start, labelled by shadows."""
+    enemy = {"CT": ("T", "BombsiteB"), "T": ("CT", "CTSpawn")}[team]  # out of sight
+    far = dust2.centres[dust2.areas_of_place(enemy[1])[0]].tolist()
+    players = [{"team": team, "position": list(start)}, {"team": enemy[0], "position": far}]
+    shadows = {
+        t: ShadowDemonstrator(dust2, np.random.default_rng(k)) for k, t in enumerate(("CT", "T"))
+    }
+    student = _Toward(dust2, start)
+    mover = DaggerMove(student, shadows, np.random.default_rng(2), 0.0)
+    sim, obs, agents = _moved_by(dust2, players, mover)
+    name = f"{team}0"
+    return sim, agents, student, shadows[team].state[name], obs.names.index(name)
+
+
+def test_the_shadow_takes_the_route_the_player_heads_for_before_it_gets_there(dust2):
+    spawn = dust2.centres[dust2.areas_of_place("CTSpawn")[0]]
+    short = dust2.areas_of_place("ShortStairs")
+    sim, agents, student, state, slot = _heading_round(dust2, "CT", spawn)
+    student.point = dust2.centres[short[0]]
+    long_route = OFFENSE_ROUTES["A"][0]
+    state.update(route=long_route, waypoint=0, delay_until=0.0)  # it planned to go long
+    while state["route"] == long_route and sim.tick < 6 * TICK_RATE:
+        sim.step(agents.act(sim.observe()))
+    assert sim.observe().area[slot] not in short  # it switched on the way, not on arrival
+    assert state["route"] == OFFENSE_ROUTES["A"][2] and state["waypoint"] == 0
+
+
+def test_the_shadow_t_takes_a_spot_the_player_heads_for(dust2):
+    start = dust2.centres[dust2.areas_of_place("BombsiteA")[0]]
+    sim, agents, student, state, slot = _heading_round(dust2, "T", start)
+    holds = np.flatnonzero(
+        ShadowDemonstrator(dust2, np.random.default_rng(0))._hold_areas(sim.observe())
+    )
+    walk = np.where(
+        np.isfinite(dust2.geodesic[np.ix_(holds, holds)]), dust2.geodesic[np.ix_(holds, holds)], 0
+    )
+    a, b = dust2.centres[holds[list(np.unravel_index(np.argmax(walk), walk.shape))]]
+    state.update(spot=a.copy(), delay_until=0.0)  # its spot is at one end of the holds,
+    student.point = b  # the player runs to the other
+    while np.array_equal(state["spot"], a) and sim.tick < 6 * TICK_RATE:
+        sim.step(agents.act(sim.observe()))
+    position = sim.observe().position[slot]
+    assert not np.array_equal(state["spot"], a)
+    assert dust2.walking_distance(position, dust2.nearest_area(state["spot"] + [0, 0, 1])[0]) < (
+        dust2.walking_distance(position, dust2.nearest_area(a + [0, 0, 1])[0])
+    )  # the new spot lies ahead of it, the drawn one behind
