@@ -369,7 +369,7 @@ class ShadowDemonstrator(Demonstrator):
             return
         if view.team == "CT":
             routes = self._routes(view)
-            p = st["route_prior"][on]
+            p = st["route_prior"][on] + 1e-12  # a route out of reach from the start has 0
             st["route"], st["waypoint"] = routes[on[self.rng.choice(len(on), p=p / p.sum())]], 0
         else:
             _, score = self._spot_scores(view)
