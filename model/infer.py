@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from .movement import N_CLASSES
+from .movement import N_CLASSES, softmax
 from .net import HORIZONS_MS, MovementModel
 
 
@@ -105,11 +105,6 @@ def _export(module: nn.Module, inputs: dict[str, torch.Tensor], dynamic_axes: di
     return buffer.getvalue()
 
 
-def _softmax(logits: np.ndarray) -> np.ndarray:
-    z = np.exp(logits - logits.max(axis=-1, keepdims=True))
-    return z / z.sum(axis=-1, keepdims=True)
-
-
 class FastPolicyModel:
     """ONNX Runtime on one thread; query(tokens (10, F), alive (10,)) → probabilities
     (10, 3, N_CLASSES), zeros for dead players. The session is made on construction, so the first
@@ -142,14 +137,14 @@ class FastPolicyModel:
         if self._batched is None:
             self._batched = self._new_session(export_onnx_batched(self.model))
         feed = {"tokens": np.ascontiguousarray(tokens, np.float32), "alive": alive.astype(bool)}
-        probs = _softmax(self._batched.run(None, feed)[0] / self.temperature)
+        probs = softmax(self._batched.run(None, feed)[0] / self.temperature)
         return np.where(alive[..., None, None], probs, 0.0)
 
     def query(self, tokens: np.ndarray, alive: np.ndarray) -> np.ndarray:
         out = np.zeros((len(alive), 3, N_CLASSES), dtype=np.float32)
         live = np.flatnonzero(alive)
         if len(live):
-            out[live] = _softmax(self.logits(tokens[None, live])[0] / self.temperature)
+            out[live] = softmax(self.logits(tokens[None, live])[0] / self.temperature)
         return out
 
 

@@ -115,6 +115,12 @@ def one_hot(cls: int) -> np.ndarray:
     return ONE_HOT[cls].copy()
 
 
+def softmax(logits: np.ndarray) -> np.ndarray:
+    """Probabilities over the last axis of logits (class scores, or any other choice's)."""
+    z = np.exp(logits - logits.max(axis=-1, keepdims=True))
+    return z / z.sum(axis=-1, keepdims=True)
+
+
 def class_at(cumulative: np.ndarray, quantile: float) -> int:
     """The class at `quantile` (0..1) of a distribution given by its cumulative sums (which
     need not end at 1): how the agents draw a class, from a fresh or a held random number."""

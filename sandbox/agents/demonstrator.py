@@ -16,7 +16,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from model.movement import CROUCH, N_CLASSES, RUN, STAND_STILL, WALK, decode, direction_bin, encode
+from model.movement import (
+    CROUCH,
+    N_CLASSES,
+    RUN,
+    STAND_STILL,
+    WALK,
+    decode,
+    direction_bin,
+    encode,
+    softmax,
+)
 from simulator.map import Map
 
 from .coordinator import planar_distances
@@ -157,7 +167,7 @@ class Demonstrator(MovementSource):
         return near
 
     def _softmax_choice(self, logits: np.ndarray) -> int:
-        return int(self.rng.choice(len(logits), p=_softmax(logits)))
+        return int(self.rng.choice(len(logits), p=softmax(logits)))
 
     # --- per decision -----------------------------------------------------------------------
     def _move(self, view: TeamView, name: str) -> int:
@@ -407,8 +417,8 @@ class ShadowDemonstrator(Demonstrator):
         main routes, then the flanks."""
         main = len(OFFENSE_ROUTES[view.obs.bombsite])
         flank = self.config.flank_probability
-        prior = flank * _softmax(self._route_logits(view, name, routes))
-        prior[:main] += (1 - flank) * _softmax(self._route_logits(view, name, routes[:main]))
+        prior = flank * softmax(self._route_logits(view, name, routes))
+        prior[:main] += (1 - flank) * softmax(self._route_logits(view, name, routes[:main]))
         return prior
 
     @staticmethod
@@ -432,8 +442,3 @@ class ShadowDemonstrator(Demonstrator):
             return
         r, k = min(entered, key=lambda rk: (routes[rk[0]] != route, rk))
         st["route"], st["waypoint"] = routes[r], k
-
-
-def _softmax(logits: np.ndarray) -> np.ndarray:
-    p = np.exp(logits - logits.max())
-    return p / p.sum()

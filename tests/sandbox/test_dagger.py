@@ -264,9 +264,8 @@ def test_the_shadow_t_takes_a_spot_the_player_heads_for(dust2):
     holds = np.flatnonzero(
         ShadowDemonstrator(dust2, np.random.default_rng(0))._hold_areas(sim.observe())
     )
-    walk = np.where(
-        np.isfinite(dust2.geodesic[np.ix_(holds, holds)]), dust2.geodesic[np.ix_(holds, holds)], 0
-    )
+    walk = dust2.geodesic[np.ix_(holds, holds)]
+    walk = np.where(np.isfinite(walk), walk, 0)
     a, b = dust2.centres[holds[list(np.unravel_index(np.argmax(walk), walk.shape))]]
     state.update(spot=a.copy(), delay_until=0.0)  # its spot is at one end of the holds,
     student.point = b  # the player runs to the other
