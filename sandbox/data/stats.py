@@ -19,6 +19,13 @@ from simulator.map import load_map
 
 GRID = 128  # density bins across the 1024-px radar
 STOOD = 10.0  # u/s: a player under this planar speed over the last 125 ms stood
+AHEAD = SAMPLE_RATE // 2  # samples: where a player went in the 0.5 s after a label
+HEADINGS = np.array(  # unit vector of each class's direction (world frame); zero for still
+    [
+        [np.cos(m.angle), np.sin(m.angle)] if m.moving else [0.0, 0.0]
+        for m in map(decode, range(N_CLASSES))
+    ]
+)
 
 
 def collect(folder: Path) -> dict:
@@ -31,10 +38,14 @@ def collect(folder: Path) -> dict:
     alive_at_start = {"CT": [], "T": []}
     classes = np.zeros(N_CLASSES, dtype=np.int64)
     persistence = np.zeros((2, 2, 2), dtype=np.int64)  # team, stood/moved, labels / still ones
+    against = np.zeros(
+        (2, 2), dtype=np.int64
+    )  # team, [moving labels, those the player went against]
     for shard in manifest["shards"]:
         data = load_shard(folder / shard["file"])
         raw, alive, labels, tick = data["raw"], data["alive"], data["labels"], data["tick"]
         persistence += _persistence(raw, alive, labels, data["round"], tick)
+        against += _against_path(raw, alive, labels, data["round"], tick)
         is_t = raw[..., 4] > 0.5
         first = tick == 0
         for team, mask in (("CT", ~is_t), ("T", is_t)):
@@ -54,6 +65,7 @@ def collect(folder: Path) -> dict:
         **cat,
         "classes": classes,
         "persistence": persistence,
+        "against_path": against,
         "round_seconds": lengths,
         "alive_at_start": {
             t: np.concatenate(v) if v else np.zeros(0, int) for t, v in alive_at_start.items()
@@ -67,10 +79,7 @@ def _persistence(raw, alive, labels, rounds, tick) -> np.ndarray:
     teacher's own rounds keep a stand; labels that say "go" and "stop" at random teach a
     model to dither)."""
     lag = HORIZONS[1]  # samples in 125 ms
-    now, then = np.arange(lag, len(tick)), np.arange(len(tick) - lag)
-    step = np.diff(tick)[now - 1]
-    even = (rounds[now] == rounds[then]) & (step > 0) & (tick[now] - tick[then] == lag * step)
-    now, then = now[even], then[even]
+    now, then = _pairs(rounds, tick, lag)
     speed = np.hypot(*np.moveaxis(raw[now, :, :2] - raw[then, :, :2], -1, 0)) * SAMPLE_RATE / lag
     label = labels[now, :, 1]
     known = alive[now] & alive[then] & (label != MISSING)
@@ -80,6 +89,32 @@ def _persistence(raw, alive, labels, rounds, tick) -> np.ndarray:
             here = known & ((raw[now, :, 4] > 0.5) == team) & ((speed >= STOOD) == moved)
             out[team, moved] = here.sum(), (here & (label == STAND_STILL)).sum()
     return out
+
+
+def _against_path(raw, alive, labels, rounds, tick) -> np.ndarray:
+    """(team, [moving t labels, those over 90° from where the player went in the next 0.5 s])
+    of players that went somewhere (at least STOOD units/s on average). A teacher's own labels
+    are its moves, so they point the other way only where it turns; in DAgger sets it counts
+    how often the shadow tells the student to go back the way it came."""
+    now, later = _pairs(rounds, tick, AHEAD)[::-1]
+    went = raw[later, :, :2] - raw[now, :, :2]
+    label = labels[now, :, 0]
+    went_far = np.hypot(went[..., 0], went[..., 1]) * SAMPLE_RATE / AHEAD >= STOOD
+    moving = alive[now] & alive[later] & went_far & (label != MISSING) & (label != STAND_STILL)
+    back = moving & ((HEADINGS[np.where(moving, label, STAND_STILL)] * went).sum(axis=-1) < 0)
+    is_t = raw[now, :, 4] > 0.5
+    return np.array(
+        [[(moving & (is_t == team)).sum(), (back & (is_t == team)).sum()] for team in (0, 1)]
+    )
+
+
+def _pairs(rounds, tick, lag) -> tuple[np.ndarray, np.ndarray]:
+    """Sample indices (later, earlier) `lag` samples apart in one round, evenly spaced."""
+    later, earlier = np.arange(lag, len(tick)), np.arange(len(tick) - lag)
+    step = np.diff(tick)[later - 1]
+    even = (rounds[later] == rounds[earlier]) & (step > 0)
+    even &= tick[later] - tick[earlier] == lag * step
+    return later[even], earlier[even]
 
 
 def write_stats(folder: Path, out: Path) -> dict:
@@ -116,6 +151,10 @@ def write_stats(folder: Path, out: Path) -> dict:
                 for kind, n in zip(("after_standing", "after_moving"), per_team, strict=True)
             }
             for team, per_team in zip(("CT", "T"), stats["persistence"], strict=True)
+        },
+        "against_path": {
+            team: float(n[1] / n[0]) if n[0] else None
+            for team, n in zip(("CT", "T"), stats["against_path"], strict=True)
         },
         "classes": stats["classes"].tolist(),
     }

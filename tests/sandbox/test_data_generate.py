@@ -38,6 +38,7 @@ def test_generate_resumes_and_stats_draw_pictures(tmp_path):
     for team in ("CT", "T"):  # the demonstrator keeps a stand and keeps a run
         still_next = summary["still_next"][team]
         assert still_next["after_standing"] > 0.7 and still_next["after_moving"] < 0.3
+        assert summary["against_path"][team] < 0.1  # its labels are where it went
     for name in (
         "density_starts",
         "density_everywhere",
@@ -47,6 +48,26 @@ def test_generate_resumes_and_stats_draw_pictures(tmp_path):
     ):
         image = np.asarray(Image.open(tmp_path / "stats" / f"{name}.png").convert("L"))
         assert image.std() > 5  # something was drawn
+
+
+def test_against_path_counts_labels_pointing_back_the_way_the_player_came():
+    from model.data.labels import MISSING
+    from model.movement import STAND_STILL, encode
+    from sandbox.data.stats import _against_path
+
+    samples = 40  # one round, a CT and a T walking +x at 160 units/s
+    raw = np.zeros((samples, 2, 5))
+    raw[:, :, 0] = np.arange(samples)[:, None] * 10.0
+    raw[:, 1, 4] = 1.0
+    alive = np.ones((samples, 2), dtype=bool)
+    labels = np.full((samples, 2, 3), MISSING)
+    labels[:, 0, 0] = encode(0)  # the CT told to keep going east
+    labels[:, 1, 0] = np.where(np.arange(samples) % 2, encode(8), STAND_STILL)  # the T: west
+    counts = _against_path(raw, alive, labels, np.zeros(samples, int), np.arange(samples) * 4)
+    ahead = samples - 8  # labels with 0.5 s of round after them
+    assert counts.tolist() == [[ahead, 0], [ahead // 2, ahead // 2]]
+    counts = _against_path(raw, alive, labels, np.arange(samples) // 20, np.arange(samples) * 4)
+    assert counts[0, 0] == samples - 16  # no pair spans two rounds
 
 
 def test_generate_rejects_a_bad_start_folder(tmp_path):
