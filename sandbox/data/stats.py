@@ -38,9 +38,8 @@ def collect(folder: Path) -> dict:
     alive_at_start = {"CT": [], "T": []}
     classes = np.zeros(N_CLASSES, dtype=np.int64)
     persistence = np.zeros((2, 2, 2), dtype=np.int64)  # team, stood/moved, labels / still ones
-    against = np.zeros(
-        (2, 2), dtype=np.int64
-    )  # team, [moving labels, those the player went against]
+    # team, [moving labels, those pointing against where the player went]
+    against = np.zeros((2, 2), dtype=np.int64)
     for shard in manifest["shards"]:
         data = load_shard(folder / shard["file"])
         raw, alive, labels, tick = data["raw"], data["alive"], data["labels"], data["tick"]
@@ -96,7 +95,7 @@ def _against_path(raw, alive, labels, rounds, tick) -> np.ndarray:
     of players that went somewhere (at least STOOD units/s on average). A teacher's own labels
     are its moves, so they point the other way only where it turns; in DAgger sets it counts
     how often the shadow tells the student to go back the way it came."""
-    now, later = _pairs(rounds, tick, AHEAD)[::-1]
+    later, now = _pairs(rounds, tick, AHEAD)
     went = raw[later, :, :2] - raw[now, :, :2]
     label = labels[now, :, 0]
     went_far = np.hypot(went[..., 0], went[..., 1]) * SAMPLE_RATE / AHEAD >= STOOD
