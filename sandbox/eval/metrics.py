@@ -10,6 +10,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.stats import wasserstein_distance
 
+from simulator.constants import SITE_NAMES
 from simulator.trace import Trace
 
 from . import combat, motion, occupancy, rounds, teamwork, trajectory
@@ -23,6 +24,23 @@ def occupancy_emd(
     """CT + T map-occupancy EMD in radar cells."""
     test, ref = (occupancy.occupancy(t, options.world) for t in (traces, reference))
     return MetricResult.of(occupancy.team_emd(test, ref))
+
+
+@register("site_occupancy_emd")
+def site_occupancy_emd(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Occupancy EMD per bombsite and team, (A CT, A T, B CT, B T), each within the rounds
+    played at that site: where the pooled EMD hides which site's rounds are off. Valid where
+    both sides have rounds at the site."""
+    values = []
+    for site in SITE_NAMES:
+        test, ref = (
+            occupancy.occupancy([t for t in group if t.start.bombsite == site], options.world)
+            for group in (traces, reference)
+        )
+        values += [occupancy.emd(test[team], ref[team]) for team in (0, 1)]
+    return MetricResult.of(values)
 
 
 @register("kill_location_emd")

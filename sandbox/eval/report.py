@@ -242,6 +242,31 @@ def movement_table(metrics: dict) -> str:
     )
 
 
+def site_table(metrics: dict) -> str:
+    """Occupancy EMD per bombsite and team: which site's rounds and which side carry the
+    pooled figure."""
+    configurations = metrics["configurations"].items()
+    if not all("site_occupancy_emd" in c["entries"] for _, c in configurations):
+        return ""  # scored before this metric existed
+    floor = (metrics.get("noise_floor") or {}).get("label")
+    base = metrics["configurations"][floor]["entries"]["site_occupancy_emd"] if floor else None
+    rows = []
+    for label, config in configurations:
+        cells = []
+        for k, entry in enumerate(config["entries"]["site_occupancy_emd"]):
+            theirs = base[k]["median"] if base else None
+            ratio = entry["median"] / theirs if entry["median"] is not None and theirs else None
+            cells.append(_fmt(entry, 2) + ("" if ratio is None else f" ({ratio:.2f}×)"))
+        rows.append([html.escape(label), *cells])
+    return _table(
+        ["configuration", "A: CT", "A: T", "B: CT", "B: T"],
+        rows,
+        "Occupancy by bombsite — each team's map-occupancy EMD to the reference within the "
+        "rounds played at that site (radar cells; × the noise floor's), median ± IQR over "
+        "iterations",
+    )
+
+
 def _scaled(summary: dict, factor: float) -> dict:
     if summary["median"] is None:
         return summary
@@ -459,6 +484,7 @@ def build_report(out: Path) -> Path:
         header(metrics),
         emd_table(metrics),
         fidelity_table(metrics),
+        site_table(metrics),
         teamwork_table(metrics),
         trajectory_table(metrics),
         outcome_table(metrics),

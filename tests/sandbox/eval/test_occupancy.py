@@ -78,6 +78,22 @@ def test_occupancy_emd_sums_the_teams(dust2):
     assert float(METRICS["occupancy_emd"](reference, reference, options).value) == 0.0
 
 
+def test_site_occupancy_emd_compares_each_site_within_its_rounds(dust2):
+    def at(site, ct_cell, t_cell):
+        trace = two_player_rounds(dust2, ct_cell, t_cell)
+        trace.meta["scenario"]["bombsite"] = site
+        return trace
+
+    options = MetricOptions(dust2)
+    reference = [at("A", (30, 30), (60, 60)), at("B", (80, 80), (90, 90))]
+    test = [at("A", (30, 30), (60, 63)), at("B", (80, 84), (90, 90))]
+    result = METRICS["site_occupancy_emd"](test, reference, options)
+    np.testing.assert_allclose(result.value, [0.0, 3.0, 4.0, 0.0], atol=1e-9)
+    assert result.valid.all()
+    only_a = METRICS["site_occupancy_emd"](test[:1], reference, options)
+    assert only_a.valid.tolist() == [True, True, False, False]  # no B rounds under test
+
+
 def test_kill_location_emd_uses_the_killers_position(dust2):
     def round_with_kill(ct_cell):
         trace = two_player_rounds(dust2, ct_cell, (60, 60))

@@ -48,6 +48,7 @@ def test_report_builds_from_a_tiny_run(tmp_path):
         "paper 87",
         "not measured",
         "Movement",
+        "Occupancy by bombsite",
     ):
         assert text in page
     assert "Table 7.6" not in page  # no rollouts asked for
@@ -64,3 +65,22 @@ def test_ablations_meet_the_dissertations_numbers_by_their_flags():
     assert report.paper_name({**learned, "model": {"history": True}}) == "with history"
     assert report.paper_name({"source": "gamebot", "model": None}) == "GameBot"
     assert report.paper_name({"source": "demonstrator", "model": None}) is None
+
+
+def test_the_site_table_gives_each_cell_as_a_multiple_of_the_noise_floor():
+    def config(*medians):
+        entries = [{"median": m, "iqr": 0.0, "n": 1} for m in medians]
+        return {"entries": {"site_occupancy_emd": entries}}
+
+    metrics = {
+        "configurations": {
+            "mlmove": config(2.0, 3.0, 1.5, None),
+            "floor": config(1.0, 2.0, 0.0, 1.0),
+        },
+        "noise_floor": {"label": "floor"},
+    }
+    page = report.site_table(metrics)
+    assert "2.00 ± 0.00 (2.00×)" in page and "3.00 ± 0.00 (1.50×)" in page
+    assert "1.50 ± 0.00<" in page  # a floor of 0 gives no multiple
+    assert "<td>–</td>" in page  # nothing defined at that site
+    assert report.site_table({"configurations": {"old": {"entries": {}}}}) == ""
