@@ -50,6 +50,10 @@ def _decode(cls: int) -> MoveClass:
 
 
 _DECODED = tuple(_decode(c) for c in range(N_CLASSES))
+# (N_CLASSES, 2) unit vector of each class's world direction; zero for standing still
+HEADINGS = np.array(
+    [[math.cos(m.angle), math.sin(m.angle)] if m.moving else [0.0, 0.0] for m in _DECODED]
+)
 _COMPASS = (
     "E",
     "ENE",

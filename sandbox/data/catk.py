@@ -23,7 +23,16 @@ from pathlib import Path
 import numpy as np
 
 from model.data.labels import trace_classes
-from model.movement import CROUCH, N_CLASSES, RUN, STAND_STILL, WALK, decode, one_hot
+from model.movement import (
+    CROUCH,
+    HEADINGS,
+    N_CLASSES,
+    RUN,
+    STAND_STILL,
+    WALK,
+    decode,
+    one_hot,
+)
 from sandbox.agents.learned import LearnedMove
 from simulator.constants import (
     ACCELERATE,
@@ -52,12 +61,10 @@ _FACTOR = {RUN: 1.0, WALK: WALK_FACTOR, CROUCH: CROUCH_FACTOR}
 def _class_wishes() -> tuple[np.ndarray, np.ndarray]:
     """(N_CLASSES, 2) unit wish directions (zero for standing still) and (N_CLASSES,) speed
     factors of the classes."""
-    direction, factor = np.zeros((N_CLASSES, 2)), np.zeros(N_CLASSES)
+    factor = np.zeros(N_CLASSES)
     for cls in range(1, N_CLASSES):
-        move = decode(cls)
-        direction[cls] = np.cos(move.angle), np.sin(move.angle)
-        factor[cls] = _FACTOR[move.stature]
-    return direction, factor
+        factor[cls] = _FACTOR[decode(cls).stature]
+    return HEADINGS, factor
 
 
 WISH_DIRECTION, WISH_FACTOR = _class_wishes()

@@ -13,19 +13,13 @@ from PIL import Image
 
 from model.data.labels import HORIZONS, MISSING, SAMPLE_RATE
 from model.data.store import check_shards, load_shard, read_manifest
-from model.movement import N_CLASSES, STAND_STILL, decode
+from model.movement import HEADINGS, N_CLASSES, STAND_STILL, decode
 from simulator.files import write_json
 from simulator.map import load_map
 
 GRID = 128  # density bins across the 1024-px radar
 STOOD = 10.0  # u/s: a player under this planar speed over the last 125 ms stood
 AHEAD = SAMPLE_RATE // 2  # samples: where a player went in the 0.5 s after a label
-HEADINGS = np.array(  # unit vector of each class's direction (world frame); zero for still
-    [
-        [np.cos(m.angle), np.sin(m.angle)] if m.moving else [0.0, 0.0]
-        for m in map(decode, range(N_CLASSES))
-    ]
-)
 
 
 def collect(folder: Path) -> dict:

@@ -76,6 +76,11 @@ def _fmt(summary: dict, digits: int = 1) -> str:
     return f"{summary['median']:.{digits}f} ± {summary['iqr']:.{digits}f}"
 
 
+def _times(text: str, ratio: float | None) -> str:
+    """A distance with its multiple of the noise floor's, where there is one."""
+    return text if ratio is None else f"{text} ({ratio:.2f}×)"
+
+
 def _paper(value, digits: int = 1) -> str:
     if value is None:
         return ""
@@ -219,9 +224,7 @@ def movement_table(metrics: dict) -> str:
     for label, config in [*metrics["configurations"].items(), (REFERENCE, metrics["reference"])]:
         speed = config["summary"].get("speed_wasserstein")
         ratio = ratios.get(label, {}).get("speed_wasserstein")
-        cells = [
-            "" if speed is None else _fmt(speed) + ("" if ratio is None else f" ({ratio:.2f}×)")
-        ]
+        cells = ["" if speed is None else _times(_fmt(speed), ratio)]
         entries = config["entries"]
         cells += [_fmt(_scaled(e, 100), 0) for e in entries["still_share"]]
         cells += [_fmt(e, 2) for e in entries["stop_seconds"]]
@@ -248,15 +251,12 @@ def site_table(metrics: dict) -> str:
     configurations = metrics["configurations"].items()
     if not all("site_occupancy_emd" in c["entries"] for _, c in configurations):
         return ""  # scored before this metric existed
-    floor = (metrics.get("noise_floor") or {}).get("label")
-    base = metrics["configurations"][floor]["entries"]["site_occupancy_emd"] if floor else None
+    ratios = (metrics.get("noise_floor") or {}).get("ratios", {})
     rows = []
     for label, config in configurations:
-        cells = []
-        for k, entry in enumerate(config["entries"]["site_occupancy_emd"]):
-            theirs = base[k]["median"] if base else None
-            ratio = entry["median"] / theirs if entry["median"] is not None and theirs else None
-            cells.append(_fmt(entry, 2) + ("" if ratio is None else f" ({ratio:.2f}×)"))
+        entries = config["entries"]["site_occupancy_emd"]
+        multiples = ratios.get(label, {}).get("site_occupancy_emd") or [None] * len(entries)
+        cells = [_times(_fmt(e, 2), m) for e, m in zip(entries, multiples, strict=True)]
         rows.append([html.escape(label), *cells])
     return _table(
         ["configuration", "A: CT", "A: T", "B: CT", "B: T"],

@@ -278,21 +278,30 @@ FIDELITY_METRICS = (
     "shots_per_kill_wasserstein",
     "speed_wasserstein",
 )
+FIDELITY_ENTRIES = ("site_occupancy_emd",)  # vector distances, divided entry by entry
 
 
 def noise_floor_ratios(summary: dict, floor: str) -> dict:
     """Each configuration's distance to the reference ÷ the noise floor's (the demonstrator
     with other seeds against the demonstrator reference): 1 = as close as the teacher gets
     to itself. None where either median is undefined or the floor's is 0."""
-    base = summary["configurations"][floor]["summary"]
+    base = summary["configurations"][floor]
     ratios = {}
     for label, config in summary["configurations"].items():
-        row = {}
-        for name in FIDELITY_METRICS:
-            mine, theirs = config["summary"][name]["median"], base[name]["median"]
-            row[name] = mine / theirs if mine is not None and theirs else None
+        row = {
+            name: _ratio(config["summary"][name], base["summary"][name])
+            for name in FIDELITY_METRICS
+        }
+        for name in FIDELITY_ENTRIES:
+            pairs = zip(config["entries"][name], base["entries"][name], strict=True)
+            row[name] = [_ratio(mine, theirs) for mine, theirs in pairs]
         ratios[label] = row
     return {"label": floor, "ratios": ratios}
+
+
+def _ratio(mine: dict, theirs: dict) -> float | None:
+    a, b = mine["median"], theirs["median"]
+    return a / b if a is not None and b else None
 
 
 def _model_info(agent: AgentConfig) -> dict:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from model.data.labels import max_speeds, trace_classes
-from model.movement import N_CLASSES, STAND_STILL, decode
+from model.movement import HEADINGS, N_CLASSES, STAND_STILL, decode
 from simulator.constants import CROUCH_FACTOR, PLAYER_SLOTS, WALK_FACTOR
 from simulator.trace import Trace
 
@@ -28,13 +28,8 @@ _ONE_HOT = np.eye(N_CLASSES)
 
 def _class_velocities() -> np.ndarray:
     """(N_CLASSES, 2) x, y velocity of each class as a fraction of the weapon's max speed."""
-    out = np.zeros((N_CLASSES, 2))
-    for c in range(N_CLASSES):
-        move = decode(c)
-        if move.moving:
-            factor = (1.0, WALK_FACTOR, CROUCH_FACTOR)[move.stature]
-            out[c] = factor * np.cos(move.angle), factor * np.sin(move.angle)
-    return out
+    factor = [(1.0, WALK_FACTOR, CROUCH_FACTOR)[decode(c).stature] for c in range(N_CLASSES)]
+    return HEADINGS * np.array(factor)[:, None]
 
 
 CLASS_VELOCITY = _class_velocities()

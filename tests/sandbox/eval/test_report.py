@@ -70,15 +70,22 @@ def test_ablations_meet_the_dissertations_numbers_by_their_flags():
 def test_the_site_table_gives_each_cell_as_a_multiple_of_the_noise_floor():
     def config(*medians):
         entries = [{"median": m, "iqr": 0.0, "n": 1} for m in medians]
-        return {"entries": {"site_occupancy_emd": entries}}
+        summary = {name: entries[0] for name in scores.FIDELITY_METRICS}
+        return {"summary": summary, "entries": {"site_occupancy_emd": entries}}
 
     metrics = {
         "configurations": {
             "mlmove": config(2.0, 3.0, 1.5, None),
             "floor": config(1.0, 2.0, 0.0, 1.0),
-        },
-        "noise_floor": {"label": "floor"},
+        }
     }
+    metrics["noise_floor"] = scores.noise_floor_ratios(metrics, "floor")
+    assert metrics["noise_floor"]["ratios"]["mlmove"]["site_occupancy_emd"] == [
+        2.0,
+        1.5,
+        None,
+        None,
+    ]
     page = report.site_table(metrics)
     assert "2.00 ± 0.00 (2.00×)" in page and "3.00 ± 0.00 (1.50×)" in page
     assert "1.50 ± 0.00<" in page  # a floor of 0 gives no multiple
