@@ -21,6 +21,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -103,9 +104,16 @@ def _expand(spec: dict, world: Map):
             yield f"{source},{site},{area_id}", case
 
 
-def run_case(case: Case, world: Map, seed: int, movement: str | None = None) -> str | None:
+def run_case(
+    case: Case,
+    world: Map,
+    seed: int,
+    movement: str | None = None,
+    source_options: Mapping[str, dict] | None = None,
+) -> str | None:
     """None when the case passes, else why it failed. movement: run the test's RuleMove
-    players with this movement source instead (e.g. "mlmove")."""
+    players with this movement source instead (e.g. "mlmove"); source_options: AgentSystem's
+    (e.g. {"mlmove": {"checkpoint": path}} for a candidate model)."""
     spec = case.spec
 
     def source(name: str) -> str:
@@ -119,7 +127,11 @@ def run_case(case: Case, world: Map, seed: int, movement: str | None = None) -> 
         **{h: "human" for h in humans},
     }
     agents = AgentSystem(
-        world, sources, seed=seed, default_source=source(spec.get("default_source", "rulemove"))
+        world,
+        sources,
+        seed=seed,
+        default_source=source(spec.get("default_source", "rulemove")),
+        source_options=source_options,
     )
     agents.reset(obs)
     agents.frozen = set(spec.get("frozen", []))
@@ -158,14 +170,18 @@ def run_case(case: Case, world: Map, seed: int, movement: str | None = None) -> 
 
 
 def run_tests(
-    paths: dict[str, Path], world: Map, seeds: int, movement: str | None = None
+    paths: dict[str, Path],
+    world: Map,
+    seeds: int,
+    movement: str | None = None,
+    source_options: Mapping[str, dict] | None = None,
 ) -> list[tuple[Outcome, float]]:
     results = []
     for path in paths.values():
         cases, rate = load_cases(path, world)
         outcome = Outcome(path.stem)
         for case, seed in itertools.product(cases, range(seeds)):
-            why = run_case(case, world, seed, movement)
+            why = run_case(case, world, seed, movement, source_options)
             outcome.runs += 1
             if why is None:
                 outcome.passed += 1

@@ -72,7 +72,9 @@ def scenario_test(
     seeds: int = typer.Option(3, min=1, help="Runs of each case, seeds 0..N-1."),
     folder: Path = typer.Option(None, help="Folder of test files (default scenarios/tests)."),
     source: str = typer.Option(
-        None, help="Run the tests' RuleMove players with this movement source (e.g. mlmove)."
+        None,
+        help="Run the tests' RuleMove players with this movement source (e.g. mlmove), or"
+        " with a candidate model: mlmove@CHECKPOINT[?temperature=T&hold=K], as in eval --agents.",
     ),
     as_json: bool = typer.Option(False, "--json", help="Print JSON."),
 ) -> None:
@@ -84,6 +86,7 @@ def scenario_test(
         available_tests,
         run_tests,
     )
+    from sandbox.eval.agents import check_checkpoints, parse_agent
     from simulator.map import load_map
 
     tests = available_tests(folder or TEST_DIR)
@@ -94,7 +97,12 @@ def scenario_test(
         fail(f"unknown scenario test(s) {unknown}; available: {', '.join(tests)}")
     chosen = {n: tests[n] for n in names} if names else tests
     try:
-        results = run_tests(chosen, load_map(), seeds, source)
+        movement, options = None, None
+        if source:  # the same SOURCE[@CHECKPOINT][?OPTIONS] as eval --agents
+            config = parse_agent(source)
+            check_checkpoints([config])
+            movement, options = config.source, config.source_options()
+        results = run_tests(chosen, load_map(), seeds, movement, options)
     except (ScenarioTestError, ValueError) as exc:
         fail(str(exc))
     report = [

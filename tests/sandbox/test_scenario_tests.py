@@ -5,6 +5,7 @@ import json
 import pytest
 from typer.testing import CliRunner
 
+from sandbox.agents.learned import DEFAULT_CHECKPOINT
 from sandbox.agents.scenario_tests import ScenarioTestError, available_tests, load_cases, run_tests
 from sandbox.cli import app
 
@@ -64,4 +65,23 @@ def test_tests_run_with_another_movement_source(dust2):
     ((outcome, _),) = run_tests(path, dust2, seeds=1, movement="mlmove")
     assert outcome.runs == 1
     result = runner.invoke(app, ["scenarios", "test", "push_bait_spacing", "--source", "smart"])
-    assert result.exit_code == 2 and "unknown movement source 'smart'" in result.output
+    assert result.exit_code == 2 and "unknown agent source 'smart'" in result.output
+
+
+def test_tests_run_with_a_candidate_checkpoint(dust2, tmp_path):
+    """--source mlmove@CKPT plays that checkpoint, not the bundled one: a damaged file is
+    refused by name before any case runs, and a real one runs the cases."""
+    test = ["scenarios", "test", "push_bait_spacing", "--seeds", "1", "--json"]
+    damaged = tmp_path / "damaged.pt"
+    damaged.write_bytes(b"not a checkpoint")
+    result = runner.invoke(app, [*test, "--source", f"mlmove@{damaged}"])
+    assert result.exit_code == 2 and str(damaged) in result.output
+    result = runner.invoke(app, [*test, "--source", f"mlmove@{tmp_path / 'missing.pt'}"])
+    assert result.exit_code == 2 and "is not a file" in result.output
+    result = runner.invoke(app, [*test, "--source", "gamebot@x.pt"])
+    assert result.exit_code == 2 and "only mlmove takes a checkpoint" in result.output
+    path = {"push_bait_spacing": available_tests()["push_bait_spacing"]}
+    with pytest.raises(ValueError, match="damaged.pt"):
+        run_tests(path, dust2, 1, "mlmove", {"mlmove": {"checkpoint": damaged}})
+    result = runner.invoke(app, [*test, "--source", f"mlmove@{DEFAULT_CHECKPOINT}?hold=2"])
+    assert json.loads(result.output)[0]["runs"] == 1, result.output
