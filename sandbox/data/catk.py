@@ -22,25 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from model.data.labels import trace_classes
-from model.movement import (
-    CROUCH,
-    HEADINGS,
-    N_CLASSES,
-    RUN,
-    STAND_STILL,
-    WALK,
-    decode,
-    one_hot,
-)
+from model.data.labels import STANCE_FACTORS, trace_classes
+from model.movement import HEADINGS, N_CLASSES, STAND_STILL, decode, one_hot
 from sandbox.agents.learned import LearnedMove
 from simulator.constants import (
     ACCELERATE,
-    CROUCH_FACTOR,
     DT,
     FRICTION,
     STOP_SPEED,
-    WALK_FACTOR,
 )
 from simulator.sim import Simulator
 from simulator.trace import Trace
@@ -55,7 +44,6 @@ MAX_DEVIATION = 250.0  # units (ground plane) from the teacher's player beyond w
 KEEP_TEACHER = 8.0  # units: the teacher's own class is the label when within this of the best
 TIE = 2.0  # units: of the top-K classes this close to the best, the most likely is played
 DEFAULT_SPEED = 250.0
-_FACTOR = {RUN: 1.0, WALK: WALK_FACTOR, CROUCH: CROUCH_FACTOR}
 
 
 def _class_wishes() -> tuple[np.ndarray, np.ndarray]:
@@ -63,7 +51,7 @@ def _class_wishes() -> tuple[np.ndarray, np.ndarray]:
     factors of the classes."""
     factor = np.zeros(N_CLASSES)
     for cls in range(1, N_CLASSES):
-        factor[cls] = _FACTOR[decode(cls).stature]
+        factor[cls] = STANCE_FACTORS[decode(cls).stature]
     return HEADINGS, factor
 
 

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from model.data.labels import max_speeds, trace_classes
+from model.data.labels import STANCE_FACTORS, max_speeds, trace_classes
 from model.movement import HEADINGS, N_CLASSES, STAND_STILL, decode
-from simulator.constants import CROUCH_FACTOR, PLAYER_SLOTS, WALK_FACTOR
+from simulator.constants import PLAYER_SLOTS
 from simulator.trace import Trace
 
 STEP_SECONDS = 0.125  # one model query
@@ -28,7 +28,7 @@ _ONE_HOT = np.eye(N_CLASSES)
 
 def _class_velocities() -> np.ndarray:
     """(N_CLASSES, 2) x, y velocity of each class as a fraction of the weapon's max speed."""
-    factor = [(1.0, WALK_FACTOR, CROUCH_FACTOR)[decode(c).stature] for c in range(N_CLASSES)]
+    factor = [STANCE_FACTORS[decode(c).stature] for c in range(N_CLASSES)]
     return HEADINGS * np.array(factor)[:, None]
 
 

@@ -18,6 +18,7 @@ from sandbox.bench.browser import CHROMIUM, Browser, click, set_input, text
 from sandbox.bench.page import bluish, until_drawn, view_pixels, watch_start_up
 from sandbox.bench.serve import running_service
 from sandbox.view.scene import CAMERA_FOV, CAMERA_HEIGHT, SCALE, view_centre
+from simulator.constants import HALF_WIDTH
 from simulator.scenario import nearest_valid_point
 from tests.simulator.helpers import open_ground
 from tests.waiting import wait_for
@@ -302,7 +303,7 @@ def test_page_state_feedback_setup_timeline_selection_and_legend(served, browser
     )
     # on walkable ground: within a player's width of a nav area (players may stand in the
     # corners that the nav areas leave out; the model's do)
-    assert all(np.linalg.norm(p - nearest_valid_point(dust2, p)) <= 32.0 for p in moved)
+    assert all(np.linalg.norm(p - nearest_valid_point(dust2, p)) <= 2 * HALF_WIDTH for p in moved)
     browser.screenshot(SHOTS / "timeline.png")
 
     # "New session" replaces this one; nothing of it stays on the page
