@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from model.movement import CROUCH, RUN, STAND_STILL, WALK, direction_bin, encode
+from model.movement import CROUCH, N_CLASSES, RUN, STAND_STILL, WALK, decode, direction_bin, encode
 from simulator.constants import CROUCH_FACTOR, TICK_RATE, WALK_FACTOR
 from simulator.physics import friction_speed
 from simulator.trace import Trace
@@ -29,6 +29,10 @@ JUMP_VZ = 10.0  # u/s: a jump when vertical velocity exceeds this ...
 JUMP_WINDOW = 0.25  # s: ... within this long after the sample
 MISSING = -1
 STANCE_FACTORS = (1.0, WALK_FACTOR, CROUCH_FACTOR)  # of the max speed, indexed by stature
+# each class's wished speed as a share of the max speed (0: standing still)
+CLASS_SPEED_FACTORS = np.array(
+    [0.0] + [STANCE_FACTORS[decode(c).stature] for c in range(1, N_CLASSES)]
+)
 COAST_TOLERANCE = 0.5  # u/s per velocity component: a recorded velocity's rounding
 
 

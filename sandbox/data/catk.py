@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from model.data.labels import STANCE_FACTORS, trace_classes
+from model.data.labels import CLASS_SPEED_FACTORS, trace_classes
 from model.movement import HEADINGS, N_CLASSES, STAND_STILL, decode, one_hot
 from sandbox.agents.learned import LearnedMove
 from simulator.constants import (
@@ -46,16 +46,7 @@ TIE = 2.0  # units: of the top-K classes this close to the best, the most likely
 DEFAULT_SPEED = 250.0
 
 
-def _class_wishes() -> tuple[np.ndarray, np.ndarray]:
-    """(N_CLASSES, 2) unit wish directions (zero for standing still) and (N_CLASSES,) speed
-    factors of the classes."""
-    factor = np.zeros(N_CLASSES)
-    for cls in range(1, N_CLASSES):
-        factor[cls] = STANCE_FACTORS[decode(cls).stature]
-    return HEADINGS, factor
-
-
-WISH_DIRECTION, WISH_FACTOR = _class_wishes()
+WISH_DIRECTION, WISH_FACTOR = HEADINGS, CLASS_SPEED_FACTORS  # unit wish, speed share per class
 JUMPS = np.array([decode(c).jump for c in range(N_CLASSES)])
 STATURES = np.array([decode(c).stature if c else -1 for c in range(N_CLASSES)])
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from model.data.labels import STANCE_FACTORS, max_speeds, trace_classes
-from model.movement import HEADINGS, N_CLASSES, STAND_STILL, decode
+from model.data.labels import CLASS_SPEED_FACTORS, max_speeds, trace_classes
+from model.movement import HEADINGS, N_CLASSES, STAND_STILL
 from simulator.constants import PLAYER_SLOTS
 from simulator.trace import Trace
 
@@ -26,13 +26,8 @@ REFERENCE_STRIDE = 8  # steps between the nearest-neighbour baseline's candidate
 _ONE_HOT = np.eye(N_CLASSES)
 
 
-def _class_velocities() -> np.ndarray:
-    """(N_CLASSES, 2) x, y velocity of each class as a fraction of the weapon's max speed."""
-    factor = [STANCE_FACTORS[decode(c).stature] for c in range(N_CLASSES)]
-    return HEADINGS * np.array(factor)[:, None]
-
-
-CLASS_VELOCITY = _class_velocities()
+# (N_CLASSES, 2) x, y velocity of each class as a fraction of the weapon's max speed
+CLASS_VELOCITY = HEADINGS * CLASS_SPEED_FACTORS[:, None]
 
 
 @dataclass(frozen=True, eq=False)
