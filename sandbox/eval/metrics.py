@@ -26,6 +26,16 @@ def occupancy_emd(
     return MetricResult.of(occupancy.team_emd(test, ref))
 
 
+@register("side_occupancy_emd")
+def side_occupancy_emd(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Occupancy EMD per team, (CT, T), over all rounds: which side carries the pooled
+    figure (their sum)."""
+    test, ref = (occupancy.occupancy(t, options.world) for t in (traces, reference))
+    return MetricResult.of([occupancy.emd(test[team], ref[team]) for team in (0, 1)])
+
+
 @register("site_occupancy_emd")
 def site_occupancy_emd(
     traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions

@@ -245,25 +245,36 @@ def movement_table(metrics: dict) -> str:
     )
 
 
+OCCUPANCY_SPLITS = {  # vector occupancy metrics and their columns, in the table's order
+    "side_occupancy_emd": ["all: CT", "all: T"],
+    "site_occupancy_emd": ["A: CT", "A: T", "B: CT", "B: T"],
+}
+
+
 def site_table(metrics: dict) -> str:
-    """Occupancy EMD per bombsite and team: which site's rounds and which side carry the
-    pooled figure."""
+    """Occupancy EMD per team, over all rounds and per bombsite: which side and which site's
+    rounds carry the pooled figure. Splits a run was scored without are left out."""
     configurations = metrics["configurations"].items()
-    if not all("site_occupancy_emd" in c["entries"] for _, c in configurations):
-        return ""  # scored before this metric existed
+    splits = [
+        name for name in OCCUPANCY_SPLITS if all(name in c["entries"] for _, c in configurations)
+    ]
+    if not splits:
+        return ""
     ratios = (metrics.get("noise_floor") or {}).get("ratios", {})
     rows = []
     for label, config in configurations:
-        entries = config["entries"]["site_occupancy_emd"]
-        multiples = ratios.get(label, {}).get("site_occupancy_emd") or [None] * len(entries)
-        cells = [_times(_fmt(e, 2), m) for e, m in zip(entries, multiples, strict=True)]
+        cells = []
+        for name in splits:
+            entries = config["entries"][name]
+            multiples = ratios.get(label, {}).get(name) or [None] * len(entries)
+            cells += [_times(_fmt(e, 2), m) for e, m in zip(entries, multiples, strict=True)]
         rows.append([html.escape(label), *cells])
     return _table(
-        ["configuration", "A: CT", "A: T", "B: CT", "B: T"],
+        ["configuration", *(column for name in splits for column in OCCUPANCY_SPLITS[name])],
         rows,
-        "Occupancy by bombsite — each team's map-occupancy EMD to the reference within the "
-        "rounds played at that site (radar cells; × the noise floor's), median ± IQR over "
-        "iterations",
+        "Occupancy by side and bombsite — each team's map-occupancy EMD to the reference, over "
+        "all rounds and within the rounds played at each site (radar cells; × the noise "
+        "floor's), median ± IQR over iterations",
     )
 
 

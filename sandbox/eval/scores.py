@@ -278,7 +278,7 @@ FIDELITY_METRICS = (
     "shots_per_kill_wasserstein",
     "speed_wasserstein",
 )
-FIDELITY_ENTRIES = ("site_occupancy_emd",)  # vector distances, divided entry by entry
+FIDELITY_ENTRIES = ("side_occupancy_emd", "site_occupancy_emd")  # divided entry by entry
 
 
 def noise_floor_ratios(summary: dict, floor: str) -> dict:

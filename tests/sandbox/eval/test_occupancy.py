@@ -76,6 +76,9 @@ def test_occupancy_emd_sums_the_teams(dust2):
     result = METRICS["occupancy_emd"](test, reference, options)
     assert float(result.value) == pytest.approx(7.0) and bool(result.valid)
     assert float(METRICS["occupancy_emd"](reference, reference, options).value) == 0.0
+    sides = METRICS["side_occupancy_emd"](test, reference, options)
+    np.testing.assert_allclose(sides.value, [2.0, 5.0], atol=1e-9)  # the CT and T terms
+    assert sides.valid.all()
 
 
 def test_site_occupancy_emd_compares_each_site_within_its_rounds(dust2):

@@ -19,6 +19,7 @@ from simulator.sim import Simulator
 
 EXPECTED = {
     "occupancy_emd": (),
+    "side_occupancy_emd": (2,),
     "site_occupancy_emd": (4,),
     "kill_location_emd": (),
     "lifetime_wasserstein": (),

@@ -48,7 +48,8 @@ def test_report_builds_from_a_tiny_run(tmp_path):
         "paper 87",
         "not measured",
         "Movement",
-        "Occupancy by bombsite",
+        "Occupancy by side and bombsite",
+        "all: CT",
     ):
         assert text in page
     assert "Table 7.6" not in page  # no rollouts asked for
@@ -71,7 +72,11 @@ def test_the_site_table_gives_each_cell_as_a_multiple_of_the_noise_floor():
     def config(*medians):
         entries = [{"median": m, "iqr": 0.0, "n": 1} for m in medians]
         summary = {name: entries[0] for name in scores.FIDELITY_METRICS}
-        return {"summary": summary, "entries": {"site_occupancy_emd": entries}}
+        sides = [{"median": 4.0 * m, "iqr": 0.0, "n": 1} for m in medians[:2]]
+        return {
+            "summary": summary,
+            "entries": {"side_occupancy_emd": sides, "site_occupancy_emd": entries},
+        }
 
     metrics = {
         "configurations": {
@@ -80,14 +85,17 @@ def test_the_site_table_gives_each_cell_as_a_multiple_of_the_noise_floor():
         }
     }
     metrics["noise_floor"] = scores.noise_floor_ratios(metrics, "floor")
-    assert metrics["noise_floor"]["ratios"]["mlmove"]["site_occupancy_emd"] == [
-        2.0,
-        1.5,
-        None,
-        None,
-    ]
+    ratios = metrics["noise_floor"]["ratios"]["mlmove"]
+    assert ratios["site_occupancy_emd"] == [2.0, 1.5, None, None]
+    assert ratios["side_occupancy_emd"] == [2.0, 1.5]
     page = report.site_table(metrics)
+    assert "<th>all: CT</th><th>all: T</th><th>A: CT</th>" in page
+    assert "8.00 ± 0.00 (2.00×)" in page and "12.00 ± 0.00 (1.50×)" in page  # all rounds
     assert "2.00 ± 0.00 (2.00×)" in page and "3.00 ± 0.00 (1.50×)" in page
     assert "1.50 ± 0.00<" in page  # a floor of 0 gives no multiple
     assert "<td>–</td>" in page  # nothing defined at that site
+    for c in metrics["configurations"].values():  # scored before the per-side split existed
+        del c["entries"]["side_occupancy_emd"]
+    older = report.site_table(metrics)
+    assert "all: CT" not in older and "<th>A: CT</th>" in older
     assert report.site_table({"configurations": {"old": {"entries": {}}}}) == ""
