@@ -33,7 +33,7 @@ def side_occupancy_emd(
     """Occupancy EMD per team, (CT, T), over all rounds: which side carries the pooled
     figure (their sum)."""
     test, ref = (occupancy.occupancy(t, options.world) for t in (traces, reference))
-    return MetricResult.of([occupancy.emd(test[team], ref[team]) for team in (0, 1)])
+    return MetricResult.of(occupancy.team_emds(test, ref))
 
 
 @register("site_occupancy_emd")

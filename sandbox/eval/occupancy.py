@@ -7,6 +7,7 @@ cell covers 1/120 of the radar's width (~37.5 world units on de_dust2).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 from scipy.spatial.distance import cdist
@@ -67,6 +68,19 @@ def kill_locations(traces: Sequence[Trace], world: Map) -> np.ndarray:
     return out
 
 
+def team_emds(test: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
+    """(CT, T) EMDs between (2, cells) histograms; NaN for a team empty on either side."""
+    return _team_emds(np.asarray(test, float).tobytes(), np.asarray(reference, float).tobytes())
+
+
+@lru_cache(maxsize=8)
+def _team_emds(test: bytes, reference: bytes) -> tuple[float, float]:
+    # cached: the pooled and per-side occupancy metrics ask for the same pair, and one exact
+    # EMD over 1430 rounds' cells takes seconds
+    a, b = (np.frombuffer(h).reshape(2, -1) for h in (test, reference))
+    return emd(a[0], b[0]), emd(a[1], b[1])
+
+
 def team_emd(test: np.ndarray, reference: np.ndarray) -> float:
     """CT EMD + T EMD between (2, cells) histograms; NaN when a team is empty on either side."""
-    return emd(test[0], reference[0]) + emd(test[1], reference[1])
+    return sum(team_emds(test, reference))
