@@ -80,6 +80,8 @@ class TrainConfig:
             raise ValueError("learning_rate must be > 0, batch_size and epochs >= 1")
         if self.warmup_steps < 0 or not 0 <= self.final_lr_fraction <= 1:
             raise ValueError("warmup_steps must be >= 0 and final_lr_fraction in 0..1")
+        if self.position_noise < 0:
+            raise ValueError(f"position_noise must be >= 0 units, got {self.position_noise}")
 
     def rate(self, step: int, total_steps: int) -> float:
         """The learning rate of optimizer step `step` (0-based) of `total_steps`."""

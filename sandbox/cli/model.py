@@ -59,6 +59,12 @@ def train_cmd(
     learning_rate: float = typer.Option(None, help="Peak rate (the constant one for 'constant')."),
     schedule: str = typer.Option(None, help="constant or cosine (warm-up, then decay)."),
     warmup_steps: int = typer.Option(None, min=0),
+    position_noise: float = typer.Option(
+        None,
+        min=0.0,
+        help="Std (world units) of the Gaussian noise added to training positions (SPEC §5: "
+        "20); a player's sample and its history move together.",
+    ),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
     nproc: int = typer.Option(
@@ -106,6 +112,7 @@ def train_cmd(
                 learning_rate=learning_rate,
                 schedule=schedule,
                 warmup_steps=warmup_steps,
+                position_noise=position_noise,
             ),
         )
         grow = feed_forward if init is not None else None

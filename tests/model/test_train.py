@@ -261,12 +261,15 @@ def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
     result = CliRunner().invoke(
         app,
         ["model", "train", str(dataset), "--out", str(tmp_path / "r"), "--recipe", "cpu"]
-        + ["--width", "32", "--epochs", "1", "--batch-size", "64"],
+        + ["--width", "32", "--epochs", "1", "--batch-size", "64", "--position-noise", "5"],
     )
     assert result.exit_code == 0, result.output
     run = json.loads((tmp_path / "r" / "run.json").read_text())
     assert run["model"]["layers"] == 1 and run["model"]["feed_forward"] == 256
     assert run["model"]["width"] == 32 and run["train"]["schedule"] == "cosine"
+    assert run["train"]["position_noise"] == 5.0 and TrainConfig().position_noise == 20.0
+    with pytest.raises(ValueError, match="position_noise must be >= 0 units, got -1"):
+        TrainConfig(position_noise=-1)
     result = CliRunner().invoke(
         app, ["model", "train", str(dataset), "--out", "x", "--recipe", "gpu"]
     )
