@@ -182,6 +182,24 @@ def kills_per_round(
     return MetricResult.of([len(rounds.kills(t)) for t in traces])
 
 
+@register("site_time_share")
+def site_time_share(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per team (CT, T): the share of its living time spent in A rounds (the pooled occupancy
+    EMD's weight of the A rounds against the B rounds)."""
+    return MetricResult.of(combat.first_site_time_share(traces))
+
+
+@register("cleared_seconds")
+def cleared_seconds(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per bombsite (A, B): mean seconds from the last T's death to the round's end, over the
+    rounds in which every T dies: how fast the CTs defuse a cleared site."""
+    return MetricResult.of(combat.site_cleared_seconds(traces))
+
+
 def _trajectory_errors(
     traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
 ) -> np.ndarray:

@@ -221,7 +221,7 @@ def movement_table(metrics: dict) -> str:
         return ""  # scored before these metrics existed
     ratios = (metrics.get("noise_floor") or {}).get("ratios", {})
     rows = []
-    for label, config in [*metrics["configurations"].items(), (REFERENCE, metrics["reference"])]:
+    for label, config in _with_reference(metrics):
         speed = config["summary"].get("speed_wasserstein")
         ratio = ratios.get(label, {}).get("speed_wasserstein")
         cells = ["" if speed is None else _times(_fmt(speed), ratio)]
@@ -243,6 +243,37 @@ def movement_table(metrics: dict) -> str:
         "reference's (× the noise floor's), the share of living time spent standing (under "
         f"{STILL_SPEED:g} units/s) and the mean length of a stop; median ± IQR over iterations",
     )
+
+
+def balance_table(metrics: dict) -> str:
+    """Each team's share of living time spent in A rounds (the weight the pooled occupancy
+    gives the A rounds against the B rounds) and how long the CTs take to end a round once
+    every T is dead, per bombsite, beside the reference's."""
+    if "cleared_seconds" not in metrics["reference"]["entries"]:
+        return ""  # scored before these metrics existed
+    rows = []
+    for label, config in _with_reference(metrics):
+        entries = config["entries"]
+        cells = [_fmt(_scaled(e, 100)) for e in entries["site_time_share"]]
+        cells += [_fmt(e) for e in entries["cleared_seconds"]]
+        rows.append([html.escape(label), *cells])
+    return _table(
+        [
+            "configuration",
+            "CT time in A rounds %",
+            "T time in A rounds %",
+            "A: last T death to end (s)",
+            "B: last T death to end (s)",
+        ],
+        rows,
+        "Bombsite balance — each team's share of living time spent in A rounds, and the mean "
+        "seconds from the last T's death to the round's end (defuse or explosion) in the "
+        "rounds every T dies; median ± IQR over iterations",
+    )
+
+
+def _with_reference(metrics: dict) -> list[tuple[str, dict]]:
+    return [*metrics["configurations"].items(), (REFERENCE, metrics["reference"])]
 
 
 OCCUPANCY_SPLITS = {  # vector occupancy metrics and their columns, in the table's order
@@ -500,6 +531,7 @@ def build_report(out: Path) -> Path:
         trajectory_table(metrics),
         outcome_table(metrics),
         movement_table(metrics),
+        balance_table(metrics),
         *(
             f'<figure><img src="{name}" alt="{caption}"><figcaption>{caption}</figcaption></figure>'
             for name, caption in figures

@@ -40,7 +40,14 @@ from .trajectory import WINDOW_STEPS
 METRIC_RATE = 16  # Hz
 PER_ROUND = ("ct_win", "round_length", "kills_per_round")  # summarised by their mean per run
 # of the traces alone: also given for the reference
-DESCRIPTIVE = ("mistake_rounds", "still_share", "stop_seconds", *PER_ROUND)
+DESCRIPTIVE = (
+    "mistake_rounds",
+    "still_share",
+    "stop_seconds",
+    "site_time_share",
+    "cleared_seconds",
+    *PER_ROUND,
+)
 TRAJECTORY = ("min_jade", "min_jfde")  # rolled out from the reference (trajectory tasks)
 BASELINE_ORDER = ("ground_truth", "stand_still", "starting_command", "nearest_neighbour")
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sandbox.eval import METRICS, MetricOptions
-from sandbox.eval.combat import lifetimes, shots_per_kill
+from sandbox.eval.combat import cleared_seconds, lifetimes, shots_per_kill
 
 from .builders import make_trace
 
@@ -68,3 +68,33 @@ def test_outcomes_per_round(dust2):
     assert win.value[:2].tolist() == [1.0, 0.0] and win.valid.tolist() == [True, True, False]
     assert METRICS["round_length"](traces, [], options).value.tolist() == [10.0, 20.0, 3.0]
     assert METRICS["kills_per_round"](traces, [], options).value.tolist() == [0.0, 2.0, 0.0]
+
+
+def cleared_round(site: str, t_deaths: list[float], length: float, rate: int = 16):
+    """CT0 survives a round of `length` s at `site`; T0.. die at the given times (None: live)."""
+    ticks = int(length * rate) + 1
+    alive = np.zeros((ticks, 10), np.int64)
+    alive[:, 0] = 1
+    for s, t in enumerate(t_deaths):
+        alive[: ticks if t is None else int(t * rate), 5 + s] = 1
+    result = {"winner": "CT", "reason": "bomb_defused", "end_tick": ticks - 1}
+    return make_trace(np.zeros((ticks, 10, 3)), alive, site=site, result=result, rate=rate)
+
+
+def test_cleared_seconds_run_from_the_last_t_death_to_the_end(dust2):
+    rounds = [
+        cleared_round("A", [2.0, 4.0], 10.0),  # cleared at 4 s: 6 s to the end
+        cleared_round("A", [3.0], 5.0),  # 2 s
+        cleared_round("A", [1.0, None], 20.0),  # a T lives: not a cleared round
+    ]
+    assert np.isnan(cleared_seconds(rounds[2]))
+    result = METRICS["cleared_seconds"](rounds, rounds, MetricOptions(dust2))
+    assert result.value[0] == pytest.approx(4.0)  # the mean of 6 and 2
+    assert result.valid.tolist() == [True, False]  # no B round
+
+
+def test_site_time_share_weighs_the_sites_by_living_time(dust2):
+    a = cleared_round("A", [None], 3.0)  # CT0 and T0 alive 3 s
+    b = cleared_round("B", [1.0], 9.0)  # CT0 alive 9 s, T0 1 s
+    result = METRICS["site_time_share"]([a, b], [a], MetricOptions(dust2))
+    np.testing.assert_allclose(result.value, [3 / 12, 3 / 4], atol=0.02)

@@ -27,6 +27,8 @@ EXPECTED = {
     "speed_wasserstein": (),
     "still_share": (2,),
     "stop_seconds": (2,),
+    "site_time_share": (2,),
+    "cleared_seconds": (2,),
     "flank_error": (5,),
     "spread_error": (6,),
     "mistake_rounds": (2,),

@@ -50,6 +50,8 @@ def test_report_builds_from_a_tiny_run(tmp_path):
         "Movement",
         "Occupancy by side and bombsite",
         "all: CT",
+        "Bombsite balance",
+        "CT time in A rounds %",
     ):
         assert text in page
     assert "Table 7.6" not in page  # no rollouts asked for
