@@ -225,9 +225,7 @@ def movement_table(metrics: dict) -> str:
         speed = config["summary"].get("speed_wasserstein")
         ratio = ratios.get(label, {}).get("speed_wasserstein")
         cells = ["" if speed is None else _times(_fmt(speed), ratio)]
-        entries = config["entries"]
-        cells += [_fmt(_scaled(e, 100), 0) for e in entries["still_share"]]
-        cells += [_fmt(e, 2) for e in entries["stop_seconds"]]
+        cells += _entry_cells(config, {"still_share": _percent(0), "stop_seconds": _digits(2)})
         rows.append([html.escape(label), *cells])
     return _table(
         [
@@ -251,12 +249,11 @@ def balance_table(metrics: dict) -> str:
     every T is dead, per bombsite, beside the reference's."""
     if "cleared_seconds" not in metrics["reference"]["entries"]:
         return ""  # scored before these metrics existed
-    rows = []
-    for label, config in _with_reference(metrics):
-        entries = config["entries"]
-        cells = [_fmt(_scaled(e, 100)) for e in entries["site_time_share"]]
-        cells += [_fmt(e) for e in entries["cleared_seconds"]]
-        rows.append([html.escape(label), *cells])
+    columns = {"site_time_share": _percent(1), "cleared_seconds": _digits(1)}
+    rows = [
+        [html.escape(label), *_entry_cells(config, columns)]
+        for label, config in _with_reference(metrics)
+    ]
     return _table(
         [
             "configuration",
@@ -274,6 +271,19 @@ def balance_table(metrics: dict) -> str:
 
 def _with_reference(metrics: dict) -> list[tuple[str, dict]]:
     return [*metrics["configurations"].items(), (REFERENCE, metrics["reference"])]
+
+
+def _entry_cells(config: dict, columns: dict) -> list[str]:
+    """One cell per entry of each vector metric, formatted by its column's function."""
+    return [fmt(e) for name, fmt in columns.items() for e in config["entries"][name]]
+
+
+def _percent(digits: int):
+    return lambda entry: _fmt(_scaled(entry, 100), digits)
+
+
+def _digits(digits: int):
+    return lambda entry: _fmt(entry, digits)
 
 
 OCCUPANCY_SPLITS = {  # vector occupancy metrics and their columns, in the table's order
