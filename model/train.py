@@ -216,7 +216,7 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
         for group in optim.param_groups:
             group["lr"] = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
         with torch.autocast(device.type, dtype=amp, enabled=amp is not None):
-            loss = masked_cross_entropy(model(tokens, alive), labels)
+            loss = masked_cross_entropy(model(tokens, alive), labels, _weights(alive, config))
         optim.zero_grad()
         scaler.scale(loss).backward()
         scaler.step(optim)
@@ -224,6 +224,14 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
         total, count = total + loss.item(), count + 1
         bar.set_postfix(loss=f"{total / count:.4f}", refresh=False)  # at tqdm's pace
     return distributed.mean(total / max(count, 1), ranks)
+
+
+def _weights(alive: torch.Tensor, config: TrainConfig) -> torch.Tensor | None:
+    """Each sample's loss weight: endgame_weight where every T (tokens 5-9) is dead."""
+    if config.endgame_weight == 1.0:
+        return None
+    endgame = ~alive[:, 5:].any(dim=1)
+    return 1.0 + (config.endgame_weight - 1.0) * endgame.float()
 
 
 def _config(model) -> ModelConfig:

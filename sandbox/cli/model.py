@@ -65,6 +65,11 @@ def train_cmd(
         help="Std (world units) of the Gaussian noise added to training positions (SPEC §5: "
         "20); a player's sample and its history move together.",
     ),
+    endgame_weight: float = typer.Option(
+        None,
+        help="Loss weight of the samples in which every T is dead, the CTs' walk to the "
+        "defuse (1: the plain mean).",
+    ),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
     nproc: int = typer.Option(
@@ -113,6 +118,7 @@ def train_cmd(
                 schedule=schedule,
                 warmup_steps=warmup_steps,
                 position_noise=position_noise,
+                endgame_weight=endgame_weight,
             ),
         )
         grow = feed_forward if init is not None else None

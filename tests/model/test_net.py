@@ -82,3 +82,17 @@ def test_masked_loss_ignores_missing_labels():
     labels[0, 0] = torch.tensor([1, 2, 3])
     loss = masked_cross_entropy(logits, labels)
     assert loss.item() == pytest.approx(torch.log(torch.tensor(float(N_CLASSES))).item(), rel=1e-5)
+
+
+def test_weighted_loss_counts_each_sample_by_its_weight():
+    logits = torch.randn(3, 10, 3, N_CLASSES)
+    labels = torch.randint(0, N_CLASSES, (3, 10, 3))
+    labels[2, 4:] = -1  # a sample with fewer labelled players
+    per_sample = [masked_cross_entropy(logits[i : i + 1], labels[i : i + 1]) for i in range(3)]
+    counts = (labels >= 0).flatten(1).sum(1).float()
+    weights = torch.tensor([1.0, 3.0, 2.0])
+    weighted = sum(w * c * s for w, c, s in zip(weights, counts, per_sample, strict=True))
+    want = weighted / (weights @ counts)
+    assert masked_cross_entropy(logits, labels, weights).item() == pytest.approx(want.item())
+    plain = masked_cross_entropy(logits, labels, torch.ones(3))
+    assert plain.item() == pytest.approx(masked_cross_entropy(logits, labels).item(), rel=1e-6)

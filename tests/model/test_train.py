@@ -261,15 +261,19 @@ def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
     result = CliRunner().invoke(
         app,
         ["model", "train", str(dataset), "--out", str(tmp_path / "r"), "--recipe", "cpu"]
-        + ["--width", "32", "--epochs", "1", "--batch-size", "64", "--position-noise", "5"],
+        + ["--width", "32", "--epochs", "1", "--batch-size", "64", "--position-noise", "5"]
+        + ["--endgame-weight", "3"],
     )
     assert result.exit_code == 0, result.output
     run = json.loads((tmp_path / "r" / "run.json").read_text())
     assert run["model"]["layers"] == 1 and run["model"]["feed_forward"] == 256
     assert run["model"]["width"] == 32 and run["train"]["schedule"] == "cosine"
     assert run["train"]["position_noise"] == 5.0 and TrainConfig().position_noise == 20.0
+    assert run["train"]["endgame_weight"] == 3.0 and TrainConfig().endgame_weight == 1.0
     with pytest.raises(ValueError, match="position_noise must be >= 0 units, got -1"):
         TrainConfig(position_noise=-1)
+    with pytest.raises(ValueError, match="endgame_weight must be > 0, got 0"):
+        TrainConfig(endgame_weight=0)
     result = CliRunner().invoke(
         app, ["model", "train", str(dataset), "--out", "x", "--recipe", "gpu"]
     )
@@ -332,3 +336,15 @@ def test_data_parallel_training_matches_one_process(dust2, scripted, tmp_path, m
     assert [r["epoch"] for r in resumed] == [1, 2] and resumed[0] == two[0]
     with pytest.raises(ValueError, match="does not split over 3"):
         train(tmp_path / "ds", tmp_path / "three", TINY, config, progress=False, nproc=3)
+
+
+def test_endgame_weight_falls_on_samples_with_every_t_dead():
+    from model.train import _weights
+
+    alive = torch.ones(3, 10, dtype=torch.bool)
+    alive[0, 5:] = False  # every T dead: the CTs' walk to the defuse
+    alive[1, 5:9] = False  # one T left
+    alive[2, :5] = False  # every CT dead
+    weights = _weights(alive, TrainConfig(endgame_weight=3.0))
+    assert weights.tolist() == [3.0, 1.0, 1.0]
+    assert _weights(alive, TrainConfig()) is None  # the plain mean
