@@ -110,9 +110,15 @@ class FastPolicyModel:
     (10, 3, N_CLASSES), zeros for dead players. The session is made on construction, so the first
     query in a game costs no export."""
 
-    def __init__(self, model: MovementModel, temperature: float = 1.0):
+    def __init__(
+        self,
+        model: MovementModel,
+        temperature: float = 1.0,
+        endgame_temperature: float | None = None,
+    ):
         self.model = model.eval()
         self.temperature = temperature
+        self.endgame_temperature = endgame_temperature  # None: `temperature` there too
         self.session = self._new_session(export_onnx(self.model))
         self._batched = None  # the masked many-games graph, made on first use
 
@@ -137,14 +143,24 @@ class FastPolicyModel:
         if self._batched is None:
             self._batched = self._new_session(export_onnx_batched(self.model))
         feed = {"tokens": np.ascontiguousarray(tokens, np.float32), "alive": alive.astype(bool)}
-        probs = softmax(self._batched.run(None, feed)[0] / self.temperature)
+        divisor = self._temperatures(alive)[:, None, None, None]
+        probs = softmax(self._batched.run(None, feed)[0] / divisor)
         return np.where(alive[..., None, None], probs, 0.0)
+
+    def _temperatures(self, alive: np.ndarray) -> np.ndarray:
+        """(G, 10) alive → (G,) each game's sampling temperature: endgame_temperature where
+        every T (slots 5-9) is dead, the CTs' walk to the defuse."""
+        out = np.full(len(alive), self.temperature, dtype=np.float32)
+        if self.endgame_temperature is not None:
+            out[~alive[:, 5:].any(axis=1)] = self.endgame_temperature
+        return out
 
     def query(self, tokens: np.ndarray, alive: np.ndarray) -> np.ndarray:
         out = np.zeros((len(alive), 3, N_CLASSES), dtype=np.float32)
         live = np.flatnonzero(alive)
         if len(live):
-            out[live] = softmax(self.logits(tokens[None, live])[0] / self.temperature)
+            divisor = self._temperatures(alive[None])[0]
+            out[live] = softmax(self.logits(tokens[None, live])[0] / divisor)
         return out
 
 

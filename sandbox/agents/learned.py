@@ -28,10 +28,10 @@ DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "model" / "checkpoint
 
 
 @lru_cache(maxsize=4)
-def _policy_model(checkpoint: str, temperature: float) -> FastPolicyModel:
+def _policy_model(checkpoint: str, temperature: float, endgame: float | None) -> FastPolicyModel:
     from model.train import load_model  # torch import only when the model is used
 
-    return FastPolicyModel(load_model(Path(checkpoint)), temperature)
+    return FastPolicyModel(load_model(Path(checkpoint)), temperature, endgame)
 
 
 class LearnedMove(MovementSource):
@@ -40,7 +40,8 @@ class LearnedMove(MovementSource):
     hold: mean number of decisions a player keeps its sampling quantile (1: a fresh draw at
     every decision, as trained). Each decision still follows the model's distribution, but
     consecutive ones agree where it is mixed (wait or go, this route or that), the way the
-    demonstrator's hidden plans make its moves agree."""
+    demonstrator's hidden plans make its moves agree. endgame_temperature: the temperature
+    once every T is dead (None: temperature), where the model is flatter than its labels."""
 
     shared_across_teams = True
 
@@ -52,13 +53,19 @@ class LearnedMove(MovementSource):
         temperature: float = 1.0,
         argmax: bool = False,
         hold: float = 1.0,
+        endgame_temperature: float | None = None,
     ):
-        if temperature <= 0:
-            raise ValueError(f"temperature must be positive, got {temperature}")
+        for name, value in (
+            ("temperature", temperature),
+            ("endgame_temperature", endgame_temperature),
+        ):
+            if value is not None and value <= 0:
+                raise ValueError(f"{name} must be positive, got {value}")
         if not hold >= 1:
             raise ValueError(f"hold must be at least 1 decision, got {hold}")
         super().__init__(world, rng)
-        self.model = _policy_model(str(checkpoint), float(temperature))
+        endgame = None if endgame_temperature is None else float(endgame_temperature)
+        self.model = _policy_model(str(checkpoint), float(temperature), endgame)
         self.argmax, self.hold = argmax, float(hold)
         self.reset()
 

@@ -1,12 +1,13 @@
 """Agent configurations under evaluation: `--agents mlmove,rulemove,noattn=mlmove@ckpt.pt`.
 
 Each item is [LABEL=]SOURCE[@CHECKPOINT][?OPTION=VALUE[&...]] with the sampling options
-temperature=T and hold=K. The label names the configuration in the report and its trace
-folder; by default it is the source, or SOURCE-<checkpoint stem> with a checkpoint, plus -tT
-with a temperature and -hK with a hold. A checkpoint (the ablations and size variants of
-Tables 7.3 and 7.5), a sampling temperature (how the distribution over movement classes is
-sharpened before sampling) and a hold (mean decisions a player keeps its sampling quantile,
-LearnedMove) are only meaningful for the learned source.
+temperature=T, hold=K and endgame_temperature=E. The label names the configuration in the
+report and its trace folder; by default it is the source, or SOURCE-<checkpoint stem> with a
+checkpoint, plus -tT with a temperature, -hK with a hold and -eE with an endgame temperature.
+A checkpoint (the ablations and size variants of Tables 7.3 and 7.5), a sampling temperature
+(how the distribution over movement classes is sharpened before sampling), a hold (mean
+decisions a player keeps its sampling quantile, LearnedMove) and an endgame temperature (the
+temperature once every T is dead) are only meaningful for the learned source.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ class AgentConfig:
     checkpoint: Path | None = None
     temperature: float | None = None  # None: the learned source's default
     hold: float | None = None  # None: a fresh draw every decision
+    endgame_temperature: float | None = None  # None: temperature once every T is dead too
 
     @property
     def spec(self) -> str:
@@ -47,8 +49,12 @@ class AgentConfig:
         return f"{self.label}={self.source}{where}" + (f"?{sampling}" if sampling else "")
 
     def sampling(self) -> dict[str, float]:
-        """The sampling options given (temperature, hold)."""
-        options = {"temperature": self.temperature, "hold": self.hold}
+        """The sampling options given (temperature, hold, endgame_temperature)."""
+        options = {
+            "temperature": self.temperature,
+            "hold": self.hold,
+            "endgame_temperature": self.endgame_temperature,
+        }
         return {k: v for k, v in options.items() if v is not None}
 
     def source_options(self) -> dict[str, dict]:
@@ -96,17 +102,18 @@ def parse_agent(item: str) -> AgentConfig:
             f"bad label {label!r} in {item!r}: use letters, digits, '_', '.', '-' "
             f"(none of {', '.join(RESERVED)}), e.g. noattn={LEARNED}@/path/best.pt"
         )
-    return AgentConfig(label, source, path, sampling.get("temperature"), sampling.get("hold"))
+    return AgentConfig(label, source, path, **sampling)
 
 
 _SAMPLING = {  # option: (valid, what is allowed)
     "temperature": (lambda x: x > 0, "a positive number"),
     "hold": (lambda x: x >= 1, "a number of decisions, at least 1"),
+    "endgame_temperature": (lambda x: x > 0, "a positive number"),
 }
 
 
 def _sampling(item: str, query: str) -> dict[str, float]:
-    """temperature=T&hold=K → {name: value}, in _SAMPLING's order."""
+    """temperature=T&hold=K&endgame_temperature=E → {name: value}, in _SAMPLING's order."""
     given = {}
     for part in query.split("&"):
         key, _, value = (x.strip() for x in part.partition("="))

@@ -62,3 +62,19 @@ def test_many_games_in_one_call_equal_one_call_each():
     many = fast.query_many(tokens, alive)
     alone = np.stack([fast.query(tokens[g], alive[g]) for g in range(4)])
     assert np.abs(many - alone).max() < 1e-5 and (many[~alive] == 0).all()
+
+
+def test_endgame_temperature_applies_once_every_t_is_dead():
+    torch.manual_seed(3)
+    model = MovementModel(ModelConfig(layers=1, width=64, feed_forward=128))
+    plain, endgame = FastPolicyModel(model), FastPolicyModel(model, endgame_temperature=0.5)
+    tokens = np.random.default_rng(2).normal(size=(2, 10, N_FEATURES)).astype(np.float32)
+    alive = np.ones((2, 10), dtype=bool)
+    alive[0, 5:] = False  # game 0: every T dead; game 1: all alive
+    for g in range(2):
+        logits = np.log(plain.query(tokens[g], alive[g])[alive[g]])
+        cold = np.exp(2 * logits) / np.exp(2 * logits).sum(-1, keepdims=True)
+        want = cold if g == 0 else np.exp(logits)
+        got = endgame.query(tokens[g], alive[g])[alive[g]]
+        assert np.abs(got - want).max() < 1e-5
+        assert np.abs(endgame.query_many(tokens, alive)[g][alive[g]] - want).max() < 1e-5

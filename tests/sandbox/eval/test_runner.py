@@ -130,8 +130,9 @@ def test_agents_parse_labels_checkpoints_and_errors(tmp_path):
         ("rulemove?temperature=0.5", "only mlmove takes sampling options"),
         ("mlmove?temperature=0", "temperature must be a positive number"),
         ("mlmove?temperature=1&temperature=x", "temperature must be a positive number"),
-        ("mlmove?heat=2", "unknown option 'heat'; allowed: temperature, hold"),
+        ("mlmove?heat=2", "unknown option 'heat'; allowed: temperature, hold, endgame_temp"),
         ("mlmove?hold=0.5", "hold must be a number of decisions, at least 1"),
+        ("mlmove?endgame_temperature=-1", "endgame_temperature must be a positive number"),
     ):
         with pytest.raises(EvalError, match=message):
             parse_agents(text)
@@ -150,6 +151,12 @@ def test_sampling_options_reach_the_learned_policy(dust2):
     agents = AgentSystem(dust2, default_source="mlmove", source_options=held.source_options())
     agents.reset(obs)
     assert {(p.model.temperature, p.hold) for p in agents.instances.values()} == {(0.7, 8.0)}
+    (endgame,) = parse_agents("mlmove?endgame_temperature=0.75")
+    assert endgame.spec == "mlmove-e0.75=mlmove?endgame_temperature=0.75"
+    agents = AgentSystem(dust2, default_source="mlmove", source_options=endgame.source_options())
+    agents.reset(obs)
+    models = {p.model for p in agents.instances.values()}
+    assert {(m.temperature, m.endgame_temperature) for m in models} == {(1.0, 0.75)}
 
 
 def test_executors_run_every_task_and_raise_task_errors():
