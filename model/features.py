@@ -157,6 +157,12 @@ def expand(raw: np.ndarray) -> np.ndarray:
     return np.concatenate(parts + list(living_counts(raw)), axis=-1).astype(np.float32)
 
 
+def every_t_dead(alive):
+    """(..., 10) alive (numpy or torch bool) → (...) True where every T (tokens 5-9) is dead:
+    the CTs' walk to the defuse."""
+    return ~alive[..., 5:].any(-1)
+
+
 def living_counts(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(..., 10, N_RAW) -> the living players of each token's own team and of the enemy
     team, each (..., 10, 1) ÷ 5."""

@@ -15,6 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from .features import every_t_dead
 from .movement import N_CLASSES, softmax
 from .net import HORIZONS_MS, MovementModel
 
@@ -149,10 +150,10 @@ class FastPolicyModel:
 
     def _temperatures(self, alive: np.ndarray) -> np.ndarray:
         """(G, 10) alive → (G,) each game's sampling temperature: endgame_temperature where
-        every T (slots 5-9) is dead, the CTs' walk to the defuse."""
+        every T is dead."""
         out = np.full(len(alive), self.temperature, dtype=np.float32)
         if self.endgame_temperature is not None:
-            out[~alive[:, 5:].any(axis=1)] = self.endgame_temperature
+            out[every_t_dead(alive)] = self.endgame_temperature
         return out
 
     def query(self, tokens: np.ndarray, alive: np.ndarray) -> np.ndarray:

@@ -230,8 +230,7 @@ def _weights(alive: torch.Tensor, config: TrainConfig) -> torch.Tensor | None:
     """Each sample's loss weight: endgame_weight where every T (tokens 5-9) is dead."""
     if config.endgame_weight == 1.0:
         return None
-    endgame = ~alive[:, 5:].any(dim=1)
-    return 1.0 + (config.endgame_weight - 1.0) * endgame.float()
+    return 1.0 + (config.endgame_weight - 1.0) * F.every_t_dead(alive).float()
 
 
 def _config(model) -> ModelConfig:
