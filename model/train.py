@@ -58,7 +58,7 @@ def train(
     args = (datasets, Path(run), model_config, config, progress, init, init_feed_forward)
     if nproc > 1:
         distributed.spawn(nproc, _train, *args)
-        return _load(Path(run) / "last.pt")["metrics"]
+        return read_checkpoint(Path(run) / "last.pt")["metrics"]
     return _train(*args)
 
 
@@ -69,7 +69,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
     device = _device(config, ranks)
     torch.manual_seed(config.seed)  # the same initial weights on every rank
     if (run / "last.pt").exists():
-        state = _load(run / "last.pt")
+        state = read_checkpoint(run / "last.pt")
         model = model_from_checkpoint(state).to(device)
         rows = state["metrics"]
     else:
@@ -122,7 +122,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
             _write_metrics(run, rows)
         distributed.barrier(ranks)
     if not ranks.main and len(rows) < config.epochs:  # rank 0 wrote the epochs' rows
-        rows = _load(run / "last.pt")["metrics"]
+        rows = read_checkpoint(run / "last.pt")["metrics"]
     return rows
 
 
@@ -288,7 +288,7 @@ def save_checkpoint(path: Path, model: MovementModel, optim, rows: list[dict]) -
 def package_checkpoint(src: Path, dst: Path) -> dict:
     """Write src's weights, configuration and metrics without the optimizer state (the form
     shipped with the project, a third of the size); returns the last metrics row."""
-    state = _load(Path(src))
+    state = read_checkpoint(Path(src))
     model_from_checkpoint(state)  # refuse to ship weights that do not load
     state.pop("optimizer", None)
     Path(dst).parent.mkdir(parents=True, exist_ok=True)
@@ -296,7 +296,9 @@ def package_checkpoint(src: Path, dst: Path) -> dict:
     return state["metrics"][-1] if state.get("metrics") else {}
 
 
-def _load(path: Path, check_features: bool = True) -> dict:
+def read_checkpoint(path: Path, check_features: bool = True) -> dict:
+    """A checkpoint's saved state, refused with a CheckpointError unless it is an MLMove
+    checkpoint (of today's feature schema when check_features)."""
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for corrupt or unsafe files
@@ -325,7 +327,7 @@ def model_from_checkpoint(state: dict, expect: ModelConfig | None = None) -> Mov
 
 def load_model(path: Path, expect: ModelConfig | None = None) -> MovementModel:
     """The model of a checkpoint (weights only), checked against features and config."""
-    return model_from_checkpoint(_load(Path(path)), expect)
+    return model_from_checkpoint(read_checkpoint(Path(path)), expect)
 
 
 def warm_start(
@@ -337,7 +339,7 @@ def warm_start(
     motion, stood: give a HISTORY model without them the displacement input, the time stood
     still input. feed_forward: widen every encoder layer's feed-forward to this many units
     (grown_feed_forward)."""
-    state = _load(Path(path), check_features=False)
+    state = read_checkpoint(Path(path), check_features=False)
     if state["config"].get("features") not in (F.N_FEATURES, F.N_FEATURES_SCHEMA_3):
         raise CheckpointError(
             f"{path} takes {state['config'].get('features')} features per token; a run "

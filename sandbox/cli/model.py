@@ -163,3 +163,24 @@ def model_evaluate(
     except (DatasetError, CheckpointError) as exc:
         fail(str(exc))
     typer.echo(json.dumps({"checkpoint": str(checkpoint), "split": split, **scores}))
+
+
+@model_app.command("average")
+def model_average(
+    checkpoints: list[Path] = typer.Argument(..., help="Checkpoints of one architecture."),
+    out: Path = typer.Option(..., help="Where to write the averaged checkpoint."),
+    weights: str = typer.Option(None, help="Comma-separated weight per checkpoint; default equal."),
+) -> None:
+    """Average the weights of checkpoints of one architecture (e.g. fine-tunes of one start
+    that differ in training seed) into one checkpoint of the same size."""
+    from model.average import average_checkpoints
+
+    try:
+        parsed = None if weights is None else [float(w) for w in weights.split(",")]
+    except ValueError:
+        fail(f"--weights {weights!r}: give numbers separated by commas, e.g. 0.7,0.3")
+    try:
+        record = average_checkpoints(checkpoints, out, parsed)
+    except ValueError as exc:  # CheckpointError included
+        fail(str(exc))
+    typer.echo(json.dumps({"out": str(out), "bytes": out.stat().st_size, **record}))

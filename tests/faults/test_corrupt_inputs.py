@@ -125,6 +125,10 @@ CORRUPT = {
         "cut.pt",
     ),
     "model package": (["model", "package", "BROKEN/cut.pt", "--out", "OUT/p.pt"], "cut.pt"),
+    "model average": (
+        ["model", "average", "BROKEN/cut.pt", "BROKEN/cut.pt", "--out", "OUT/a.pt"],
+        "cut.pt",
+    ),
     "study create": (
         [
             "study",
