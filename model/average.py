@@ -10,10 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import torch
-
-from model.train import CheckpointError, model_from_checkpoint, read_checkpoint
-from simulator.files import atomic_write
+from model.train import CheckpointError, model_from_checkpoint, read_checkpoint, write_shipped
 
 
 def average_checkpoints(
@@ -38,11 +35,7 @@ def average_checkpoints(
     }
     averaged = {name: t.to(states[0]["model"][name].dtype) for name, t in averaged.items()}
     record = {"sources": [str(s) for s in sources], "weights": weights}
-    state = {**states[0], "model": averaged, "metrics": [], "averaged_from": record}
-    state.pop("optimizer", None)
-    model_from_checkpoint(state)  # refuse to write weights that do not load
-    Path(out).parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(Path(out), lambda f: torch.save(state, f))
+    write_shipped({**states[0], "model": averaged, "metrics": [], "averaged_from": record}, out)
     return record
 
 

@@ -289,11 +289,17 @@ def package_checkpoint(src: Path, dst: Path) -> dict:
     """Write src's weights, configuration and metrics without the optimizer state (the form
     shipped with the project, a third of the size); returns the last metrics row."""
     state = read_checkpoint(Path(src))
-    model_from_checkpoint(state)  # refuse to ship weights that do not load
-    state.pop("optimizer", None)
+    write_shipped(state, Path(dst))
+    return state["metrics"][-1] if state.get("metrics") else {}
+
+
+def write_shipped(state: dict, dst: Path) -> None:
+    """Write a checkpoint state to dst without its optimizer state, refusing weights that do
+    not load."""
+    model_from_checkpoint(state)
+    state = {k: v for k, v in state.items() if k != "optimizer"}
     Path(dst).parent.mkdir(parents=True, exist_ok=True)
     atomic_write(Path(dst), lambda f: torch.save(state, f))
-    return state["metrics"][-1] if state.get("metrics") else {}
 
 
 def read_checkpoint(path: Path, check_features: bool = True) -> dict:
