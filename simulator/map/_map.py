@@ -20,6 +20,9 @@ from ._floors import floor_planes, plane_z
 
 EYE_HEIGHT = EYE_STANDING  # area eye points: centre + standing eye height
 SITES = ("A", "B")
+# a point in an unconnected area walks from the connected areas this near it (units)
+STAND_IN_HEIGHT = 64.0
+STAND_IN_REACH = 32.0
 
 
 class Map:
@@ -135,10 +138,30 @@ class Map:
         walking_distance."""
         self._check_areas(goals)
         p = _points(point)[0]
-        area = int(self.nearest_area(p)[0])
-        near = np.r_[area, self._neighbours(area)]
+        near = self._walk_starts(p)
         legs = np.linalg.norm(self.centres[near] - p, axis=1)
         return np.min(legs[:, None] + self.geodesic[np.ix_(near, np.asarray(goals))], axis=0)
+
+    def _walk_starts(self, p: np.ndarray) -> np.ndarray:
+        """The areas a walk from point p may set off through: its own and its neighbours; or,
+        where its area has no nav connection (74 of de_dust2's, players stand on some), the
+        connected areas within STAND_IN_REACH of p at about its height (else the nearest), so
+        that such a point is not out of reach."""
+        area = int(self.nearest_area(p)[0])
+        if self.connected[area]:
+            return np.r_[area, self._neighbours(area)]
+        nav = self.nav
+        gap = np.maximum(np.maximum(nav.box_min[:, :2] - p[:2], p[:2] - nav.box_max[:, :2]), 0)
+        reach = np.hypot(*gap.T)
+        reach[~self.connected | (np.abs(self.centres[:, 2] - p[2]) > STAND_IN_HEIGHT)] = np.inf
+        if not np.isfinite(reach).any():
+            return np.array([area])
+        return np.flatnonzero(reach <= max(reach.min(), STAND_IN_REACH))
+
+    @functools.cached_property
+    def connected(self) -> np.ndarray:
+        """(n,) bool: areas with at least one nav connection (in or out)."""
+        return self.adjacency.any(axis=1)
 
     @functools.cached_property
     def adjacency(self) -> np.ndarray:

@@ -103,6 +103,21 @@ def test_geodesic_at_least_straight_line(dust2):
     assert np.all(np.diag(dust2.geodesic) == 0)
 
 
+def test_walking_distance_from_an_unconnected_area(dust2):
+    # players walk onto some of the nav's unconnected areas, e.g. nav id 8797 on long A
+    # (seen in push_bait_spacing): the distance goes through the connected areas beside it
+    isolated = dust2.index_of([8797])[0]
+    assert not dust2.connected[isolated] and dust2.connected.sum() == dust2.n_areas - 74
+    bomb = int(dust2.nearest_area(dust2.plant_position("A"))[0])
+    point = dust2.centres[isolated]
+    assert dust2.nearest_area(point)[0] == isolated
+    beside = point + [0.0, -60.0, 0.0]  # on the connected floor south of it
+    assert dust2.connected[dust2.nearest_area(beside)[0]]
+    there, near = dust2.walking_distance(point, bomb), dust2.walking_distance(beside, bomb)
+    # 60 units apart; distances through area centres are coarse by about an area's size
+    assert np.isfinite(there) and abs(there - near) < 60.0 + 75.0
+
+
 def test_path_between_points_crosses_the_map(dust2):
     t_spawn = dust2.centres[dust2.areas_of_place("TSpawn")[0]]
     site_b = dust2.plant_position("B")
