@@ -79,10 +79,12 @@ def masked_cross_entropy(
     logits: torch.Tensor, labels: torch.Tensor, weights: torch.Tensor | None = None
 ) -> torch.Tensor:
     """Mean cross-entropy over labelled (player, horizon) entries; labels -1 are ignored.
-    weights (B,): each sample's entries count that many times in the mean."""
+    weights (B,) or (B, players): each sample's (player's) entries count that many times in
+    the mean."""
     logits, flat_labels = logits.reshape(-1, N_CLASSES), labels.reshape(-1)
     if weights is None:
         return nn.functional.cross_entropy(logits, flat_labels, ignore_index=-1)
     flat = nn.functional.cross_entropy(logits, flat_labels, ignore_index=-1, reduction="none")
-    per_entry = (labels >= 0) * weights.reshape(-1, *[1] * (labels.dim() - 1))
+    weights = weights.reshape(*weights.shape, *[1] * (labels.dim() - weights.dim()))
+    per_entry = (labels >= 0) * weights
     return (flat * per_entry.reshape(-1)).sum() / per_entry.sum().clamp_min(1e-12)

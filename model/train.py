@@ -163,6 +163,7 @@ def _batches(dataset, split, config, seed, noise, device, model_config, ranks=No
             torch.from_numpy(b["tokens"]).to(device),
             torch.from_numpy(b["alive"]).to(device),
             torch.from_numpy(b["labels"]).to(device),
+            torch.from_numpy(b["baiting"]).to(device),
         )
 
 
@@ -210,13 +211,14 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
     bar = tqdm(
         batches, desc=f"epoch {epoch + 1}", disable=not (progress and ranks.main), unit="batch"
     )
-    for k, (tokens, alive, labels) in enumerate(bar):
+    for k, (tokens, alive, labels, baiting) in enumerate(bar):
         if k >= per_epoch:
             break
         for group in optim.param_groups:
             group["lr"] = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
         with torch.autocast(device.type, dtype=amp, enabled=amp is not None):
-            loss = masked_cross_entropy(model(tokens, alive), labels, _weights(alive, config))
+            weights = _weights(alive, baiting, config)
+            loss = masked_cross_entropy(model(tokens, alive), labels, weights)
         optim.zero_grad()
         scaler.scale(loss).backward()
         scaler.step(optim)
@@ -226,11 +228,13 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
     return distributed.mean(total / max(count, 1), ranks)
 
 
-def _weights(alive: torch.Tensor, config: TrainConfig) -> torch.Tensor | None:
-    """Each sample's loss weight: endgame_weight where every T (tokens 5-9) is dead."""
-    if config.endgame_weight == 1.0:
+def _weights(alive: torch.Tensor, baiting: torch.Tensor, config: TrainConfig):
+    """Each player's loss weight (B, 10), or None for all 1: endgame_weight where every T
+    (tokens 5-9) is dead, times bait_weight for a CT the bait rule makes stand."""
+    if config.endgame_weight == 1.0 and config.bait_weight == 1.0:
         return None
-    return 1.0 + (config.endgame_weight - 1.0) * F.every_t_dead(alive).float()
+    endgame = 1.0 + (config.endgame_weight - 1.0) * F.every_t_dead(alive).float()
+    return endgame[:, None] * (1.0 + (config.bait_weight - 1.0) * baiting.float())
 
 
 def _config(model) -> ModelConfig:
@@ -251,7 +255,7 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
     batches = (
         b for s in splits for b in _batches(dataset, s, config, 0, 0.0, device, model.config)
     )
-    for k, (tokens, alive, labels) in enumerate(batches):
+    for k, (tokens, alive, labels, _) in enumerate(batches):
         if max_batches is not None and k >= max_batches:
             break
         logits = model(tokens, alive)

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from model import features as F
+from model.bait import baiting, bomb_distances
 from simulator.files import atomic_write, write_json
 
 from .curate import Samples
@@ -157,8 +158,9 @@ def iterate_batches(
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
-    masked), alive (B, 10). Shards (of all the datasets) and the samples within each are
-    shuffled with the seed, so samples mix across the rounds of a shard.
+    masked), alive (B, 10), baiting (B, 10): the CTs model.bait makes stand. Shards (of all
+    the datasets) and the samples within each are shuffled with the seed, so samples mix
+    across the rounds of a shard.
     position_noise: std (world units) of Gaussian noise added to positions before encoding;
     a player's sample and its history sample get the same offset, so the noise moves the
     pair and leaves the displacement between them as it was played.
@@ -181,8 +183,9 @@ def iterate_batches(
         path, in_split = shards[k]
         data = load_shard(path)
         keep = np.flatnonzero(in_split[data["round"]])
-        previous = _previous_samples(data["round"], data["tick"]) if history else None
+        previous = _previous_samples(data["round"], data["tick"])
         counts = _stood_counts(data["raw"], previous) if stood else None
+        baits = _baiting(data["raw"], previous)
         if shuffle:
             rng.shuffle(keep)
         for start in range(0, len(keep), batch_size):
@@ -190,7 +193,7 @@ def iterate_batches(
             raw = data["raw"][idx]
             offset = rng.normal(0.0, position_noise, raw[..., :3].shape) if position_noise else 0
             tokens = _shifted_tokens(raw, offset)
-            if previous is not None:
+            if history:
                 before = _shifted_tokens(data["raw"][previous[idx]], offset)
                 stood_for = None if counts is None else counts[idx]
                 tokens = F.with_history(tokens, before, motion, stood_for)
@@ -198,6 +201,7 @@ def iterate_batches(
                 "tokens": tokens,
                 "labels": data["labels"][idx].astype(np.int64),
                 "alive": data["alive"][idx],
+                "baiting": baits[idx],
             }
 
 
@@ -224,12 +228,27 @@ def _previous_samples(rounds: np.ndarray, ticks: np.ndarray) -> np.ndarray:
     return np.where(ok, prev, idx)
 
 
+def _still(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
+    """(S, 10) bool: moved less than STILL_BELOW since the sample 125 ms before (False
+    where there is none)."""
+    moved = np.linalg.norm(raw[:, :, :3] - raw[previous, :, :3], axis=-1)
+    return (moved < F.STILL_BELOW) & (previous != np.arange(len(previous)))[:, None]
+
+
+def _baiting(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
+    """(S, 10) bool: the CTs the stalled-leader bait rule makes stand (model.bait); a player
+    with no sample 125 ms before closed nothing."""
+    alive, is_t = raw[..., 3] > 0.5, raw[..., 4] > 0.5
+    to_bomb = bomb_distances(raw[..., :3], raw[..., -3:])
+    closed = to_bomb[previous] - to_bomb
+    return baiting(raw[..., :3], raw[..., -3:], closed, alive, is_t)
+
+
 def _stood_counts(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
     """(S, 10) decisions each player had stood still in a row at each sample, counted as the
     live agent counts its queries (features.stood_steps), along the samples 125 ms apart."""
     idx = np.arange(len(previous))
-    moved = np.linalg.norm(raw[:, :, :3] - raw[previous, :, :3], axis=-1)
-    still = (moved < F.STILL_BELOW) & (previous != idx)[:, None]
+    still = _still(raw, previous)
     count, active, at = np.zeros(still.shape, np.int64), still.copy(), idx
     for _ in range(F.STOOD_STEPS):
         count += active

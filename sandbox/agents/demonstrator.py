@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from model.bait import DECISION, baiting
 from model.movement import (
     CROUCH,
     N_CLASSES,
@@ -70,6 +71,7 @@ class DemonstratorConfig:
     walk_near_enemy: float = 0.5  # chance to walk while enemies may be near
     crouch_near_goal: float = 0.3  # chance to crouch-walk the last 200 units near enemies
     direction_noise: float = 0.1  # probability mass moved to the two neighbouring directions
+    bait: bool = True  # CTs follow the stalled-leader bait rule (model.bait)
 
     def __post_init__(self):
         for name in (
@@ -189,11 +191,22 @@ class Demonstrator(MovementSource):
             if st["reaction"] == "hold":
                 return STAND_STILL
             return encode(direction_bin(away[0], away[1]), stature)
-        if view.now < st["wait_until"]:
+        if view.now < st["wait_until"] or self._baits(view, slot):
             return STAND_STILL
         point = self._next_point(view, name)
         moving = decode(view.moves.get(name, STAND_STILL)).moving
         return move_toward(pos, point, view.speed(name), moving, stature)
+
+    def _baits(self, view: TeamView, slot: int) -> bool:
+        """A CT standing behind its stalled leader (model.bait)."""
+        if not self.config.bait or view.team != "CT":
+            return False
+        obs = view.obs
+        ahead = obs.bomb_position - obs.position
+        ahead /= np.maximum(np.linalg.norm(ahead, axis=1, keepdims=True), 1.0)
+        closed = np.sum(obs.velocity * ahead, axis=1) * DECISION  # at this pace over 125 ms
+        alive = obs.alive & obs.present
+        return bool(baiting(obs.position, obs.bomb_position, closed, alive, obs.is_t)[slot])
 
     def _next_point(self, view: TeamView, name: str):
         obs, slot, st = view.obs, view.slot(name), self.state[name]

@@ -70,6 +70,11 @@ def train_cmd(
         help="Loss weight of the samples in which every T is dead, the CTs' walk to the "
         "defuse (1: the plain mean).",
     ),
+    bait_weight: float = typer.Option(
+        None,
+        help="Loss weight of the CTs the stalled-leader bait rule makes stand (model.bait; "
+        "1: the plain mean).",
+    ),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
     nproc: int = typer.Option(
@@ -119,6 +124,7 @@ def train_cmd(
                 warmup_steps=warmup_steps,
                 position_noise=position_noise,
                 endgame_weight=endgame_weight,
+                bait_weight=bait_weight,
             ),
         )
         grow = feed_forward if init is not None else None

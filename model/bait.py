@@ -1,0 +1,46 @@
+"""The stalled-leader bait rule: a CT stands while the teammate just ahead of it stalls.
+
+One CT pushes, the one behind baits: it keeps its distance to the bomb over the pusher's
+by standing whenever the pusher stops closing on the bomb (a start delay, a wait at a
+waypoint, a stretch of its route that leads away) or is less than MIN_LEAD ahead, and
+otherwise follows at the pusher's pace. The demonstrator acts on the rule; training can
+weight the decisions it decides (`--bait-weight`). The rule reads only what the model's
+input shows: each player's position and its straight-line distance to the bomb (the
+bomb-distance feature), now and 125 ms before (the HISTORY pair).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+DECISION = 0.125  # s: the span over which the rule reads how far the leader closed
+STALLED_BELOW = 8.0  # units closed on the bomb in DECISION (64 units/s): the leader stalls
+BAIT_SPACING = 300.0  # units: a teammate nearer the bomb by less than this leads the bait
+MIN_LEAD = 200.0  # units: closer behind its leader than this, the bait stands even while it walks
+TOGETHER = 1000.0  # units: only a teammate this close leads
+CLEAR_OF_BOMB = 300.0  # units: nobody baits this close to the bomb (go and defuse)
+
+
+def baiting(
+    pos: np.ndarray, bomb: np.ndarray, closed: np.ndarray, alive: np.ndarray, is_t: np.ndarray
+) -> np.ndarray:
+    """(..., 10) bool: the alive CTs that stand under the rule. pos (..., 10, 3) feet; bomb
+    (..., 3) or (..., 10, 3); closed (..., 10): units each player closed on the bomb over the
+    last 125 ms; alive, is_t (..., 10) bool."""
+    pos = np.asarray(pos, dtype=np.float64)
+    to_bomb = bomb_distances(pos, bomb)
+    ct = np.asarray(alive, bool) & ~np.asarray(is_t, bool)
+    lead = to_bomb[..., :, None] - to_bomb[..., None, :]  # (..., bait, leader)
+    apart = np.linalg.norm(pos[..., :, None, :] - pos[..., None, :, :], axis=-1)
+    stalled = np.asarray(closed)[..., None, :] < STALLED_BELOW
+    ahead = ct[..., None, :] & (lead > 0) & (apart < TOGETHER)
+    leads = ahead & ((lead < MIN_LEAD) | (stalled & (lead < BAIT_SPACING)))
+    return ct & (to_bomb > CLEAR_OF_BOMB) & leads.any(axis=-1)
+
+
+def bomb_distances(pos: np.ndarray, bomb: np.ndarray) -> np.ndarray:
+    """(..., 10) straight-line distance of each player's feet to the bomb (as the feature)."""
+    bomb = np.asarray(bomb, dtype=np.float64)
+    if bomb.ndim == np.ndim(pos) - 1:
+        bomb = bomb[..., None, :]
+    return np.linalg.norm(bomb - pos, axis=-1)
