@@ -24,6 +24,7 @@ from model import distributed
 from model import features as F
 from model.config import ModelConfig, TrainConfig
 from model.data.store import check_shards, dataset_folders, iterate_batches, read_manifest
+from model.movement import STAND_STILL
 from model.net import MovementModel, masked_cross_entropy
 from simulator.files import atomic_write, write_json
 
@@ -245,17 +246,20 @@ def _config(model) -> ModelConfig:
 @torch.no_grad()
 def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=("test",)):
     """Loss, top-1 / top-5 accuracy per horizon over labelled players, and the share of
-    "stand still" among the t labels, on the given splits (the test split by default)."""
+    "stand still" among the t labels, on the given splits (the test split by default). At
+    the t labels of the CTs the bait rule makes stand (model.bait): their share of the t
+    labels, the share of them labelled "stand still" and the model's mean probability of it."""
     model.eval()
     loss_sum = n_batches = 0
     hits = {k: np.zeros(3) for k in (1, 5)}
     labelled = np.zeros(3)
     still = 0
+    bait = {"entries": 0, "labelled_still": 0, "p_still": 0.0}
     config = TrainConfig(batch_size=batch_size)
     batches = (
         b for s in splits for b in _batches(dataset, s, config, 0, 0.0, device, model.config)
     )
-    for k, (tokens, alive, labels, _) in enumerate(batches):
+    for k, (tokens, alive, labels, baiting) in enumerate(batches):
         if max_batches is not None and k >= max_batches:
             break
         logits = model(tokens, alive)
@@ -263,7 +267,8 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
         n_batches += 1
         top5 = logits.topk(5, dim=-1).indices
         mask = labels >= 0
-        still += (labels[..., 0] == 0).sum().item()
+        still += (labels[..., 0] == STAND_STILL).sum().item()
+        _bait_scores(bait, logits, labels, baiting)
         for h in range(3):
             m = mask[..., h]
             labelled[h] += m.sum().item()
@@ -274,7 +279,20 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
         for h, name in enumerate(("t", "t125", "t250")):
             out[f"top{k}_{name}"] = float(hits[k][h] / max(labelled[h], 1))
     out["stand_still_share"] = float(still / max(labelled[0], 1))
+    n = max(bait["entries"], 1)
+    out["bait_share"] = float(bait["entries"] / max(labelled[0], 1))
+    out["bait_stand_still_share"] = float(bait["labelled_still"] / n)
+    out["bait_p_stand_still"] = float(bait["p_still"] / n)
     return out
+
+
+def _bait_scores(bait: dict, logits, labels, baiting) -> None:
+    """Add a batch's bait-rule entries (t labels of the CTs it makes stand) to the tallies."""
+    at = baiting & (labels[..., 0] >= 0)
+    bait["entries"] += int(at.sum())
+    bait["labelled_still"] += int((labels[..., 0] == STAND_STILL)[at].sum())
+    p = logits[..., 0, :].float().softmax(-1)[..., STAND_STILL]
+    bait["p_still"] += float(p[at].sum())
 
 
 def save_checkpoint(path: Path, model: MovementModel, optim, rows: list[dict]) -> None:

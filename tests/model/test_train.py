@@ -345,6 +345,31 @@ def test_endgame_weight_falls_on_samples_with_every_t_dead():
     alive[0, 5:] = False  # every T dead: the CTs' walk to the defuse
     alive[1, 5:9] = False  # one T left
     alive[2, :5] = False  # every CT dead
-    weights = _weights(alive, TrainConfig(endgame_weight=3.0))
-    assert weights.tolist() == [3.0, 1.0, 1.0]
-    assert _weights(alive, TrainConfig()) is None  # the plain mean
+    none = torch.zeros(3, 10, dtype=torch.bool)
+    weights = _weights(alive, none, TrainConfig(endgame_weight=3.0))
+    assert weights[:, 0].tolist() == [3.0, 1.0, 1.0] and (weights == weights[:, :1]).all()
+    assert _weights(alive, none, TrainConfig()) is None  # the plain mean
+
+
+def test_bait_weight_falls_on_the_baiting_players_and_counts_in_the_mean():
+    from model.net import masked_cross_entropy
+    from model.train import _weights
+
+    alive = torch.ones(2, 10, dtype=torch.bool)
+    alive[0, 5:] = False
+    baiting = torch.zeros(2, 10, dtype=torch.bool)
+    baiting[0, 1] = baiting[1, 3] = True
+    weights = _weights(alive, baiting, TrainConfig(endgame_weight=3.0, bait_weight=5.0))
+    assert weights[0, 1] == 15.0 and weights[0, 0] == 3.0 and weights[1, 3] == 5.0
+    assert weights[1, 0] == 1.0
+    logits = torch.randn(2, 10, 3, 97)
+    labels = torch.randint(0, 97, (2, 10, 3))
+    labels[1, 5:] = -1
+    per = torch.nn.functional.cross_entropy(
+        logits.reshape(-1, 97), labels.reshape(-1), ignore_index=-1, reduction="none"
+    ).reshape(2, 10, 3)
+    w = weights[..., None].expand(2, 10, 3) * (labels >= 0)
+    expected = (per * w).sum() / w.sum()
+    assert torch.isclose(masked_cross_entropy(logits, labels, weights), expected)
+    with pytest.raises(ValueError, match="bait_weight must be > 0"):
+        TrainConfig(bait_weight=0.0)

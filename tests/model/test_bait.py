@@ -1,0 +1,62 @@
+"""The stalled-leader bait rule (model.bait) on hand-placed CTs."""
+
+import numpy as np
+
+from model.bait import BAIT_SPACING, MIN_LEAD, STALLED_BELOW, baiting
+
+BOMB = np.array([0.0, 2000.0, 0.0])
+
+
+def _pair(lead: float, leader_closed: float, bait_from_bomb: float = 1500.0, apart_x=0.0):
+    """Two CTs (slots 0 and 1) on a line to the bomb, the bait `lead` behind the leader,
+    and eight empty slots."""
+    pos = np.zeros((10, 3))
+    pos[0] = BOMB - [apart_x, bait_from_bomb - lead, 0.0]  # leader
+    pos[1] = BOMB - [0.0, bait_from_bomb, 0.0]  # bait
+    alive = np.zeros(10, bool)
+    alive[:2] = True
+    closed = np.array([leader_closed, 20.0] + [0.0] * 8)
+    return pos, closed, alive
+
+
+def _baits(pos, closed, alive, is_t=None) -> np.ndarray:
+    return baiting(pos, BOMB, closed, alive, np.zeros(10, bool) if is_t is None else is_t)
+
+
+def test_the_ct_behind_a_stalled_leader_stands_and_the_leader_does_not():
+    pos, closed, alive = _pair(lead=250.0, leader_closed=0.0)
+    assert _baits(pos, closed, alive)[:2].tolist() == [False, True]
+
+
+def test_behind_a_leader_that_closes_the_bait_follows_unless_too_close():
+    pos, closed, alive = _pair(lead=250.0, leader_closed=STALLED_BELOW + 10)
+    assert not _baits(pos, closed, alive)[1]
+    pos, closed, alive = _pair(lead=MIN_LEAD - 20, leader_closed=STALLED_BELOW + 10)
+    assert _baits(pos, closed, alive)[1]
+
+
+def test_no_bait_far_behind_far_apart_near_the_bomb_or_behind_a_dead_leader():
+    pos, closed, alive = _pair(lead=BAIT_SPACING + 20, leader_closed=0.0)
+    assert not _baits(pos, closed, alive).any()
+    pos, closed, alive = _pair(lead=250.0, leader_closed=0.0, apart_x=1200.0)
+    assert not _baits(pos, closed, alive).any()
+    pos, closed, alive = _pair(lead=100.0, leader_closed=0.0, bait_from_bomb=280.0)
+    assert not _baits(pos, closed, alive).any()  # go and defuse
+    pos, closed, alive = _pair(lead=250.0, leader_closed=0.0)
+    alive[0] = False
+    assert not _baits(pos, closed, alive).any()
+
+
+def test_ts_neither_bait_nor_lead_and_batches_broadcast():
+    pos, closed, alive = _pair(lead=250.0, leader_closed=0.0)
+    is_t = np.zeros(10, bool)
+    is_t[0] = True  # the leader is a T: no teammate ahead
+    assert not _baits(pos, closed, alive, is_t).any()
+    batch = baiting(
+        np.stack([pos, pos]),
+        np.stack([BOMB, BOMB]),
+        np.stack([closed, closed + 50]),
+        np.stack([alive, alive]),
+        np.zeros((2, 10), bool),
+    )
+    assert batch[:, 1].tolist() == [True, False]
