@@ -38,6 +38,25 @@ def baiting(
     return ct & (to_bomb > CLEAR_OF_BOMB) & leads.any(axis=-1)
 
 
+def teammate_ahead(
+    pos: np.ndarray, to_bomb: np.ndarray, closed: np.ndarray, alive: np.ndarray, is_t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each player's nearest alive teammate ahead (nearer the bomb, within TOGETHER): (lead,
+    what that teammate closed on the bomb over the last 125 ms), each (..., 10); inf and 0
+    where there is none. The model's lead input (ModelConfig.lead) is these two, scaled."""
+    alive, is_t = np.asarray(alive, bool), np.asarray(is_t, bool)
+    lead = to_bomb[..., :, None] - to_bomb[..., None, :]  # (..., player, teammate)
+    apart = np.linalg.norm(pos[..., :, None, :] - pos[..., None, :, :], axis=-1)
+    mate = (is_t[..., :, None] == is_t[..., None, :]) & alive[..., None, :] & alive[..., :, None]
+    lead = np.where(mate & (lead > 0) & (apart < TOGETHER), lead, np.inf)
+    nearest = np.argmin(lead, axis=-1)
+    found = np.take_along_axis(lead, nearest[..., None], axis=-1)[..., 0]
+    leader_closed = np.take_along_axis(
+        np.broadcast_to(closed[..., None, :], lead.shape), nearest[..., None], axis=-1
+    )[..., 0]
+    return found, np.where(np.isfinite(found), leader_closed, 0.0)
+
+
 def bomb_distances(pos: np.ndarray, bomb: np.ndarray) -> np.ndarray:
     """(..., 10) straight-line distance of each player's feet to the bomb (as the feature)."""
     bomb = np.asarray(bomb, dtype=np.float64)

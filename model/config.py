@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from model.features import MOTION_WIDTH, N_FEATURES
+from model.features import LEAD_WIDTH, MOTION_WIDTH, N_FEATURES
 
 
 @dataclass(frozen=True)
@@ -19,6 +19,7 @@ class ModelConfig:
     history: bool = False  # HISTORY ablation: the previous sample's tokens as extra input
     motion: bool = False  # with history: each player's displacement over those 125 ms too
     stood: bool = False  # with history: how long each player has stood still (up to 5 s) too
+    lead: bool = False  # with history: the nearest teammate ahead's lead and closing (model.bait)
     features: int = N_FEATURES
     dropout: float = 0.0
 
@@ -33,13 +34,17 @@ class ModelConfig:
             )
         if self.stood and not self.history:
             raise ValueError("stood counts the history samples stood still: it needs history")
+        if self.lead and not self.history:
+            raise ValueError("lead reads the leader's closing off the history pair: needs history")
 
     @property
     def input_width(self) -> int:
         """Numbers per player token: the features, twice with HISTORY (now and 125 ms before),
-        then the displacement with motion, then the time stood still with stood."""
+        then the displacement with motion, the time stood still with stood, the teammate ahead
+        with lead."""
         pair = self.features * (2 if self.history else 1)
-        return pair + (MOTION_WIDTH if self.motion else 0) + (1 if self.stood else 0)
+        extra = (MOTION_WIDTH if self.motion else 0) + (1 if self.stood else 0)
+        return pair + extra + (LEAD_WIDTH if self.lead else 0)
 
     @property
     def acting_horizon(self) -> int:

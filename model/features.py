@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from model.bait import BAIT_SPACING, teammate_ahead
+
 RAW_SCHEMA = 2
 FEATURE_SCHEMA = 4
 BOUNDS_LO = np.array([-2257.0, -1207.0, -204.0])
@@ -49,6 +51,8 @@ FEATURE_NAMES = (
 ADDED_IN_SCHEMA_4 = ("teammates_alive", "enemies_alive")
 FEATURE_NAMES += ADDED_IN_SCHEMA_4
 N_FEATURES = len(FEATURE_NAMES)
+IDX_ALIVE, IDX_TEAM = FEATURE_NAMES.index("alive"), FEATURE_NAMES.index("team")
+IDX_BOMB_DISTANCE = FEATURE_NAMES.index("bomb_distance")
 N_FEATURES_SCHEMA_3 = N_FEATURES - len(ADDED_IN_SCHEMA_4)
 
 
@@ -181,11 +185,15 @@ STOOD_STEPS = 40  # decisions (125 ms each): how long a player has stood is coun
 STILL_BELOW = 2.5  # units moved in 125 ms (20 units/s): a player moving less stands still
 
 
+LEAD_WIDTH = 2
+
+
 def with_history(
     tokens: np.ndarray,
     before: np.ndarray | None,
     motion: bool = False,
     stood: np.ndarray | None = None,
+    lead: bool = False,
 ) -> np.ndarray:
     """A HISTORY model's input: each token followed by the same player's token 125 ms earlier
     (the current one again where there is none). Training, live play and rollouts all pair
@@ -193,7 +201,10 @@ def with_history(
     ÷ MOTION_SCALE, clipped to ±2): in the NeRF-encoded pair a run is a change of 0.015 in the
     scaled position, too faint a signal for the model to read whether its player is moving.
     stood: (..., 10) decisions each player has stood still in a row (stood_steps), appended
-    ÷ STOOD_STEPS: how long a wait or a hold has lasted, which the pair cannot show."""
+    ÷ STOOD_STEPS: how long a wait or a hold has lasted, which the pair cannot show. lead:
+    then how far each player's nearest teammate ahead leads it on the bomb and what that
+    teammate closed on it over the 125 ms (lead_inputs): a 1-layer model reads neither off
+    the log-scaled bomb distances of two tokens (a 300-unit lead 1600 units out is 0.04)."""
     before = tokens if before is None else before
     parts = [tokens, before]
     if motion:
@@ -201,7 +212,32 @@ def with_history(
         parts.append(np.clip(moved, -2.0, 2.0).astype(np.float32))
     if stood is not None:
         parts.append((np.asarray(stood)[..., None] / STOOD_STEPS).astype(np.float32))
+    if lead:
+        parts.append(lead_inputs(tokens, before))
     return np.concatenate(parts, axis=-1)
+
+
+def lead_inputs(tokens: np.ndarray, before: np.ndarray) -> np.ndarray:
+    """(..., 10, LEAD_WIDTH) float32: the nearest teammate ahead's lead ÷ BAIT_SPACING
+    (clipped to 2, and 2 where there is none) and what it closed on the bomb ÷ MOTION_SCALE
+    (clipped to ±2, 0 where none), from the tokens now and 125 ms before (model.bait)."""
+    pos = _positions(tokens)
+    now, then = _bomb_distances(tokens), _bomb_distances(before)
+    alive, is_t = tokens[..., IDX_ALIVE] > 0.5, tokens[..., IDX_TEAM] > 0.5
+    ahead, closed = teammate_ahead(pos, now, then - now, alive, is_t)
+    scaled = [np.minimum(ahead / BAIT_SPACING, 2.0), np.clip(closed / MOTION_SCALE, -2.0, 2.0)]
+    return np.stack(scaled, axis=-1).astype(np.float32)
+
+
+def _positions(tokens: np.ndarray) -> np.ndarray:
+    """(..., 10, 3) world positions back from the tokens' scaled ones."""
+    return (tokens[..., :3] + 1.0) / 2.0 * (BOUNDS_HI - BOUNDS_LO) + BOUNDS_LO
+
+
+def _bomb_distances(tokens: np.ndarray) -> np.ndarray:
+    """(..., 10) straight-line distances to the bomb back from the log-scaled feature."""
+    f = tokens[..., IDX_BOMB_DISTANCE].astype(np.float64)
+    return BOMB_NEAR * np.expm1(f * np.log1p(BOMB_FAR / BOMB_NEAR))
 
 
 def _displacement(tokens: np.ndarray, before: np.ndarray) -> np.ndarray:

@@ -155,6 +155,7 @@ def iterate_batches(
     share: tuple[int, int] = (0, 1),
     motion: bool = False,
     stood: bool = False,
+    lead: bool = False,
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
@@ -167,7 +168,8 @@ def iterate_batches(
     history: tokens (B, 10, 2 × N_FEATURES), each sample followed by the one 125 ms before it
     in its round (itself where there is none), as the HISTORY ablation reads them; motion:
     then the displacement between them (features.with_history); stood: then how many
-    decisions each player had stood still in a row (_stood_counts).
+    decisions each player had stood still in a row (_stood_counts); lead: then the nearest
+    teammate ahead (features.lead_inputs).
     share: (rank, world) of data-parallel training: this rank's shards, every world-th one."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
@@ -196,7 +198,7 @@ def iterate_batches(
             if history:
                 before = _shifted_tokens(data["raw"][previous[idx]], offset)
                 stood_for = None if counts is None else counts[idx]
-                tokens = F.with_history(tokens, before, motion, stood_for)
+                tokens = F.with_history(tokens, before, motion, stood_for, lead)
             yield {
                 "tokens": tokens,
                 "labels": data["labels"][idx].astype(np.int64),

@@ -54,6 +54,13 @@ def train_cmd(
         help="Also how long each player has stood still, up to 5 s (implies --history). With "
         "--init, added to a checkpoint at zero weight.",
     ),
+    lead: bool = typer.Option(
+        False,
+        "--lead",
+        help="Also how far each player's nearest teammate ahead leads it on the bomb and what "
+        "that teammate closed on it over the 125 ms (implies --history; model.bait). With "
+        "--init, added to a checkpoint at zero weight.",
+    ),
     epochs: int = typer.Option(None, min=1),
     batch_size: int = typer.Option(None, min=1),
     learning_rate: float = typer.Option(None, help="Peak rate (the constant one for 'constant')."),
@@ -96,7 +103,7 @@ def train_cmd(
     if init is not None and (layers or heads or width or no_attention or history):
         fail(
             "--init takes the checkpoint's architecture: of the model options only "
-            "--feed-forward (wider), --motion and --stood can change it"
+            "--feed-forward (wider), --motion, --stood and --lead can change it"
         )
     base_model, base_train = RECIPES[recipe]
 
@@ -107,9 +114,10 @@ def train_cmd(
         model = dataclasses.replace(
             base_model,
             no_attention=no_attention,
-            history=history or motion or stood,
+            history=history or motion or stood or lead,
             motion=motion,
             stood=stood,
+            lead=lead,
             **given(layers=layers, heads=heads, width=width, feed_forward=feed_forward),
         )
         config = dataclasses.replace(
