@@ -60,3 +60,26 @@ def test_ts_neither_bait_nor_lead_and_batches_broadcast():
         np.zeros((2, 10), bool),
     )
     assert batch[:, 1].tolist() == [True, False]
+
+
+def test_the_lead_input_is_the_nearest_teammate_ahead_and_what_it_closed():
+    """features.lead_inputs reads the rule's two quantities back from the model's tokens."""
+    from model import features as F
+
+    pos, closed, alive = _pair(lead=250.0, leader_closed=0.0)
+    pos[2] = BOMB - [0.0, 1500.0 - 120.0, 0.0]  # a second teammate ahead, nearer the bait
+    alive[2] = True
+    pos[5], pos[6] = pos[1] + [30.0, 0, 0], pos[0] + [30.0, 0, 0]  # two Ts beside them
+    alive[5:7] = True
+    is_t = np.zeros(10, bool)
+    is_t[5:] = True
+    raw = np.zeros((2, 10, F.N_RAW), np.float32)
+    raw[..., :3], raw[..., 3], raw[..., 4], raw[..., -3:] = pos, alive, is_t, BOMB
+    raw[0, 2, 1] -= 40.0  # 125 ms before, CT2 was 40 units further from the bomb
+    now, before = F.expand(raw[1]), F.expand(raw[0])
+    lead = F.lead_inputs(now, before)
+    assert np.allclose(lead[1], [120.0 / BAIT_SPACING, 40.0 / F.MOTION_SCALE], atol=1e-3)
+    assert np.allclose(lead[2], [130.0 / BAIT_SPACING, 0.0], atol=1e-3)  # CT0 leads CT2
+    assert np.allclose(lead[0], [2.0, 0.0])  # nobody ahead of the front CT
+    assert np.allclose(lead[5, 0], 250.0 / BAIT_SPACING, atol=1e-3)  # Ts lead Ts
+    assert lead.shape == (10, F.LEAD_WIDTH)

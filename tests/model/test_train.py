@@ -178,6 +178,10 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
     assert both.config.input_width == history.input_width + 4
     stood = torch.cat([moved, torch.rand(2, 10, 1)], dim=-1)
     assert torch.allclose(before(tokens, alive), both(stood, alive), atol=1e-6)
+    led = warm_start(tmp_path / "h" / "best.pt", motion=True, stood=True, lead=True)
+    assert led.config.input_width == history.input_width + 6
+    lead = torch.cat([stood, torch.rand(2, 10, 2)], dim=-1)
+    assert torch.allclose(before(tokens, alive), led(lead, alive), atol=1e-6)
     config = TrainConfig(epochs=1, batch_size=64, learning_rate=1e-3)
     motion = ModelConfig(history=True, motion=True)  # fine-tuning keeps the checkpoint's sizes
     init = tmp_path / "h" / "best.pt"
@@ -193,6 +197,8 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
         ModelConfig(motion=True)
     with pytest.raises(ValueError, match="needs history"):
         ModelConfig(stood=True)
+    with pytest.raises(ValueError, match="needs history"):
+        ModelConfig(lead=True)
 
 
 def test_a_schema_3_checkpoint_warm_starts_with_the_living_counts_at_zero_weight(tmp_path):
@@ -240,7 +246,7 @@ def test_a_warm_start_widens_the_feed_forward_and_answers_as_before(dataset, tmp
     for option in (["--layers", "2"], ["--history"]):  # not silently ignored
         result = CliRunner().invoke(app, [*run, *option])
         assert result.exit_code == 2
-        assert "only --feed-forward (wider), --motion and --stood" in result.output
+        assert "only --feed-forward (wider), --motion, --stood and --lead" in result.output
 
 
 def test_cosine_schedule_warms_up_then_decays_to_its_floor():
