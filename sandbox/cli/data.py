@@ -10,6 +10,14 @@ import typer
 
 from .common import ADDRESS, EXECUTOR, close, executor_from, fail, read_json
 
+BAIT = typer.Option(
+    False,
+    "--bait",
+    help="The demonstrator's CTs follow the stalled-leader bait rule (model.bait; off as "
+    "bundled): a CT stands while a teammate leads it on the bomb by less than 200, or by less "
+    "than 300 and stalls.",
+)
+
 data_app = typer.Typer(help="Demonstrations and datasets: generate, inspect.", no_args_is_help=True)
 
 
@@ -24,18 +32,20 @@ def data_generate(
     ),
     workers: int = typer.Option(1, min=1, help="Processes (or local Ray CPUs)."),
     seed: int = typer.Option(0, help="Run seed: round ids, starts, styles, split."),
+    bait: bool = BAIT,
     executor: str = EXECUTOR,
     address: str = ADDRESS,
 ) -> None:
     """Self-play of the scripted demonstrator, curated into a dataset; resumable."""
     from model.data.store import DatasetError
-    from sandbox.data.generate import StartError, StartMix, generate
+    from sandbox.data.generate import StartError, StartMix, demonstrations, generate
 
     try:
         mix = StartMix.parse(starts)
         runner = executor_from(executor, workers, address)
         try:
-            counts = generate(out, rounds, starts=mix, seed=seed, executor=runner)
+            play = functools.partial(demonstrations, bait=bait)
+            counts = generate(out, rounds, starts=mix, seed=seed, play=play, executor=runner)
         finally:
             close(runner)
     except (DatasetError, StartError) as exc:
@@ -62,6 +72,7 @@ def data_dagger(
     ),
     workers: int = WORKERS,
     seed: int = SEED,
+    bait: bool = BAIT,
     executor: str = EXECUTOR,
     address: str = ADDRESS,
 ) -> None:
@@ -70,7 +81,7 @@ def data_dagger(
     from sandbox.data.dagger import labelled_round
 
     source = f"DAgger: {checkpoint.name} drives, shadow demonstrator labels"
-    play = functools.partial(labelled_round, expert_share=expert_share)
+    play = functools.partial(labelled_round, expert_share=expert_share, bait=bait)
     _student_rounds(
         play, source, checkpoint, rounds, out, starts, seed, (executor, workers, address)
     )

@@ -30,7 +30,7 @@ from sandbox.agents.source import MovementSource
 from simulator.constants import PLAYER_SLOTS
 from simulator.sim import Simulator
 
-from .generate import STYLES, THINK_EVERY, new_round, round_seed, run_round
+from .generate import THINK_EVERY, demonstrator_config, new_round, round_seed, run_round
 
 LEARNED = "mlmove"
 
@@ -121,14 +121,20 @@ def shadow_labels(
 
 
 def play_round(
-    round_id: str, start, styles: tuple[str, str], checkpoint: Path, expert_share: float = 0.0
+    round_id: str,
+    start,
+    styles: tuple[str, str],
+    checkpoint: Path,
+    expert_share: float = 0.0,
+    bait: bool = False,
 ) -> tuple[Simulator, DaggerMove]:
-    """One round driven by the learned model with a shadow demonstrator per team."""
+    """One round driven by the learned model with a shadow demonstrator per team (with the
+    bait rule of model.bait when bait)."""
     sim, agents = new_round(round_id, start, LEARNED, {LEARNED: {"checkpoint": checkpoint}})
     world = sim.world
     rng = np.random.default_rng(round_seed(round_id)).spawn(4)
     shadows = {
-        team: ShadowDemonstrator(world, r, STYLES[style])
+        team: ShadowDemonstrator(world, r, demonstrator_config(style, bait))
         for team, style, r in zip(("CT", "T"), styles, rng[:2], strict=True)
     }
     learned = LearnedMove(world, rng[2], checkpoint)
@@ -139,12 +145,19 @@ def play_round(
 
 
 def labelled_round(
-    round_id: str, start, styles: tuple[str, str], checkpoint: Path, expert_share: float = 0.0
+    round_id: str,
+    start,
+    styles: tuple[str, str],
+    checkpoint: Path,
+    expert_share: float = 0.0,
+    bait: bool = False,
 ) -> tuple[Samples, dict]:
     """A DAgger round's samples (tokens by curation, labels by the shadow) and its manifest
     entry (datagen.generate's `play`)."""
-    sim, mover = play_round(round_id, start, styles, checkpoint, expert_share)
+    sim, mover = play_round(round_id, start, styles, checkpoint, expert_share, bait)
     info = {"labels": "shadow demonstrator", "expert_share": expert_share}
+    if bait:
+        info["bait"] = True
     return relabelled(sim, mover, checkpoint, info)
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -131,9 +131,12 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def play_round(round_id: str, start, styles: tuple[str, str]) -> tuple[Simulator, float]:
+def play_round(
+    round_id: str, start, styles: tuple[str, str], bait: bool = False
+) -> tuple[Simulator, float]:
     """One demonstrator-vs-demonstrator round; returns the simulator and its wall time."""
-    sim, agents = new_round(round_id, start, "demonstrator", style_options("demonstrator", styles))
+    options = style_options("demonstrator", styles, bait)
+    sim, agents = new_round(round_id, start, "demonstrator", options)
     return sim, run_round(sim, agents)
 
 
@@ -150,12 +153,17 @@ def new_round(round_id: str, start, source: str, options: dict) -> tuple[Simulat
     return sim, agents
 
 
-def style_options(source: str, styles: tuple[str, str]) -> dict:
+def style_options(source: str, styles: tuple[str, str], bait: bool = False) -> dict:
     """AgentSystem source options giving each team's `source` its demonstrator style."""
     return {
-        f"{team}:{source}": {"config": STYLES[style]}
+        f"{team}:{source}": {"config": demonstrator_config(style, bait)}
         for team, style in zip(("CT", "T"), styles, strict=True)
     }
+
+
+def demonstrator_config(style: str, bait: bool = False) -> DemonstratorConfig:
+    """A style's demonstrator, with the bait rule (model.bait) when bait."""
+    return replace(STYLES[style], bait=bait)
 
 
 def run_round(sim: Simulator, agents: AgentSystem, max_ticks: float = float("inf")) -> float:
@@ -167,11 +175,15 @@ def run_round(sim: Simulator, agents: AgentSystem, max_ticks: float = float("inf
     return time.perf_counter() - t0
 
 
-def demonstrations(round_id: str, start, styles: tuple[str, str]) -> tuple[Samples, dict]:
+def demonstrations(
+    round_id: str, start, styles: tuple[str, str], bait: bool = False
+) -> tuple[Samples, dict]:
     """A demonstrator round's samples (labels from its velocities) and what the manifest
     keeps of it."""
-    sim, _ = play_round(round_id, start, styles)
+    sim, _ = play_round(round_id, start, styles, bait)
     info = {"ticks": sim.tick, "result": sim.result.reason, "think_every": THINK_EVERY}
+    if bait:
+        info["bait"] = True
     return curate(sim.trace(), sim.world), info
 
 

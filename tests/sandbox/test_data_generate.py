@@ -111,3 +111,21 @@ def test_a_start_mixture_draws_from_each_source_by_weight(tmp_path):
     labels = [mix.draw(rng)[0] for _ in range(400)]
     assert 0.68 < 1 - labels.count("retakes") / 400 < 0.82  # 3 : 1
     assert {"s0.json", "s1.json", "s2.json"} <= set(labels)
+
+
+def test_the_bait_switch_reaches_both_teams_demonstrators_and_the_manifest(tmp_path):
+    """--bait turns the rule on for every style, in self-play and in DAgger's shadows, and the
+    manifest says so; without it the styles are as bundled."""
+    from sandbox.data.generate import STYLES, style_options
+
+    for style in STYLES:
+        options = style_options("demonstrator", (style, style), bait=True)
+        assert all(o["config"].bait for o in options.values())
+        plain = style_options("demonstrator", (style, style))
+        assert [o["config"] for o in plain.values()] == [STYLES[style]] * 2
+    out = tmp_path / "ds"
+    run = ["data", "generate", "--rounds", "1", "--out", str(out), "--bait"]
+    result = CliRunner().invoke(app, run)
+    assert result.exit_code == 0, result.output
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert [r.get("bait") for r in manifest["rounds"]] == [True]
