@@ -30,11 +30,9 @@ def baiting(
     pos = np.asarray(pos, dtype=np.float64)
     to_bomb = bomb_distances(pos, bomb)
     ct = np.asarray(alive, bool) & ~np.asarray(is_t, bool)
-    lead = to_bomb[..., :, None] - to_bomb[..., None, :]  # (..., bait, leader)
-    apart = np.linalg.norm(pos[..., :, None, :] - pos[..., None, :, :], axis=-1)
+    lead = _leads(pos, to_bomb, ct[..., :, None] & ct[..., None, :])  # (..., bait, leader)
     stalled = np.asarray(closed)[..., None, :] < STALLED_BELOW
-    ahead = ct[..., None, :] & (lead > 0) & (apart < TOGETHER)
-    leads = ahead & ((lead < MIN_LEAD) | (stalled & (lead < BAIT_SPACING)))
+    leads = (lead < MIN_LEAD) | (stalled & (lead < BAIT_SPACING))
     return ct & (to_bomb > CLEAR_OF_BOMB) & leads.any(axis=-1)
 
 
@@ -45,16 +43,22 @@ def teammate_ahead(
     what that teammate closed on the bomb over the last 125 ms), each (..., 10); inf and 0
     where there is none. The model's lead input (ModelConfig.lead) is these two, scaled."""
     alive, is_t = np.asarray(alive, bool), np.asarray(is_t, bool)
-    lead = to_bomb[..., :, None] - to_bomb[..., None, :]  # (..., player, teammate)
-    apart = np.linalg.norm(pos[..., :, None, :] - pos[..., None, :, :], axis=-1)
     mate = (is_t[..., :, None] == is_t[..., None, :]) & alive[..., None, :] & alive[..., :, None]
-    lead = np.where(mate & (lead > 0) & (apart < TOGETHER), lead, np.inf)
+    lead = _leads(pos, to_bomb, mate)  # (..., player, teammate)
     nearest = np.argmin(lead, axis=-1)
     found = np.take_along_axis(lead, nearest[..., None], axis=-1)[..., 0]
     leader_closed = np.take_along_axis(
         np.broadcast_to(closed[..., None, :], lead.shape), nearest[..., None], axis=-1
     )[..., 0]
     return found, np.where(np.isfinite(found), leader_closed, 0.0)
+
+
+def _leads(pos: np.ndarray, to_bomb: np.ndarray, pair: np.ndarray) -> np.ndarray:
+    """(..., 10, 10) how much nearer the bomb player j is than player i, where (i, j) is a
+    pair, j is ahead and within TOGETHER of i; inf elsewhere."""
+    lead = to_bomb[..., :, None] - to_bomb[..., None, :]
+    apart = np.linalg.norm(pos[..., :, None, :] - pos[..., None, :, :], axis=-1)
+    return np.where(pair & (lead > 0) & (apart < TOGETHER), lead, np.inf)
 
 
 def bomb_distances(pos: np.ndarray, bomb: np.ndarray) -> np.ndarray:

@@ -230,13 +230,6 @@ def _previous_samples(rounds: np.ndarray, ticks: np.ndarray) -> np.ndarray:
     return np.where(ok, prev, idx)
 
 
-def _still(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
-    """(S, 10) bool: moved less than STILL_BELOW since the sample 125 ms before (False
-    where there is none)."""
-    moved = np.linalg.norm(raw[:, :, :3] - raw[previous, :, :3], axis=-1)
-    return (moved < F.STILL_BELOW) & (previous != np.arange(len(previous)))[:, None]
-
-
 def _baiting(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
     """(S, 10) bool: the CTs the stalled-leader bait rule makes stand (model.bait); a player
     with no sample 125 ms before closed nothing."""
@@ -250,7 +243,8 @@ def _stood_counts(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
     """(S, 10) decisions each player had stood still in a row at each sample, counted as the
     live agent counts its queries (features.stood_steps), along the samples 125 ms apart."""
     idx = np.arange(len(previous))
-    still = _still(raw, previous)
+    moved = np.linalg.norm(raw[:, :, :3] - raw[previous, :, :3], axis=-1)
+    still = (moved < F.STILL_BELOW) & (previous != idx)[:, None]
     count, active, at = np.zeros(still.shape, np.int64), still.copy(), idx
     for _ in range(F.STOOD_STEPS):
         count += active
