@@ -27,13 +27,24 @@ def baiting(
     """(..., 10) bool: the alive CTs that stand under the rule. pos (..., 10, 3) feet; bomb
     (..., 3) or (..., 10, 3); closed (..., 10): units each player closed on the bomb over the
     last 125 ms; alive, is_t (..., 10) bool."""
+    return decisions(pos, bomb, closed, alive, is_t)[0]
+
+
+def decisions(
+    pos: np.ndarray, bomb: np.ndarray, closed: np.ndarray, alive: np.ndarray, is_t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The CTs the rule decides for (farther than CLEAR_OF_BOMB, a teammate ahead within
+    TOGETHER), split in two (..., 10) bool masks: those it makes stand (baiting) and those
+    it lets walk (following). Arguments as baiting's."""
     pos = np.asarray(pos, dtype=np.float64)
     to_bomb = bomb_distances(pos, bomb)
     ct = np.asarray(alive, bool) & ~np.asarray(is_t, bool)
     lead = _leads(pos, to_bomb, ct[..., :, None] & ct[..., None, :])  # (..., bait, leader)
     stalled = np.asarray(closed)[..., None, :] < STALLED_BELOW
     leads = (lead < MIN_LEAD) | (stalled & (lead < BAIT_SPACING))
-    return ct & (to_bomb > CLEAR_OF_BOMB) & leads.any(axis=-1)
+    decided = ct & (to_bomb > CLEAR_OF_BOMB) & np.isfinite(lead).any(axis=-1)
+    stands = decided & leads.any(axis=-1)
+    return stands, decided & ~stands
 
 
 def teammate_ahead(

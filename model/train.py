@@ -168,6 +168,7 @@ def _batches(dataset, split, config, seed, noise, device, model_config, ranks=No
             torch.from_numpy(b["alive"]).to(device),
             torch.from_numpy(b["labels"]).to(device),
             torch.from_numpy(b["baiting"]).to(device),
+            torch.from_numpy(b["following"]).to(device),
         )
 
 
@@ -215,13 +216,13 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
     bar = tqdm(
         batches, desc=f"epoch {epoch + 1}", disable=not (progress and ranks.main), unit="batch"
     )
-    for k, (tokens, alive, labels, baiting) in enumerate(bar):
+    for k, (tokens, alive, labels, baiting, following) in enumerate(bar):
         if k >= per_epoch:
             break
         for group in optim.param_groups:
             group["lr"] = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
         with torch.autocast(device.type, dtype=amp, enabled=amp is not None):
-            weights = _weights(alive, baiting, config)
+            weights = _weights(alive, baiting, following, config)
             loss = masked_cross_entropy(model(tokens, alive), labels, weights)
         optim.zero_grad()
         scaler.scale(loss).backward()
@@ -232,13 +233,16 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
     return distributed.mean(total / max(count, 1), ranks)
 
 
-def _weights(alive: torch.Tensor, baiting: torch.Tensor, config: TrainConfig):
+def _weights(alive, baiting, following, config: TrainConfig):
     """Each player's loss weight (B, 10), or None for all 1: endgame_weight where every T
-    (tokens 5-9) is dead, times bait_weight for a CT the bait rule makes stand."""
-    if config.endgame_weight == 1.0 and config.bait_weight == 1.0:
+    (tokens 5-9) is dead, times bait_weight for a CT the bait rule makes stand, or
+    follow_weight for one with a teammate ahead that it lets walk."""
+    if (config.endgame_weight, config.bait_weight, config.follow_weight) == (1.0, 1.0, 1.0):
         return None
     endgame = 1.0 + (config.endgame_weight - 1.0) * F.every_t_dead(alive).float()
-    return endgame[:, None] * (1.0 + (config.bait_weight - 1.0) * baiting.float())
+    rule = (config.bait_weight - 1.0) * baiting.float()
+    rule = rule + (config.follow_weight - 1.0) * following.float()
+    return endgame[:, None] * (1.0 + rule)
 
 
 def _config(model) -> ModelConfig:
@@ -251,18 +255,19 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
     """Loss, top-1 / top-5 accuracy per horizon over labelled players, and the share of
     "stand still" among the t labels, on the given splits (the test split by default). At
     the t labels of the CTs the bait rule makes stand (model.bait): their share of the t
-    labels, the share of them labelled "stand still" and the model's mean probability of it."""
+    labels, the share of them labelled "stand still" and the model's mean probability of it;
+    the same for the CTs with a teammate ahead that it lets walk (follow_*)."""
     model.eval()
     loss_sum = n_batches = 0
     hits = {k: np.zeros(3) for k in (1, 5)}
     labelled = np.zeros(3)
     still = 0
-    bait = {"entries": 0, "labelled_still": 0, "p_still": 0.0}
+    tallies = {name: {"entries": 0, "labelled_still": 0, "p_still": 0.0} for name in RULE}
     config = TrainConfig(batch_size=batch_size)
     batches = (
         b for s in splits for b in _batches(dataset, s, config, 0, 0.0, device, model.config)
     )
-    for k, (tokens, alive, labels, baiting) in enumerate(batches):
+    for k, (tokens, alive, labels, baiting, following) in enumerate(batches):
         if max_batches is not None and k >= max_batches:
             break
         logits = model(tokens, alive)
@@ -271,7 +276,8 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
         top5 = logits.topk(5, dim=-1).indices
         mask = labels >= 0
         still += (labels[..., 0] == STAND_STILL).sum().item()
-        _bait_scores(bait, logits, labels, baiting)
+        _rule_scores(tallies["bait"], logits, labels, baiting)
+        _rule_scores(tallies["follow"], logits, labels, following)
         for h in range(3):
             m = mask[..., h]
             labelled[h] += m.sum().item()
@@ -282,20 +288,24 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
         for h, name in enumerate(("t", "t125", "t250")):
             out[f"top{k}_{name}"] = float(hits[k][h] / max(labelled[h], 1))
     out["stand_still_share"] = float(still / max(labelled[0], 1))
-    n = max(bait["entries"], 1)
-    out["bait_share"] = float(bait["entries"] / max(labelled[0], 1))
-    out["bait_stand_still_share"] = float(bait["labelled_still"] / n)
-    out["bait_p_stand_still"] = float(bait["p_still"] / n)
+    for name, tally in tallies.items():
+        n = max(tally["entries"], 1)
+        out[f"{name}_share"] = float(tally["entries"] / max(labelled[0], 1))
+        out[f"{name}_stand_still_share"] = float(tally["labelled_still"] / n)
+        out[f"{name}_p_stand_still"] = float(tally["p_still"] / n)
     return out
 
 
-def _bait_scores(bait: dict, logits, labels, baiting) -> None:
-    """Add a batch's bait-rule entries (t labels of the CTs it makes stand) to the tallies."""
-    at = baiting & (labels[..., 0] >= 0)
-    bait["entries"] += int(at.sum())
-    bait["labelled_still"] += int((labels[..., 0] == STAND_STILL)[at].sum())
+RULE = ("bait", "follow")  # the bait rule's two decisions, as evaluate reports them
+
+
+def _rule_scores(tally: dict, logits, labels, at_players) -> None:
+    """Add a batch's t labels at the given players (a bait-rule decision) to the tally."""
+    at = at_players & (labels[..., 0] >= 0)
+    tally["entries"] += int(at.sum())
+    tally["labelled_still"] += int((labels[..., 0] == STAND_STILL)[at].sum())
     p = logits[..., 0, :].float().softmax(-1)[..., STAND_STILL]
-    bait["p_still"] += float(p[at].sum())
+    tally["p_still"] += float(p[at].sum())
 
 
 def save_checkpoint(path: Path, model: MovementModel, optim, rows: list[dict]) -> None:

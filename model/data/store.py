@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from model import features as F
-from model.bait import baiting, bomb_distances
+from model.bait import bomb_distances, decisions
 from simulator.files import atomic_write, write_json
 
 from .curate import Samples
@@ -159,7 +159,8 @@ def iterate_batches(
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
-    masked), alive (B, 10), baiting (B, 10): the CTs model.bait makes stand. Shards (of all
+    masked), alive (B, 10), baiting and following (B, 10): the CTs model.bait makes stand and those
+    with a teammate ahead it lets walk. Shards (of all
     the datasets) and the samples within each are shuffled with the seed, so samples mix
     across the rounds of a shard.
     position_noise: std (world units) of Gaussian noise added to positions before encoding;
@@ -187,7 +188,7 @@ def iterate_batches(
         keep = np.flatnonzero(in_split[data["round"]])
         previous = _previous_samples(data["round"], data["tick"])
         counts = _stood_counts(data["raw"], previous) if stood else None
-        baits = _baiting(data["raw"], previous)
+        baits, follows = _bait_decisions(data["raw"], previous)
         if shuffle:
             rng.shuffle(keep)
         for start in range(0, len(keep), batch_size):
@@ -204,6 +205,7 @@ def iterate_batches(
                 "labels": data["labels"][idx].astype(np.int64),
                 "alive": data["alive"][idx],
                 "baiting": baits[idx],
+                "following": follows[idx],
             }
 
 
@@ -230,13 +232,13 @@ def _previous_samples(rounds: np.ndarray, ticks: np.ndarray) -> np.ndarray:
     return np.where(ok, prev, idx)
 
 
-def _baiting(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
-    """(S, 10) bool: the CTs the stalled-leader bait rule makes stand (model.bait); a player
-    with no sample 125 ms before closed nothing."""
+def _bait_decisions(raw: np.ndarray, previous: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(S, 10) bool each: the CTs the stalled-leader bait rule makes stand and those it lets
+    follow (model.bait.decisions); a player with no sample 125 ms before closed nothing."""
     alive, is_t = raw[..., 3] > 0.5, raw[..., 4] > 0.5
     to_bomb = bomb_distances(raw[..., :3], raw[..., -3:])
     closed = to_bomb[previous] - to_bomb
-    return baiting(raw[..., :3], raw[..., -3:], closed, alive, is_t)
+    return decisions(raw[..., :3], raw[..., -3:], closed, alive, is_t)
 
 
 def _stood_counts(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:

@@ -82,6 +82,12 @@ def train_cmd(
         help="Loss weight of the CTs the stalled-leader bait rule makes stand (model.bait; "
         "1: the plain mean).",
     ),
+    follow_weight: float = typer.Option(
+        None,
+        help="Loss weight of the CTs with a teammate ahead that the bait rule lets walk: "
+        "the other side of its decision, so that a bait weight does not teach standing behind "
+        "every teammate (1: the plain mean).",
+    ),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
     nproc: int = typer.Option(
@@ -133,6 +139,7 @@ def train_cmd(
                 position_noise=position_noise,
                 endgame_weight=endgame_weight,
                 bait_weight=bait_weight,
+                follow_weight=follow_weight,
             ),
         )
         grow = feed_forward if init is not None else None

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from model.bait import BAIT_SPACING, MIN_LEAD, STALLED_BELOW, baiting
+from model.bait import BAIT_SPACING, MIN_LEAD, STALLED_BELOW, baiting, decisions
 
 BOMB = np.array([0.0, 2000.0, 0.0])
 
@@ -45,6 +45,20 @@ def test_no_bait_far_behind_far_apart_near_the_bomb_or_behind_a_dead_leader():
     pos, closed, alive = _pair(lead=250.0, leader_closed=0.0)
     alive[0] = False
     assert not _baits(pos, closed, alive).any()
+
+
+def test_the_rule_decides_for_the_cts_with_a_teammate_ahead_and_lets_the_rest_walk():
+    """decisions splits the CTs with a teammate ahead into those that stand and those that
+    follow; the leader, one far apart and one by the bomb are in neither."""
+    pos, closed, alive = _pair(lead=250.0, leader_closed=STALLED_BELOW + 10)
+    stands, follows = decisions(pos, BOMB, closed, alive, np.zeros(10, bool))
+    assert stands[:2].tolist() == [False, False] and follows[:2].tolist() == [False, True]
+    pos, closed, alive = _pair(lead=250.0, leader_closed=0.0)
+    stands, follows = decisions(pos, BOMB, closed, alive, np.zeros(10, bool))
+    assert stands[:2].tolist() == [False, True] and not follows.any()
+    for far in (dict(apart_x=1200.0), dict(bait_from_bomb=280.0, lead=100.0)):
+        pos, closed, alive = _pair(**{"lead": 250.0, "leader_closed": 20.0, **far})
+        assert not np.any(decisions(pos, BOMB, closed, alive, np.zeros(10, bool)))
 
 
 def test_ts_neither_bait_nor_lead_and_batches_broadcast():

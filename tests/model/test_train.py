@@ -352,12 +352,12 @@ def test_endgame_weight_falls_on_samples_with_every_t_dead():
     alive[1, 5:9] = False  # one T left
     alive[2, :5] = False  # every CT dead
     none = torch.zeros(3, 10, dtype=torch.bool)
-    weights = _weights(alive, none, TrainConfig(endgame_weight=3.0))
+    weights = _weights(alive, none, none, TrainConfig(endgame_weight=3.0))
     assert weights[:, 0].tolist() == [3.0, 1.0, 1.0] and (weights == weights[:, :1]).all()
-    assert _weights(alive, none, TrainConfig()) is None  # the plain mean
+    assert _weights(alive, none, none, TrainConfig()) is None  # the plain mean
 
 
-def test_bait_weight_falls_on_the_baiting_players_and_counts_in_the_mean():
+def test_bait_and_follow_weights_fall_on_their_players_and_count_in_the_mean():
     from model.net import masked_cross_entropy
     from model.train import _weights
 
@@ -365,9 +365,12 @@ def test_bait_weight_falls_on_the_baiting_players_and_counts_in_the_mean():
     alive[0, 5:] = False
     baiting = torch.zeros(2, 10, dtype=torch.bool)
     baiting[0, 1] = baiting[1, 3] = True
-    weights = _weights(alive, baiting, TrainConfig(endgame_weight=3.0, bait_weight=5.0))
+    following = torch.zeros(2, 10, dtype=torch.bool)
+    following[0, 2] = following[1, 4] = True
+    config = TrainConfig(endgame_weight=3.0, bait_weight=5.0, follow_weight=2.0)
+    weights = _weights(alive, baiting, following, config)
     assert weights[0, 1] == 15.0 and weights[0, 0] == 3.0 and weights[1, 3] == 5.0
-    assert weights[1, 0] == 1.0
+    assert weights[0, 2] == 6.0 and weights[1, 4] == 2.0 and weights[1, 0] == 1.0
     logits = torch.randn(2, 10, 3, 97)
     labels = torch.randint(0, 97, (2, 10, 3))
     labels[1, 5:] = -1
@@ -379,3 +382,5 @@ def test_bait_weight_falls_on_the_baiting_players_and_counts_in_the_mean():
     assert torch.isclose(masked_cross_entropy(logits, labels, weights), expected)
     with pytest.raises(ValueError, match="bait_weight must be > 0"):
         TrainConfig(bait_weight=0.0)
+    with pytest.raises(ValueError, match="follow_weight must be > 0"):
+        TrainConfig(follow_weight=-1.0)

@@ -89,3 +89,4 @@ def test_training_data_marks_the_bait_waits_the_demonstrator_played(dust2, tmp_p
     assert 0.15 < scores["bait_share"] < 0.5  # the bait's waits among both CTs' labels
     assert scores["bait_stand_still_share"] > 0.9
     assert 0.0 < scores["bait_p_stand_still"] < 1.0
+    assert scores["follow_share"] > 0.0 and scores["follow_stand_still_share"] < 0.5
