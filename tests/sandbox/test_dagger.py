@@ -57,12 +57,11 @@ def test_labels_are_the_shadow_demonstrators_decisions(dust2, tiny_checkpoint):
             assert (asked | ~seen).all()
     # the tiny random model moves its own way: the labels are not what it did ...
     assert _agreement(samples, labels) < 0.4
-    # ... while with the demonstrator moving (expert share 1) they are what it did, up to the
-    # lag of velocity labels behind decisions (0.57-0.70 over rounds t-0 to t-3)
+    # ... while with the demonstrator moving (expert share 1) they are what it did
     sim, policy = play_round("t-0", start, ("default", "default"), tiny_checkpoint, 1.0)
     trace = sim.trace()
     samples = curate(trace, dust2)
-    assert _agreement(samples, shadow_labels(samples, policy.decisions, 128)) > 0.5
+    assert _agreement(samples, shadow_labels(samples, policy.decisions, 128)) > 0.6
 
 
 def test_horizon_labels_are_the_latest_decision_at_that_time():
