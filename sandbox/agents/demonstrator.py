@@ -71,7 +71,7 @@ class DemonstratorConfig:
     walk_near_enemy: float = 0.5  # chance to walk while enemies may be near
     crouch_near_goal: float = 0.3  # chance to crouch-walk the last 200 units near enemies
     direction_noise: float = 0.1  # probability mass moved to the two neighbouring directions
-    bait: bool = True  # CTs follow the stalled-leader bait rule (model.bait)
+    bait: bool = False  # CTs follow the stalled-leader bait rule (model.bait); off: as bundled
 
     def __post_init__(self):
         for name in (

@@ -11,11 +11,11 @@ import typer
 from .common import ADDRESS, EXECUTOR, close, executor_from, fail, read_json
 
 BAIT = typer.Option(
-    True,
-    "--bait/--no-bait",
-    help="The demonstrator's CTs follow the stalled-leader bait rule (model.bait; on by "
-    "default, as the bundled model's teacher): a CT stands while a teammate leads it on the "
-    "bomb by less than 200, or by less than 300 and stalls.",
+    False,
+    "--bait",
+    help="The demonstrator's CTs follow the stalled-leader bait rule (model.bait; off as "
+    "bundled): a CT stands while a teammate leads it on the bomb by less than 200, or by less "
+    "than 300 and stalls.",
 )
 
 data_app = typer.Typer(help="Demonstrations and datasets: generate, inspect.", no_args_is_help=True)

@@ -126,7 +126,7 @@ def play_round(
     styles: tuple[str, str],
     checkpoint: Path,
     expert_share: float = 0.0,
-    bait: bool = True,
+    bait: bool = False,
 ) -> tuple[Simulator, DaggerMove]:
     """One round driven by the learned model with a shadow demonstrator per team (with the
     bait rule of model.bait when bait)."""
@@ -150,13 +150,14 @@ def labelled_round(
     styles: tuple[str, str],
     checkpoint: Path,
     expert_share: float = 0.0,
-    bait: bool = True,
+    bait: bool = False,
 ) -> tuple[Samples, dict]:
     """A DAgger round's samples (tokens by curation, labels by the shadow) and its manifest
     entry (datagen.generate's `play`)."""
     sim, mover = play_round(round_id, start, styles, checkpoint, expert_share, bait)
     info = {"labels": "shadow demonstrator", "expert_share": expert_share}
-    info["bait"] = bait
+    if bait:
+        info["bait"] = True
     return relabelled(sim, mover, checkpoint, info)
 
 

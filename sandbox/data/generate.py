@@ -132,7 +132,7 @@ def _is_number(text: str) -> bool:
 
 
 def play_round(
-    round_id: str, start, styles: tuple[str, str], bait: bool = True
+    round_id: str, start, styles: tuple[str, str], bait: bool = False
 ) -> tuple[Simulator, float]:
     """One demonstrator-vs-demonstrator round; returns the simulator and its wall time."""
     options = style_options("demonstrator", styles, bait)
@@ -153,7 +153,7 @@ def new_round(round_id: str, start, source: str, options: dict) -> tuple[Simulat
     return sim, agents
 
 
-def style_options(source: str, styles: tuple[str, str], bait: bool = True) -> dict:
+def style_options(source: str, styles: tuple[str, str], bait: bool = False) -> dict:
     """AgentSystem source options giving each team's `source` its demonstrator style."""
     return {
         f"{team}:{source}": {"config": demonstrator_config(style, bait)}
@@ -161,7 +161,7 @@ def style_options(source: str, styles: tuple[str, str], bait: bool = True) -> di
     }
 
 
-def demonstrator_config(style: str, bait: bool = True) -> DemonstratorConfig:
+def demonstrator_config(style: str, bait: bool = False) -> DemonstratorConfig:
     """A style's demonstrator, with the bait rule (model.bait) when bait."""
     return replace(STYLES[style], bait=bait)
 
@@ -176,13 +176,14 @@ def run_round(sim: Simulator, agents: AgentSystem, max_ticks: float = float("inf
 
 
 def demonstrations(
-    round_id: str, start, styles: tuple[str, str], bait: bool = True
+    round_id: str, start, styles: tuple[str, str], bait: bool = False
 ) -> tuple[Samples, dict]:
     """A demonstrator round's samples (labels from its velocities) and what the manifest
     keeps of it."""
     sim, _ = play_round(round_id, start, styles, bait)
     info = {"ticks": sim.tick, "result": sim.result.reason, "think_every": THINK_EVERY}
-    info["bait"] = bait
+    if bait:
+        info["bait"] = True
     return curate(sim.trace(), sim.world), info
 
 

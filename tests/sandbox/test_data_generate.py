@@ -114,19 +114,18 @@ def test_a_start_mixture_draws_from_each_source_by_weight(tmp_path):
 
 
 def test_the_bait_switch_reaches_both_teams_demonstrators_and_the_manifest(tmp_path):
-    """The bait rule is on by default for every style, in self-play and in DAgger's shadows;
-    --no-bait turns it off; the manifest records which per round."""
+    """--bait turns the rule on for every style, in self-play and in DAgger's shadows, and the
+    manifest says so; without it the styles are as bundled."""
     from sandbox.data.generate import STYLES, style_options
 
     for style in STYLES:
-        assert all(o["config"].bait for o in style_options("demonstrator", (style, style)).values())
-        plain = style_options("demonstrator", (style, style), bait=False)
-        assert not any(o["config"].bait for o in plain.values())
-    for flag, recorded in (([], True), (["--no-bait"], False)):
-        out = tmp_path / f"ds{len(flag)}"
-        result = CliRunner().invoke(
-            app, ["data", "generate", "--rounds", "1", "--out", str(out)] + flag
-        )
-        assert result.exit_code == 0, result.output
-        manifest = json.loads((out / "manifest.json").read_text())
-        assert [r["bait"] for r in manifest["rounds"]] == [recorded]
+        options = style_options("demonstrator", (style, style), bait=True)
+        assert all(o["config"].bait for o in options.values())
+        plain = style_options("demonstrator", (style, style))
+        assert [o["config"] for o in plain.values()] == [STYLES[style]] * 2
+    out = tmp_path / "ds"
+    run = ["data", "generate", "--rounds", "1", "--out", str(out), "--bait"]
+    result = CliRunner().invoke(app, run)
+    assert result.exit_code == 0, result.output
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert [r.get("bait") for r in manifest["rounds"]] == [True]
