@@ -159,10 +159,10 @@ def iterate_batches(
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
-    masked), alive (B, 10), baiting and following (B, 10): the CTs model.bait makes stand and those
-    with a teammate ahead it lets walk. Shards (of all
-    the datasets) and the samples within each are shuffled with the seed, so samples mix
-    across the rounds of a shard.
+    masked), alive (B, 10), baiting and following (B, 10): the CTs model.bait makes stand
+    and those with a teammate ahead it lets walk. Shards (of all the datasets) and the
+    samples within each are shuffled with the seed, so samples mix across the rounds of a
+    shard.
     position_noise: std (world units) of Gaussian noise added to positions before encoding;
     a player's sample and its history sample get the same offset, so the noise moves the
     pair and leaves the displacement between them as it was played.

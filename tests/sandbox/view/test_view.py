@@ -5,7 +5,7 @@ agents (what a viewer would receive)."""
 import numpy as np
 import pytest
 
-from model.movement import N_CLASSES, STAND_STILL, decode, encode
+from model.movement import N_CLASSES, STAND_STILL, encode
 from sandbox.agents import AgentSystem
 from sandbox.view import labels, radar
 from sandbox.view.camera import LOWEST, zoom_about
@@ -104,11 +104,6 @@ def test_player_labels_say_more_for_the_selected_player(dust2):
     assert player_label(obs, 1, sources, "CT0") == "CT1 100"
 
 
-def _likely_moves(dist) -> bool:
-    """Whether a movement distribution gives some moving command a visible share."""
-    return dist is not None and any(decode(c).moving and p >= 0.05 for c, p in enumerate(dist))
-
-
 def test_a_scene_draws_the_model_arrows_of_a_selected_mlmove_player(dust2):
     sim = Simulator(dust2)
     obs = sim.reset(RetakesConfig(offense=2, defense=2, bombsite="A"), seed=4)
@@ -117,7 +112,8 @@ def test_a_scene_draws_the_model_arrows_of_a_selected_mlmove_player(dust2):
     for _ in range(40):
         sim.step(agents.act(sim.observe()))
     for _ in range(1280):  # up to 10 s more, until it means to move (not while it waits)
-        if _likely_moves(agents.acted_distribution("CT0")):
+        dist = agents.acted_distribution("CT0")
+        if dist is not None and movement_arrows(sim.peek().position[0], dist):
             break
         sim.step(agents.act(sim.observe()))
     obs = sim.peek()
