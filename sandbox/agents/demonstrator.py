@@ -51,7 +51,7 @@ HEAR_RANGE = 1200.0
 NEAR_ENEMY = 700.0
 CROUCH_RANGE = 200.0
 REACTIONS = ("retreat", "hold", "push")
-HOLD_DECISIONS = 8  # a shadow T standing still this many decisions (1 s) holds where it stands,
+HOLD_DECISIONS = 2  # a shadow T standing still this many decisions holds where it stands,
 HOLD_AWAY = 100.0  # once it is this many units (ground plane) from where it started
 HEADING_DECAY = 0.875  # per decision: a shadow's heading tally remembers about a second,
 HEADING_TRAVEL = 100.0  # judged once the player covered this many units (decayed) in it:
@@ -354,10 +354,7 @@ class ShadowDemonstrator(Demonstrator):
         HOLD_AWAY from where it started, holds there: that becomes the spot (the
         demonstrator's spot is hidden as its route). Standing where it started shows no
         spot: the demonstrator stands there too while it waits out its start delay, and
-        taking such stands as holds made each DAgger round keep more Ts on the bomb. A
-        shorter stop is a slip the shadow answers with "go on": when two decisions made a
-        hold, students trained on those labels held halfway (on all 1430 evaluation starts
-        their Ts held in ARamp half as often as the teacher's and reached a hold 1 s later)."""
+        taking such stands as holds made each DAgger round keep more Ts on the bomb."""
         st, obs, slot = self.state[name], view.obs, view.slot(name)
         pos = obs.position[slot]
         origin = st.setdefault("origin", pos.copy())

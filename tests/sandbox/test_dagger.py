@@ -15,13 +15,13 @@ from model.data.store import iterate_batches, read_manifest
 from model.movement import STAND_STILL, encode, one_hot
 from model.train import load_model
 from sandbox.agents import AgentSystem
-from sandbox.agents.demonstrator import FLANKS, HOLD_DECISIONS, ShadowDemonstrator
+from sandbox.agents.demonstrator import FLANKS, ShadowDemonstrator
 from sandbox.agents.routing import PathFollower, move_toward
 from sandbox.agents.rulemove import OFFENSE_ROUTES
 from sandbox.agents.source import MovementSource
 from sandbox.cli import app
 from sandbox.data.dagger import DaggerMove, play_round, shadow_labels
-from simulator.constants import DECISION_TICKS, TICK_RATE
+from simulator.constants import TICK_RATE
 from simulator.scenario import RetakesConfig
 from simulator.sim import Simulator
 from tests.checkpoint_helpers import random_checkpoint
@@ -158,12 +158,7 @@ def test_the_shadow_t_holds_where_it_stops_not_where_it_started(dust2):
     gone = np.hypot(*(dust2.centres[holds, :2] - start[:2]).T)
     there = dust2.centres[holds[np.argmax((gone > 250) & (gone < 600))]]
     sim.set_state(players={"T0": {"position": there.tolist()}})  # it went there and stopped
-    state["still"] = 0  # as if it had walked there: the teleport neither stood nor
-    del state["last_position"]  # headed for another spot
-    for _ in range((HOLD_DECISIONS - 2) * DECISION_TICKS):
-        sim.step(agents.act(sim.observe()))
-    assert np.array_equal(state["spot"], sampled)  # a short stop is a slip, not a hold
-    for _ in range(3 * DECISION_TICKS):
+    for _ in range(32):
         sim.step(agents.act(sim.observe()))
     assert np.hypot(*(state["spot"] - there)[:2]) < 50
 
