@@ -20,6 +20,7 @@ class ModelConfig:
     motion: bool = False  # with history: each player's displacement over those 125 ms too
     stood: bool = False  # with history: how long each player has stood still (up to 5 s) too
     lead: bool = False  # with history: the nearest teammate ahead's lead and closing (model.bait)
+    clock: bool = False  # with history: seconds since the plant, up to 4 s (features.start_clock)
     features: int = N_FEATURES
     dropout: float = 0.0
 
@@ -36,15 +37,17 @@ class ModelConfig:
             raise ValueError("stood counts the history samples stood still: it needs history")
         if self.lead and not self.history:
             raise ValueError("lead reads the leader's closing off the history pair: needs history")
+        if self.clock and not self.history:
+            raise ValueError("clock is an input of the history models: it needs history")
 
     @property
     def input_width(self) -> int:
         """Numbers per player token: the features, twice with HISTORY (now and 125 ms before),
         then the displacement with motion, the time stood still with stood, the teammate ahead
-        with lead."""
+        with lead, the start clock with clock."""
         pair = self.features * (2 if self.history else 1)
         extra = (MOTION_WIDTH if self.motion else 0) + (1 if self.stood else 0)
-        return pair + extra + (LEAD_WIDTH if self.lead else 0)
+        return pair + extra + (LEAD_WIDTH if self.lead else 0) + (1 if self.clock else 0)
 
     @property
     def acting_horizon(self) -> int:

@@ -77,7 +77,12 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
         model_config = model_config or ModelConfig()
         if init:
             model = warm_start(
-                init, model_config.motion, init_feed_forward, model_config.stood, model_config.lead
+                init,
+                model_config.motion,
+                init_feed_forward,
+                model_config.stood,
+                model_config.lead,
+                model_config.clock,
             )
         else:
             model = MovementModel(model_config)
@@ -161,6 +166,7 @@ def _batches(dataset, split, config, seed, noise, device, model_config, ranks=No
         motion=model_config.motion,
         stood=model_config.stood,
         lead=model_config.lead,
+        clock=model_config.clock,
         share=ranks.share,
     ):
         yield (
@@ -377,13 +383,15 @@ def warm_start(
     feed_forward: int | None = None,
     stood: bool = False,
     lead: bool = False,
+    clock: bool = False,
 ) -> MovementModel:
     """A checkpoint's model to fine-tune. An older feature schema is accepted when its tokens
     are as wide as today's (the weights of the changed features are relearned) or are schema
     3's, today's without the features schema 4 appended (their weights start at zero).
-    motion, stood, lead: give a HISTORY model without them the displacement input, the time
-    stood still input, the teammate-ahead input (at zero weight). feed_forward: widen every
-    encoder layer's feed-forward to this many units (grown_feed_forward)."""
+    motion, stood, lead, clock: give a HISTORY model without them the displacement input, the
+    time stood still input, the teammate-ahead input, the start clock (at zero weight).
+    feed_forward: widen every encoder layer's feed-forward to this many units
+    (grown_feed_forward)."""
     state = read_checkpoint(Path(path), check_features=False)
     if state["config"].get("features") not in (F.N_FEATURES, F.N_FEATURES_SCHEMA_3):
         raise CheckpointError(
@@ -399,9 +407,10 @@ def warm_start(
             motion=model.config.motion or motion,
             stood=model.config.stood or stood,
             lead=model.config.lead or lead,
+            clock=model.config.clock or clock,
         )
     except ValueError as exc:
-        raise CheckpointError(f"cannot add motion, stood or lead to {path}: {exc}") from exc
+        raise CheckpointError(f"cannot add motion, stood, lead or clock to {path}: {exc}") from exc
     model = model if config == model.config else widened(model, config)
     if feed_forward is None or feed_forward == model.config.feed_forward:
         return model
@@ -451,13 +460,14 @@ def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
 
 def _input_columns(config: ModelConfig) -> list[tuple[str, int]]:
     """What each input of the embedding is: ("now" or "before", feature index), then
-    ("motion", axis), then ("stood", 0), then ("lead", k). Feature indices carry across
-    schemas because new ones are appended."""
+    ("motion", axis), then ("stood", 0), then ("lead", k), then ("clock", 0). Feature
+    indices carry across schemas because new ones are appended."""
     blocks = ("now", "before") if config.history else ("now",)
     columns = [(b, i) for b in blocks for i in range(config.features)]
     columns += [("motion", i) for i in range(F.MOTION_WIDTH if config.motion else 0)]
     columns += [("stood", 0)] if config.stood else []
-    return columns + [("lead", k) for k in range(F.LEAD_WIDTH if config.lead else 0)]
+    columns += [("lead", k) for k in range(F.LEAD_WIDTH if config.lead else 0)]
+    return columns + ([("clock", 0)] if config.clock else [])
 
 
 def _write_metrics(run: Path, rows: list[dict]) -> None:

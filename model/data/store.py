@@ -156,6 +156,7 @@ def iterate_batches(
     motion: bool = False,
     stood: bool = False,
     lead: bool = False,
+    clock: bool = False,
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
@@ -170,7 +171,7 @@ def iterate_batches(
     in its round (itself where there is none), as the HISTORY ablation reads them; motion:
     then the displacement between them (features.with_history); stood: then how many
     decisions each player had stood still in a row (_stood_counts); lead: then the nearest
-    teammate ahead (features.lead_inputs).
+    teammate ahead (features.lead_inputs); clock: then the start clock (features.start_clock).
     share: (rank, world) of data-parallel training: this rank's shards, every world-th one."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
@@ -199,7 +200,7 @@ def iterate_batches(
             if history:
                 before = _shifted_tokens(data["raw"][previous[idx]], offset)
                 stood_for = None if counts is None else counts[idx]
-                tokens = F.with_history(tokens, before, motion, stood_for, lead)
+                tokens = F.with_history(tokens, before, motion, stood_for, lead, clock)
             yield {
                 "tokens": tokens,
                 "labels": data["labels"][idx].astype(np.int64),

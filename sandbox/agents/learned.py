@@ -126,4 +126,4 @@ class LearnedMove(MovementSource):
         stood = None
         if config.stood:
             stood = self._stood = stood_steps(self._stood, stood_still(tokens, before))
-        return with_history(tokens, before, config.motion, stood, config.lead)
+        return with_history(tokens, before, config.motion, stood, config.lead, config.clock)

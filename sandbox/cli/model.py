@@ -61,6 +61,12 @@ def train_cmd(
         "that teammate closed on it over the 125 ms (implies --history; model.bait). With "
         "--init, added to a checkpoint at zero weight.",
     ),
+    clock: bool = typer.Option(
+        False,
+        "--clock",
+        help="Also the seconds since the plant up to 4 s, where players set off (implies "
+        "--history; features.start_clock). With --init, added to a checkpoint at zero weight.",
+    ),
     epochs: int = typer.Option(None, min=1),
     batch_size: int = typer.Option(None, min=1),
     learning_rate: float = typer.Option(None, help="Peak rate (the constant one for 'constant')."),
@@ -109,7 +115,7 @@ def train_cmd(
     if init is not None and (layers or heads or width or no_attention or history):
         fail(
             "--init takes the checkpoint's architecture: of the model options only "
-            "--feed-forward (wider), --motion, --stood and --lead can change it"
+            "--feed-forward (wider), --motion, --stood, --lead and --clock can change it"
         )
     base_model, base_train = RECIPES[recipe]
 
@@ -120,10 +126,11 @@ def train_cmd(
         model = dataclasses.replace(
             base_model,
             no_attention=no_attention,
-            history=history or motion or stood or lead,
+            history=history or motion or stood or lead or clock,
             motion=motion,
             stood=stood,
             lead=lead,
+            clock=clock,
             **given(layers=layers, heads=heads, width=width, feed_forward=feed_forward),
         )
         config = dataclasses.replace(

@@ -68,4 +68,4 @@ class LearnedRollout:
         before, count = (previous[1], previous[2]) if follows else (None, 0)
         count = F.stood_steps(count, F.stood_still(tokens, before)) if config.stood else None
         self._previous = (key, tokens, count)
-        return F.with_history(tokens, before, config.motion, count, config.lead)
+        return F.with_history(tokens, before, config.motion, count, config.lead, config.clock)

@@ -182,6 +182,10 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
     assert led.config.input_width == history.input_width + 6
     lead = torch.cat([stood, torch.rand(2, 10, 2)], dim=-1)
     assert torch.allclose(before(tokens, alive), led(lead, alive), atol=1e-6)
+    timed = warm_start(tmp_path / "h" / "best.pt", motion=True, stood=True, lead=True, clock=True)
+    assert timed.config.input_width == history.input_width + 7
+    clock = torch.cat([lead, torch.rand(2, 10, 1)], dim=-1)
+    assert torch.allclose(before(tokens, alive), timed(clock, alive), atol=1e-6)
     config = TrainConfig(epochs=1, batch_size=64, learning_rate=1e-3)
     motion = ModelConfig(history=True, motion=True)  # fine-tuning keeps the checkpoint's sizes
     init = tmp_path / "h" / "best.pt"
@@ -199,6 +203,28 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
         ModelConfig(stood=True)
     with pytest.raises(ValueError, match="needs history"):
         ModelConfig(lead=True)
+    with pytest.raises(ValueError, match="needs history"):
+        ModelConfig(clock=True)
+
+
+def test_the_start_clock_counts_the_first_seconds_since_the_plant_in_batches(dataset):
+    """The clock is the last input of a clock model's tokens and reads the seconds since the
+    plant off the bomb-time-left feature: 0 at the plant, 1 from CLOCK_SECONDS on."""
+    from model import features as F
+    from model.data.store import iterate_batches
+
+    kw = dict(shuffle=False, history=True, lead=True)
+    plain = next(iterate_batches(dataset, "train", 64, **kw))["tokens"]
+    timed = next(iterate_batches(dataset, "train", 64, clock=True, **kw))["tokens"]
+    assert timed.shape[-1] == plain.shape[-1] + 1
+    assert np.array_equal(timed[..., :-1], plain)
+    left = plain[..., F.IDX_BOMB_TIME_LEFT]
+    seconds = (1.0 - left) * F.ROUND_TIME
+    expected = np.minimum(seconds, F.CLOCK_SECONDS) / F.CLOCK_SECONDS
+    assert np.allclose(timed[..., -1], expected, atol=1e-5)
+    tokens = np.zeros((3, 10, F.N_FEATURES), dtype=np.float32)
+    tokens[:, :, F.IDX_BOMB_TIME_LEFT] = 1.0 - np.array([0.0, 1.0, 30.0])[:, None] / F.ROUND_TIME
+    assert np.allclose(F.start_clock(tokens)[:, 0, 0], [0.0, 0.25, 1.0], atol=1e-5)
 
 
 def test_a_schema_3_checkpoint_warm_starts_with_the_living_counts_at_zero_weight(tmp_path):
