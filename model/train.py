@@ -228,7 +228,7 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
         for group in optim.param_groups:
             group["lr"] = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
         with torch.autocast(device.type, dtype=amp, enabled=amp is not None):
-            weights = _weights(alive, baiting, following, config)
+            weights = _weights(tokens, alive, baiting, following, config)
             loss = masked_cross_entropy(model(tokens, alive), labels, weights)
         optim.zero_grad()
         scaler.scale(loss).backward()
@@ -239,16 +239,24 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
     return distributed.mean(total / max(count, 1), ranks)
 
 
-def _weights(alive, baiting, following, config: TrainConfig):
+START_SECONDS = 3.0  # the demonstrator's start delays end by 2 s; its players are off by 3
+
+
+def _weights(tokens, alive, baiting, following, config: TrainConfig):
     """Each player's loss weight (B, 10), or None for all 1: endgame_weight where every T
-    (tokens 5-9) is dead, times bait_weight for a CT the bait rule makes stand, or
-    follow_weight for one with a teammate ahead that it lets walk."""
-    if (config.endgame_weight, config.bait_weight, config.follow_weight) == (1.0, 1.0, 1.0):
+    (tokens 5-9) is dead and start_weight in the first START_SECONDS after the plant (both
+    per sample), times bait_weight for a CT the bait rule makes stand, or follow_weight for
+    one with a teammate ahead that it lets walk."""
+    chosen = (config.endgame_weight, config.bait_weight, config.follow_weight, config.start_weight)
+    if chosen == (1.0, 1.0, 1.0, 1.0):
         return None
     endgame = 1.0 + (config.endgame_weight - 1.0) * F.every_t_dead(alive).float()
+    left = tokens[:, 0, F.IDX_BOMB_TIME_LEFT].float()  # the same for every token of a sample
+    start = (1.0 - left) * F.ROUND_TIME < START_SECONDS
+    sample = endgame * (1.0 + (config.start_weight - 1.0) * start.float())
     rule = (config.bait_weight - 1.0) * baiting.float()
     rule = rule + (config.follow_weight - 1.0) * following.float()
-    return endgame[:, None] * (1.0 + rule)
+    return sample[:, None] * (1.0 + rule)
 
 
 def _config(model) -> ModelConfig:

@@ -94,6 +94,11 @@ def train_cmd(
         "the other side of its decision, so that a bait weight does not teach standing behind "
         "every teammate (1: the plain mean).",
     ),
+    start_weight: float = typer.Option(
+        None,
+        help="Loss weight of the samples in a round's first 3 s after the plant, where "
+        "players set off (1: the plain mean); with --clock the model can time it.",
+    ),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
     nproc: int = typer.Option(
@@ -145,6 +150,7 @@ def train_cmd(
                 warmup_steps=warmup_steps,
                 position_noise=position_noise,
                 endgame_weight=endgame_weight,
+                start_weight=start_weight,
                 bait_weight=bait_weight,
                 follow_weight=follow_weight,
             ),

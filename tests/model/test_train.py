@@ -294,7 +294,7 @@ def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
         app,
         ["model", "train", str(dataset), "--out", str(tmp_path / "r"), "--recipe", "cpu"]
         + ["--width", "32", "--epochs", "1", "--batch-size", "64", "--position-noise", "5"]
-        + ["--endgame-weight", "3"],
+        + ["--endgame-weight", "3", "--start-weight", "2"],
     )
     assert result.exit_code == 0, result.output
     run = json.loads((tmp_path / "r" / "run.json").read_text())
@@ -302,6 +302,7 @@ def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
     assert run["model"]["width"] == 32 and run["train"]["schedule"] == "cosine"
     assert run["train"]["position_noise"] == 5.0 and TrainConfig().position_noise == 20.0
     assert run["train"]["endgame_weight"] == 3.0 and TrainConfig().endgame_weight == 1.0
+    assert run["train"]["start_weight"] == 2.0 and TrainConfig().start_weight == 1.0
     with pytest.raises(ValueError, match="position_noise must be >= 0 units, got -1"):
         TrainConfig(position_noise=-1)
     with pytest.raises(ValueError, match="endgame_weight must be > 0, got 0"):
@@ -378,9 +379,33 @@ def test_endgame_weight_falls_on_samples_with_every_t_dead():
     alive[1, 5:9] = False  # one T left
     alive[2, :5] = False  # every CT dead
     none = torch.zeros(3, 10, dtype=torch.bool)
-    weights = _weights(alive, none, none, TrainConfig(endgame_weight=3.0))
+    late = _tokens_at([10.0, 10.0, 10.0])
+    weights = _weights(late, alive, none, none, TrainConfig(endgame_weight=3.0))
     assert weights[:, 0].tolist() == [3.0, 1.0, 1.0] and (weights == weights[:, :1]).all()
-    assert _weights(alive, none, none, TrainConfig()) is None  # the plain mean
+    assert _weights(late, alive, none, none, TrainConfig()) is None  # the plain mean
+
+
+def _tokens_at(seconds: list[float]) -> torch.Tensor:
+    """(len, 10, N_FEATURES) tokens whose bomb-time-left feature says `seconds` since the plant."""
+    from model import features as F
+
+    tokens = torch.zeros(len(seconds), 10, F.N_FEATURES)
+    left = 1.0 - torch.tensor(seconds) / F.ROUND_TIME
+    tokens[:, :, F.IDX_BOMB_TIME_LEFT] = left[:, None]
+    return tokens
+
+
+def test_start_weight_falls_on_the_first_seconds_after_the_plant():
+    from model.train import START_SECONDS, _weights
+
+    alive = torch.ones(4, 10, dtype=torch.bool)
+    alive[3, 5:] = False  # every T dead within the first seconds: both weights
+    none = torch.zeros(4, 10, dtype=torch.bool)
+    tokens = _tokens_at([0.0, START_SECONDS - 0.1, START_SECONDS + 0.1, 1.0])
+    weights = _weights(tokens, alive, none, none, TrainConfig(start_weight=4.0, endgame_weight=2.0))
+    assert weights[:, 0].tolist() == [4.0, 4.0, 1.0, 8.0] and (weights == weights[:, :1]).all()
+    with pytest.raises(ValueError, match="start_weight must be > 0"):
+        TrainConfig(start_weight=0.0)
 
 
 def test_bait_and_follow_weights_fall_on_their_players_and_count_in_the_mean():
@@ -394,7 +419,7 @@ def test_bait_and_follow_weights_fall_on_their_players_and_count_in_the_mean():
     following = torch.zeros(2, 10, dtype=torch.bool)
     following[0, 2] = following[1, 4] = True
     config = TrainConfig(endgame_weight=3.0, bait_weight=5.0, follow_weight=2.0)
-    weights = _weights(alive, baiting, following, config)
+    weights = _weights(_tokens_at([10.0, 10.0]), alive, baiting, following, config)
     assert weights[0, 1] == 15.0 and weights[0, 0] == 3.0 and weights[1, 3] == 5.0
     assert weights[0, 2] == 6.0 and weights[1, 4] == 2.0 and weights[1, 0] == 1.0
     logits = torch.randn(2, 10, 3, 97)
