@@ -7,6 +7,7 @@ import math
 from dataclasses import asdict, dataclass
 
 from model.features import LEAD_WIDTH, MOTION_WIDTH, N_FEATURES
+from model.route import ROUTE_WIDTH
 
 
 @dataclass(frozen=True)
@@ -21,6 +22,7 @@ class ModelConfig:
     stood: bool = False  # with history: how long each player has stood still (up to 5 s) too
     lead: bool = False  # with history: the nearest teammate ahead's lead and closing (model.bait)
     clock: bool = False  # with history: seconds since the plant, up to 4 s (features.start_clock)
+    route: bool = False  # with history: where the walk to the bomb heads next (model.route)
     features: int = N_FEATURES
     dropout: float = 0.0
 
@@ -39,15 +41,18 @@ class ModelConfig:
             raise ValueError("lead reads the leader's closing off the history pair: needs history")
         if self.clock and not self.history:
             raise ValueError("clock is an input of the history models: it needs history")
+        if self.route and not self.history:
+            raise ValueError("route is an input of the history models: it needs history")
 
     @property
     def input_width(self) -> int:
         """Numbers per player token: the features, twice with HISTORY (now and 125 ms before),
         then the displacement with motion, the time stood still with stood, the teammate ahead
-        with lead, the start clock with clock."""
+        with lead, the start clock with clock, the way to the bomb with route."""
         pair = self.features * (2 if self.history else 1)
         extra = (MOTION_WIDTH if self.motion else 0) + (1 if self.stood else 0)
-        return pair + extra + (LEAD_WIDTH if self.lead else 0) + (1 if self.clock else 0)
+        extra += (LEAD_WIDTH if self.lead else 0) + (1 if self.clock else 0)
+        return pair + extra + (ROUTE_WIDTH if self.route else 0)
 
     @property
     def acting_horizon(self) -> int:

@@ -197,6 +197,7 @@ def with_history(
     stood: np.ndarray | None = None,
     lead: bool = False,
     clock: bool = False,
+    route: np.ndarray | None = None,
 ) -> np.ndarray:
     """A HISTORY model's input: each token followed by the same player's token 125 ms earlier
     (the current one again where there is none). Training, live play and rollouts all pair
@@ -208,7 +209,8 @@ def with_history(
     then how far each player's nearest teammate ahead leads it on the bomb and what that
     teammate closed on it over the 125 ms (lead_inputs): a 1-layer model reads neither off
     the log-scaled bomb distances of two tokens (a 300-unit lead 1600 units out is 0.04).
-    clock: then the start clock (start_clock)."""
+    clock: then the start clock (start_clock). route: (..., 10, ROUTE_WIDTH) the way to the
+    bomb (model.route.route_inputs, which needs the map), appended last."""
     before = tokens if before is None else before
     parts = [tokens, before]
     if motion:
@@ -220,6 +222,8 @@ def with_history(
         parts.append(lead_inputs(tokens, before))
     if clock:
         parts.append(start_clock(tokens))
+    if route is not None:
+        parts.append(np.asarray(route, dtype=np.float32))
     return np.concatenate(parts, axis=-1)
 
 

@@ -26,6 +26,7 @@ from model.config import ModelConfig, TrainConfig
 from model.data.store import check_shards, dataset_folders, iterate_batches, read_manifest
 from model.movement import STAND_STILL
 from model.net import MovementModel, masked_cross_entropy
+from model.route import ROUTE_WIDTH
 from simulator.files import atomic_write, write_json
 
 CHECKPOINT_SCHEMA = 1
@@ -83,6 +84,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
                 model_config.stood,
                 model_config.lead,
                 model_config.clock,
+                model_config.route,
             )
         else:
             model = MovementModel(model_config)
@@ -167,6 +169,7 @@ def _batches(dataset, split, config, seed, noise, device, model_config, ranks=No
         stood=model_config.stood,
         lead=model_config.lead,
         clock=model_config.clock,
+        route=model_config.route,
         share=ranks.share,
     ):
         yield (
@@ -392,12 +395,14 @@ def warm_start(
     stood: bool = False,
     lead: bool = False,
     clock: bool = False,
+    route: bool = False,
 ) -> MovementModel:
     """A checkpoint's model to fine-tune. An older feature schema is accepted when its tokens
     are as wide as today's (the weights of the changed features are relearned) or are schema
     3's, today's without the features schema 4 appended (their weights start at zero).
-    motion, stood, lead, clock: give a HISTORY model without them the displacement input, the
-    time stood still input, the teammate-ahead input, the start clock (at zero weight).
+    motion, stood, lead, clock, route: give a HISTORY model without them the displacement
+    input, the time stood still input, the teammate-ahead input, the start clock, the way to
+    the bomb (at zero weight).
     feed_forward: widen every encoder layer's feed-forward to this many units
     (grown_feed_forward)."""
     state = read_checkpoint(Path(path), check_features=False)
@@ -416,9 +421,12 @@ def warm_start(
             stood=model.config.stood or stood,
             lead=model.config.lead or lead,
             clock=model.config.clock or clock,
+            route=model.config.route or route,
         )
     except ValueError as exc:
-        raise CheckpointError(f"cannot add motion, stood, lead or clock to {path}: {exc}") from exc
+        raise CheckpointError(
+            f"cannot add motion, stood, lead, clock or route to {path}: {exc}"
+        ) from exc
     model = model if config == model.config else widened(model, config)
     if feed_forward is None or feed_forward == model.config.feed_forward:
         return model
@@ -468,14 +476,15 @@ def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
 
 def _input_columns(config: ModelConfig) -> list[tuple[str, int]]:
     """What each input of the embedding is: ("now" or "before", feature index), then
-    ("motion", axis), then ("stood", 0), then ("lead", k), then ("clock", 0). Feature
-    indices carry across schemas because new ones are appended."""
+    ("motion", axis), then ("stood", 0), then ("lead", k), then ("clock", 0), then
+    ("route", k). Feature indices carry across schemas because new ones are appended."""
     blocks = ("now", "before") if config.history else ("now",)
     columns = [(b, i) for b in blocks for i in range(config.features)]
     columns += [("motion", i) for i in range(F.MOTION_WIDTH if config.motion else 0)]
     columns += [("stood", 0)] if config.stood else []
     columns += [("lead", k) for k in range(F.LEAD_WIDTH if config.lead else 0)]
-    return columns + ([("clock", 0)] if config.clock else [])
+    columns += [("clock", 0)] if config.clock else []
+    return columns + [("route", k) for k in range(ROUTE_WIDTH if config.route else 0)]
 
 
 def _write_metrics(run: Path, rows: list[dict]) -> None:

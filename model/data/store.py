@@ -9,6 +9,7 @@ Layout of a dataset folder:
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import zipfile
@@ -19,6 +20,7 @@ import numpy as np
 
 from model import features as F
 from model.bait import bomb_distances, decisions
+from model.route import route_inputs
 from simulator.files import atomic_write, write_json
 
 from .curate import Samples
@@ -157,6 +159,7 @@ def iterate_batches(
     stood: bool = False,
     lead: bool = False,
     clock: bool = False,
+    route: bool = False,
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
@@ -171,7 +174,8 @@ def iterate_batches(
     in its round (itself where there is none), as the HISTORY ablation reads them; motion:
     then the displacement between them (features.with_history); stood: then how many
     decisions each player had stood still in a row (_stood_counts); lead: then the nearest
-    teammate ahead (features.lead_inputs); clock: then the start clock (features.start_clock).
+    teammate ahead (features.lead_inputs); clock: then the start clock (features.start_clock);
+    route: then the way to the bomb (model.route, from the positions with their noise).
     share: (rank, world) of data-parallel training: this rank's shards, every world-th one."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
@@ -196,11 +200,13 @@ def iterate_batches(
             idx = keep[start : start + batch_size]
             raw = data["raw"][idx]
             offset = rng.normal(0.0, position_noise, raw[..., :3].shape) if position_noise else 0
-            tokens = _shifted_tokens(raw, offset)
+            shifted = _shifted(raw, offset)
+            tokens = F.expand(shifted)
             if history:
-                before = _shifted_tokens(data["raw"][previous[idx]], offset)
+                before = F.expand(_shifted(data["raw"][previous[idx]], offset))
                 stood_for = None if counts is None else counts[idx]
-                tokens = F.with_history(tokens, before, motion, stood_for, lead, clock)
+                way = route_inputs(_world(), shifted) if route else None
+                tokens = F.with_history(tokens, before, motion, stood_for, lead, clock, way)
             yield {
                 "tokens": tokens,
                 "labels": data["labels"][idx].astype(np.int64),
@@ -217,10 +223,18 @@ def dataset_folders(folders: Path | Sequence[Path]) -> list[Path]:
     return [Path(f) for f in folders]
 
 
-def _shifted_tokens(raw: np.ndarray, offset) -> np.ndarray:
+def _shifted(raw: np.ndarray, offset) -> np.ndarray:
     raw = raw.copy()
     raw[..., :3] += offset
-    return F.expand(raw)
+    return raw
+
+
+@functools.cache
+def _world():
+    """de_dust2, loaded once, for the route input."""
+    from simulator.map import load_map
+
+    return load_map()
 
 
 def _previous_samples(rounds: np.ndarray, ticks: np.ndarray) -> np.ndarray:

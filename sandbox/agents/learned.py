@@ -13,10 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from model.data.labels import HORIZONS
-from model.features import stood_steps, stood_still, with_history
+from model.features import expand, stood_steps, stood_still, with_history
 from model.infer import FastPolicyModel
 from model.live import LiveFeatures
 from model.movement import N_CLASSES, class_at, one_hot
+from model.route import route_inputs
 from simulator.api import Observation
 from simulator.constants import PLAYER_SLOTS
 from simulator.map import Map
@@ -118,7 +119,8 @@ class LearnedMove(MovementSource):
 
     def tokens(self, obs: Observation) -> np.ndarray:
         """This tick's model input (with the previous query's tokens for HISTORY models)."""
-        tokens = self.features.tokens(obs)
+        raw = self.features.raw(obs)
+        tokens = expand(raw)
         config = self.model.model.config
         if not config.history:
             return tokens
@@ -126,4 +128,5 @@ class LearnedMove(MovementSource):
         stood = None
         if config.stood:
             stood = self._stood = stood_steps(self._stood, stood_still(tokens, before))
-        return with_history(tokens, before, config.motion, stood, config.lead, config.clock)
+        way = route_inputs(self.world, raw) if config.route else None
+        return with_history(tokens, before, config.motion, stood, config.lead, config.clock, way)

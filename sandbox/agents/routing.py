@@ -54,16 +54,7 @@ class PathFollower:
         return self._portal(area, self.path[k + 1])
 
     def _portal(self, a: int, b: int) -> np.ndarray:
-        """The point of the edge shared by areas a and b nearest b's centre, pulled 8 units
-        inside the edge's ends so the player does not scrape a wall through the gap."""
-        nav, centre = self.world.nav, self.world.centres[b]
-        lo = np.maximum(nav.box_min[a], nav.box_min[b])
-        hi = np.minimum(nav.box_max[a], nav.box_max[b])
-        if np.any(lo > hi + 1.0):  # not touching: head for the centre
-            return centre
-        inner_lo = np.where(hi - lo > 16.0, lo + 8.0, (lo + hi) / 2)
-        inner_hi = np.where(hi - lo > 16.0, hi - 8.0, (lo + hi) / 2)
-        return np.r_[np.clip(centre[:2], inner_lo, inner_hi), centre[2]]
+        return self.world.portals([a], [b])[0]
 
 
 def move_toward(position, target, speed: float, was_moving: bool, stature: int = RUN) -> int:

@@ -67,6 +67,12 @@ def train_cmd(
         help="Also the seconds since the plant up to 4 s, where players set off (implies "
         "--history; features.start_clock). With --init, added to a checkpoint at zero weight.",
     ),
+    route: bool = typer.Option(
+        False,
+        "--route",
+        help="Also the direction in which each player's shortest walk to the bomb heads next "
+        "(implies --history; model.route). With --init, added to a checkpoint at zero weight.",
+    ),
     epochs: int = typer.Option(None, min=1),
     batch_size: int = typer.Option(None, min=1),
     learning_rate: float = typer.Option(None, help="Peak rate (the constant one for 'constant')."),
@@ -120,7 +126,8 @@ def train_cmd(
     if init is not None and (layers or heads or width or no_attention or history):
         fail(
             "--init takes the checkpoint's architecture: of the model options only "
-            "--feed-forward (wider), --motion, --stood, --lead and --clock can change it"
+            "--feed-forward (wider), --motion, --stood, --lead, --clock and --route can "
+            "change it"
         )
     base_model, base_train = RECIPES[recipe]
 
@@ -131,11 +138,12 @@ def train_cmd(
         model = dataclasses.replace(
             base_model,
             no_attention=no_attention,
-            history=history or motion or stood or lead or clock,
+            history=history or motion or stood or lead or clock or route,
             motion=motion,
             stood=stood,
             lead=lead,
             clock=clock,
+            route=route,
             **given(layers=layers, heads=heads, width=width, feed_forward=feed_forward),
         )
         config = dataclasses.replace(

@@ -17,6 +17,7 @@ from model import features as F
 from model.data.curate import Samples, curate
 from model.infer import FastPolicyModel
 from model.movement import N_CLASSES, STAND_STILL
+from model.route import route_inputs
 from simulator.constants import PLAYER_SLOTS
 from simulator.map import Map
 
@@ -52,13 +53,14 @@ class LearnedRollout:
         raw[..., :3] = state.positions
         alive = np.broadcast_to(state.alive, (k, PLAYER_SLOTS))
         horizon = self.model.model.config.acting_horizon
-        out[:] = self.model.query_many(self._tokens(state, F.expand(raw)), alive)[:, :, horizon]
+        out[:] = self.model.query_many(self._tokens(state, raw), alive)[:, :, horizon]
         return out
 
-    def _tokens(self, state: RolloutState, tokens: np.ndarray) -> np.ndarray:
+    def _tokens(self, state: RolloutState, raw: np.ndarray) -> np.ndarray:
         """HISTORY models get the previous step's tokens beside the current ones (the current
         twice at a window's first step), as the live agent pairs its queries; the time stood
         still counts from a window's first step."""
+        tokens = F.expand(raw)
         config = self.model.model.config
         if not config.history:
             return tokens
@@ -68,4 +70,5 @@ class LearnedRollout:
         before, count = (previous[1], previous[2]) if follows else (None, 0)
         count = F.stood_steps(count, F.stood_still(tokens, before)) if config.stood else None
         self._previous = (key, tokens, count)
-        return F.with_history(tokens, before, config.motion, count, config.lead, config.clock)
+        way = route_inputs(self.world, raw) if config.route else None
+        return F.with_history(tokens, before, config.motion, count, config.lead, config.clock, way)

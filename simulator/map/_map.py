@@ -158,6 +158,45 @@ class Map:
             return np.array([area])
         return np.flatnonzero(reach <= max(reach.min(), STAND_IN_REACH))
 
+    def next_hops(self, areas, goals) -> np.ndarray:
+        """(k,) the neighbour each area's shortest walk to its goal area goes through next
+        (geodesic; the goal itself where area == goal, -1 where the goal is out of reach)."""
+        areas, goals = np.asarray(areas, dtype=np.int64), np.asarray(goals, dtype=np.int64)
+        table, weights = self._neighbour_table
+        hops = table[areas]  # (k, degree), -1 padded
+        cost = weights[areas] + self.geodesic[np.maximum(hops, 0), goals[:, None]]
+        best = np.argmin(np.where(hops >= 0, cost, np.inf), axis=1)
+        hop = np.take_along_axis(hops, best[:, None], axis=1)[:, 0]
+        reachable = np.isfinite(np.take_along_axis(cost, best[:, None], axis=1)[:, 0])
+        return np.where(areas == goals, goals, np.where(reachable, hop, -1))
+
+    def portals(self, a, b) -> np.ndarray:
+        """(k, 3) the point of the edge shared by areas a[i] and b[i] nearest b's centre, pulled
+        8 units inside the edge's ends so a player does not scrape a wall through the gap (b's
+        centre where the two do not touch): where a walk from a into b heads."""
+        a, b = np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64)
+        nav, centre = self.nav, self.centres[b]
+        lo = np.maximum(nav.box_min[a], nav.box_min[b])[:, :2]
+        hi = np.minimum(nav.box_max[a], nav.box_max[b])[:, :2]
+        wide = hi - lo > 16.0
+        inner_lo = np.where(wide, lo + 8.0, (lo + hi) / 2)
+        inner_hi = np.where(wide, hi - 8.0, (lo + hi) / 2)
+        xy = np.clip(centre[:, :2], inner_lo, inner_hi)
+        apart = np.any(lo > hi + 1.0, axis=1)
+        return np.where(apart[:, None], centre, np.c_[xy, centre[:, 2]])
+
+    @functools.cached_property
+    def _neighbour_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """(n, max degree) each area's out-neighbours (-1 padded) and the edge weights."""
+        g = self.graph
+        degree = np.diff(g.indptr)
+        table = np.full((self.n_areas, max(int(degree.max()), 1)), -1, dtype=np.int64)
+        weights = np.full(table.shape, np.inf)
+        rows = np.repeat(np.arange(self.n_areas), degree)
+        cols = np.arange(len(g.indices)) - np.repeat(g.indptr[:-1], degree)
+        table[rows, cols], weights[rows, cols] = g.indices, g.data
+        return table, weights
+
     @functools.cached_property
     def connected(self) -> np.ndarray:
         """(n,) bool: areas with at least one nav connection (in or out)."""

@@ -186,6 +186,10 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
     assert timed.config.input_width == history.input_width + 7
     clock = torch.cat([lead, torch.rand(2, 10, 1)], dim=-1)
     assert torch.allclose(before(tokens, alive), timed(clock, alive), atol=1e-6)
+    routed = warm_start(tmp_path / "h" / "best.pt", motion=True, route=True)
+    assert routed.config.input_width == history.input_width + 5
+    way = torch.cat([moved, torch.randn(2, 10, 2)], dim=-1)
+    assert torch.allclose(before(tokens, alive), routed(way, alive), atol=1e-6)
     config = TrainConfig(epochs=1, batch_size=64, learning_rate=1e-3)
     motion = ModelConfig(history=True, motion=True)  # fine-tuning keeps the checkpoint's sizes
     init = tmp_path / "h" / "best.pt"
@@ -205,6 +209,8 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
         ModelConfig(lead=True)
     with pytest.raises(ValueError, match="needs history"):
         ModelConfig(clock=True)
+    with pytest.raises(ValueError, match="needs history"):
+        ModelConfig(route=True)
 
 
 def test_the_start_clock_counts_the_first_seconds_since_the_plant_in_batches(dataset):
@@ -369,6 +375,21 @@ def test_data_parallel_training_matches_one_process(dust2, scripted, tmp_path, m
     assert [r["epoch"] for r in resumed] == [1, 2] and resumed[0] == two[0]
     with pytest.raises(ValueError, match="does not split over 3"):
         train(tmp_path / "ds", tmp_path / "three", TINY, config, progress=False, nproc=3)
+
+
+def test_the_route_is_appended_last_to_a_route_models_batches(dataset):
+    from model import features as F
+    from model.data.store import _world, iterate_batches
+
+    kw = dict(shuffle=False, history=True, lead=True)
+    plain = next(iterate_batches(dataset, "train", 64, **kw))["tokens"]
+    routed = next(iterate_batches(dataset, "train", 64, route=True, **kw))["tokens"]
+    assert routed.shape[-1] == plain.shape[-1] + 2
+    assert np.array_equal(routed[..., :-2], plain)
+    norms = np.linalg.norm(routed[..., -2:], axis=-1)
+    alive = plain[..., F.IDX_ALIVE] > 0.5
+    assert np.all(norms[~alive] == 0) and np.mean(np.isclose(norms[alive], 1.0, atol=1e-4)) > 0.95
+    assert _world() is _world()  # the map loads once
 
 
 def test_endgame_weight_falls_on_samples_with_every_t_dead():

@@ -159,3 +159,26 @@ def test_a_stood_model_counts_how_long_each_player_has_stood_still(dust2, tmp_pa
     assert np.all(counted[later > 0])  # one more per standing decision, or held at the cap
     assert np.all(counts[1:][speeds[1:] > 100] == 0)  # running living players have not stood
     assert counts.max() >= 8  # the RuleMove players wait, so some count up
+
+
+def test_a_route_model_reads_the_way_to_the_bomb_live(dust2, tmp_path):
+    """The last two inputs of a route model are model.route's directions for the observed
+    positions: the same function training reads from its datasets."""
+    from model.route import route_inputs
+
+    config = ModelConfig(**SMALL, history=True, route=True)
+    source = LearnedMove(
+        dust2, np.random.default_rng(0), checkpoint=random_checkpoint(tmp_path / "r.pt", config)
+    )
+    agents = AgentSystem(dust2, default_source="rulemove", seed=4)
+    sim, _ = play(dust2, 4, agents)
+    for _ in range(3):
+        obs = sim.observe()
+        source.observe(obs)
+        tokens = source.tokens(obs)
+        assert tokens.shape[-1] == config.input_width
+        expected = route_inputs(dust2, source.features.raw(obs)[None])[0]
+        assert np.allclose(tokens[:, -2:], expected)
+        assert np.allclose(np.linalg.norm(tokens[obs.alive, -2:], axis=-1), 1.0, atol=1e-4)
+        for _ in range(16):
+            sim.step(agents.act(sim.observe()))

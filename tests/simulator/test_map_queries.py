@@ -158,3 +158,45 @@ def test_unknown_area_ids_and_indices(dust2):
         dust2.path(0, 5000)
     with pytest.raises(MapError, match="out of range"):
         dust2.danger_areas(-1)
+
+
+def test_next_hops_follow_the_shortest_walk(dust2):
+    """The next hop of each area's geodesic walk to a goal is the second area of an A* path
+    to it where A*'s path is as long (A* avoids the stuck areas, the geodesic does not)."""
+    rng = np.random.default_rng(3)
+    starts, goals = rng.integers(0, dust2.n_areas, (2, 120))
+    hops = dust2.next_hops(starts, goals)
+    checked = 0
+    for a, g, hop in zip(starts, goals, hops, strict=True):
+        if not np.isfinite(dust2.geodesic[a, g]):
+            assert hop == -1
+            continue
+        path = dust2.path(int(a), int(g))
+        length = sum(
+            np.linalg.norm(dust2.centres[p] - dust2.centres[q])
+            for p, q in zip(path, path[1:], strict=False)
+        )
+        if a == g:
+            assert hop == g
+        elif abs(length - dust2.geodesic[a, g]) < 1e-2 * length:
+            through = np.linalg.norm(dust2.centres[a] - dust2.centres[hop]) + dust2.geodesic[hop, g]
+            assert through == pytest.approx(dust2.geodesic[a, g], rel=1e-4)  # ties may differ
+            checked += 1
+    assert checked > 80
+
+
+def test_portals_lie_on_the_shared_edge_inside_its_ends(dust2):
+    g = dust2.graph
+    a = np.repeat(np.arange(dust2.n_areas), np.diff(g.indptr))[:400]
+    b = g.indices[:400]
+    points = dust2.portals(a, b)
+    lo = np.maximum(dust2.nav.box_min[a], dust2.nav.box_min[b])[:, :2]
+    hi = np.minimum(dust2.nav.box_max[a], dust2.nav.box_max[b])[:, :2]
+    touching = ~np.any(lo > hi + 1.0, axis=1)
+    assert touching.mean() > 0.9
+    inside = (points[:, :2] >= np.minimum(lo, hi) - 1e-6) & (
+        points[:, :2] <= np.maximum(lo, hi) + 1e-6
+    )
+    assert inside[touching].all()
+    assert np.allclose(points[~touching], dust2.centres[b[~touching]])
+    assert np.allclose(points[:, 2], dust2.centres[b, 2])
