@@ -457,18 +457,34 @@ def grown_feed_forward(model: MovementModel, units: int) -> MovementModel:
     return grown.eval()
 
 
+# An added route input takes over the weights of the straight line to the bomb now: a
+# zero-weight input is hardly learned in a fine-tune (after 600 batches the route's columns
+# had a norm of 0.17 against a median of 1.4, and the model played as before), while this
+# way the model starts out reading the walk's direction where it read the straight line's.
+TAKES_OVER = {
+    ("route", 0): ("now", F.FEATURE_NAMES.index("bomb_direction_x")),
+    ("route", 1): ("now", F.FEATURE_NAMES.index("bomb_direction_y")),
+}
+
+
 def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
     """The model taking config's wider input (more features, or the displacement), the
     weights of the new inputs zero: it answers as before until training teaches it what
-    they say."""
+    they say. An added route input instead takes the straight line's weights (TAKES_OVER),
+    whose columns start at zero."""
     wider = MovementModel(config)
     weights = model.state_dict()
     first = weights["embed.0.weight"]
     old = {name: i for i, name in enumerate(_input_columns(model.config))}
+    columns = _input_columns(config)
     grown = first.new_zeros(len(first), config.input_width)
-    for j, name in enumerate(_input_columns(config)):
+    for j, name in enumerate(columns):
         if name in old:
             grown[:, j] = first[:, old[name]]
+    if config.route and not model.config.route:
+        for new, replaced in TAKES_OVER.items():
+            grown[:, columns.index(new)] = first[:, old[replaced]]
+            grown[:, columns.index(replaced)] = 0.0
     weights["embed.0.weight"] = grown
     wider.load_state_dict(weights)
     return wider.eval()

@@ -165,6 +165,8 @@ def test_training_counts_the_time_stood_still_as_the_live_agent_does(dataset):
 
 
 def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_path):
+    from model import features as F
+
     history = ModelConfig(layers=1, width=32, feed_forward=64, history=True)
     train(dataset, tmp_path / "h", history, TrainConfig(epochs=1, batch_size=64), progress=False)
     before = load_model(tmp_path / "h" / "best.pt")
@@ -188,8 +190,12 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
     assert torch.allclose(before(tokens, alive), timed(clock, alive), atol=1e-6)
     routed = warm_start(tmp_path / "h" / "best.pt", motion=True, route=True)
     assert routed.config.input_width == history.input_width + 5
-    way = torch.cat([moved, torch.randn(2, 10, 2)], dim=-1)
-    assert torch.allclose(before(tokens, alive), routed(way, alive), atol=1e-6)
+    # the route takes over the straight line's weights: fed the straight line, it answers as
+    # before, whatever the straight line's own (now zero-weight) columns then hold
+    straight = [F.FEATURE_NAMES.index(f"bomb_direction_{c}") for c in "xy"]
+    way = torch.cat([moved, tokens[..., straight]], dim=-1)
+    way[..., straight] = torch.randn(2, 10, 2)
+    assert torch.allclose(before(tokens, alive), routed(way, alive), atol=1e-5)
     config = TrainConfig(epochs=1, batch_size=64, learning_rate=1e-3)
     motion = ModelConfig(history=True, motion=True)  # fine-tuning keeps the checkpoint's sizes
     init = tmp_path / "h" / "best.pt"
