@@ -21,7 +21,6 @@ class ModelConfig:
     motion: bool = False  # with history: each player's displacement over those 125 ms too
     stood: bool = False  # with history: how long each player has stood still (up to 5 s) too
     lead: bool = False  # with history: the nearest teammate ahead's lead and closing (model.bait)
-    clock: bool = False  # with history: seconds since the plant, up to 4 s (features.start_clock)
     route: bool = False  # with history: where the walk to the bomb heads next (model.route)
     features: int = N_FEATURES
     dropout: float = 0.0
@@ -39,8 +38,6 @@ class ModelConfig:
             raise ValueError("stood counts the history samples stood still: it needs history")
         if self.lead and not self.history:
             raise ValueError("lead reads the leader's closing off the history pair: needs history")
-        if self.clock and not self.history:
-            raise ValueError("clock is an input of the history models: it needs history")
         if self.route and not self.history:
             raise ValueError("route is an input of the history models: it needs history")
 
@@ -48,10 +45,10 @@ class ModelConfig:
     def input_width(self) -> int:
         """Numbers per player token: the features, twice with HISTORY (now and 125 ms before),
         then the displacement with motion, the time stood still with stood, the teammate ahead
-        with lead, the start clock with clock, the way to the bomb with route."""
+        with lead, the way to the bomb with route."""
         pair = self.features * (2 if self.history else 1)
         extra = (MOTION_WIDTH if self.motion else 0) + (1 if self.stood else 0)
-        extra += (LEAD_WIDTH if self.lead else 0) + (1 if self.clock else 0)
+        extra += LEAD_WIDTH if self.lead else 0
         return pair + extra + (ROUTE_WIDTH if self.route else 0)
 
     @property
@@ -81,7 +78,6 @@ class TrainConfig:
     endgame_weight: float = 1.0  # loss weight of samples with every T dead (the walk to defuse)
     bait_weight: float = 1.0  # loss weight of CTs the bait rule makes stand (model.bait)
     follow_weight: float = 1.0  # of CTs with a teammate ahead that the rule lets walk
-    start_weight: float = 1.0  # of samples in a round's first START_SECONDS (the set-off)
     seed: int = 0
     device: str = "auto"  # cuda when present, else cpu
     mixed_precision: bool = True  # train in fp16 (CUDA) / bf16 (CPUs with bf16 units)
@@ -99,7 +95,7 @@ class TrainConfig:
             raise ValueError("warmup_steps must be >= 0 and final_lr_fraction in 0..1")
         if self.position_noise < 0:
             raise ValueError(f"position_noise must be >= 0 units, got {self.position_noise}")
-        for name in ("endgame_weight", "bait_weight", "follow_weight", "start_weight"):
+        for name in ("endgame_weight", "bait_weight", "follow_weight"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
 

@@ -186,8 +186,6 @@ STILL_BELOW = 2.5  # units moved in 125 ms (20 units/s): a player moving less st
 
 
 LEAD_WIDTH = 2
-CLOCK_SECONDS = 4.0  # the start clock saturates here: the demonstrator's start delays end by 2 s
-IDX_BOMB_TIME_LEFT = FEATURE_NAMES.index("bomb_time_left")
 
 
 def with_history(
@@ -196,7 +194,6 @@ def with_history(
     motion: bool = False,
     stood: np.ndarray | None = None,
     lead: bool = False,
-    clock: bool = False,
     route: np.ndarray | None = None,
 ) -> np.ndarray:
     """A HISTORY model's input: each token followed by the same player's token 125 ms earlier
@@ -209,8 +206,8 @@ def with_history(
     then how far each player's nearest teammate ahead leads it on the bomb and what that
     teammate closed on it over the 125 ms (lead_inputs): a 1-layer model reads neither off
     the log-scaled bomb distances of two tokens (a 300-unit lead 1600 units out is 0.04).
-    clock: then the start clock (start_clock). route: (..., 10, ROUTE_WIDTH) the way to the
-    bomb (model.route.route_inputs, which needs the map), appended last."""
+    route: (..., 10, ROUTE_WIDTH) the way to the bomb (model.route.route_inputs, which needs
+    the map), appended last."""
     before = tokens if before is None else before
     parts = [tokens, before]
     if motion:
@@ -220,20 +217,9 @@ def with_history(
         parts.append((np.asarray(stood)[..., None] / STOOD_STEPS).astype(np.float32))
     if lead:
         parts.append(lead_inputs(tokens, before))
-    if clock:
-        parts.append(start_clock(tokens))
     if route is not None:
         parts.append(np.asarray(route, dtype=np.float32))
     return np.concatenate(parts, axis=-1)
-
-
-def start_clock(tokens: np.ndarray) -> np.ndarray:
-    """(..., 10, 1) float32: seconds since the plant up to CLOCK_SECONDS, ÷ CLOCK_SECONDS. The
-    bomb-time-left feature spans 40 s, so the first 2 s, where the demonstrator's players set
-    off (a start delay uniform over 0-2 s: the chance to go rises to certainty), are 0.05 of
-    it; a model reading only that answers "go" at a flat rate (MODEL_CARD, session 40)."""
-    elapsed = (1.0 - tokens[..., IDX_BOMB_TIME_LEFT : IDX_BOMB_TIME_LEFT + 1]) * ROUND_TIME
-    return (np.clip(elapsed, 0.0, CLOCK_SECONDS) / CLOCK_SECONDS).astype(np.float32)
 
 
 def lead_inputs(tokens: np.ndarray, before: np.ndarray) -> np.ndarray:

@@ -83,7 +83,6 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
                 init_feed_forward,
                 model_config.stood,
                 model_config.lead,
-                model_config.clock,
                 model_config.route,
             )
         else:
@@ -168,7 +167,6 @@ def _batches(dataset, split, config, seed, noise, device, model_config, ranks=No
         motion=model_config.motion,
         stood=model_config.stood,
         lead=model_config.lead,
-        clock=model_config.clock,
         route=model_config.route,
         share=ranks.share,
     ):
@@ -231,7 +229,7 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
         for group in optim.param_groups:
             group["lr"] = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
         with torch.autocast(device.type, dtype=amp, enabled=amp is not None):
-            weights = _weights(tokens, alive, baiting, following, config)
+            weights = _weights(alive, baiting, following, config)
             loss = masked_cross_entropy(model(tokens, alive), labels, weights)
         optim.zero_grad()
         scaler.scale(loss).backward()
@@ -242,24 +240,16 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
     return distributed.mean(total / max(count, 1), ranks)
 
 
-START_SECONDS = 3.0  # the demonstrator's start delays end by 2 s; its players are off by 3
-
-
-def _weights(tokens, alive, baiting, following, config: TrainConfig):
+def _weights(alive, baiting, following, config: TrainConfig):
     """Each player's loss weight (B, 10), or None for all 1: endgame_weight where every T
-    (tokens 5-9) is dead and start_weight in the first START_SECONDS after the plant (both
-    per sample), times bait_weight for a CT the bait rule makes stand, or follow_weight for
-    one with a teammate ahead that it lets walk."""
-    chosen = (config.endgame_weight, config.bait_weight, config.follow_weight, config.start_weight)
-    if chosen == (1.0, 1.0, 1.0, 1.0):
+    (tokens 5-9) is dead, times bait_weight for a CT the bait rule makes stand, or
+    follow_weight for one with a teammate ahead that it lets walk."""
+    if (config.endgame_weight, config.bait_weight, config.follow_weight) == (1.0, 1.0, 1.0):
         return None
     endgame = 1.0 + (config.endgame_weight - 1.0) * F.every_t_dead(alive).float()
-    left = tokens[:, 0, F.IDX_BOMB_TIME_LEFT].float()  # the same for every token of a sample
-    start = (1.0 - left) * F.ROUND_TIME < START_SECONDS
-    sample = endgame * (1.0 + (config.start_weight - 1.0) * start.float())
     rule = (config.bait_weight - 1.0) * baiting.float()
     rule = rule + (config.follow_weight - 1.0) * following.float()
-    return sample[:, None] * (1.0 + rule)
+    return endgame[:, None] * (1.0 + rule)
 
 
 def _config(model) -> ModelConfig:
@@ -394,15 +384,14 @@ def warm_start(
     feed_forward: int | None = None,
     stood: bool = False,
     lead: bool = False,
-    clock: bool = False,
     route: bool = False,
 ) -> MovementModel:
     """A checkpoint's model to fine-tune. An older feature schema is accepted when its tokens
     are as wide as today's (the weights of the changed features are relearned) or are schema
     3's, today's without the features schema 4 appended (their weights start at zero).
-    motion, stood, lead, clock, route: give a HISTORY model without them the displacement
-    input, the time stood still input, the teammate-ahead input, the start clock, the way to
-    the bomb (at zero weight).
+    motion, stood, lead, route: give a HISTORY model without them the displacement input,
+    the time stood still input, the teammate-ahead input (at zero weight), the way to the
+    bomb (widened).
     feed_forward: widen every encoder layer's feed-forward to this many units
     (grown_feed_forward)."""
     state = read_checkpoint(Path(path), check_features=False)
@@ -420,13 +409,10 @@ def warm_start(
             motion=model.config.motion or motion,
             stood=model.config.stood or stood,
             lead=model.config.lead or lead,
-            clock=model.config.clock or clock,
             route=model.config.route or route,
         )
     except ValueError as exc:
-        raise CheckpointError(
-            f"cannot add motion, stood, lead, clock or route to {path}: {exc}"
-        ) from exc
+        raise CheckpointError(f"cannot add motion, stood, lead or route to {path}: {exc}") from exc
     model = model if config == model.config else widened(model, config)
     if feed_forward is None or feed_forward == model.config.feed_forward:
         return model
@@ -492,14 +478,13 @@ def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
 
 def _input_columns(config: ModelConfig) -> list[tuple[str, int]]:
     """What each input of the embedding is: ("now" or "before", feature index), then
-    ("motion", axis), then ("stood", 0), then ("lead", k), then ("clock", 0), then
-    ("route", k). Feature indices carry across schemas because new ones are appended."""
+    ("motion", axis), then ("stood", 0), then ("lead", k), then ("route", k). Feature
+    indices carry across schemas because new ones are appended."""
     blocks = ("now", "before") if config.history else ("now",)
     columns = [(b, i) for b in blocks for i in range(config.features)]
     columns += [("motion", i) for i in range(F.MOTION_WIDTH if config.motion else 0)]
     columns += [("stood", 0)] if config.stood else []
     columns += [("lead", k) for k in range(F.LEAD_WIDTH if config.lead else 0)]
-    columns += [("clock", 0)] if config.clock else []
     return columns + [("route", k) for k in range(ROUTE_WIDTH if config.route else 0)]
 
 

@@ -158,7 +158,6 @@ def iterate_batches(
     motion: bool = False,
     stood: bool = False,
     lead: bool = False,
-    clock: bool = False,
     route: bool = False,
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
@@ -174,8 +173,8 @@ def iterate_batches(
     in its round (itself where there is none), as the HISTORY ablation reads them; motion:
     then the displacement between them (features.with_history); stood: then how many
     decisions each player had stood still in a row (_stood_counts); lead: then the nearest
-    teammate ahead (features.lead_inputs); clock: then the start clock (features.start_clock);
-    route: then the way to the bomb (model.route, from the positions with their noise).
+    teammate ahead (features.lead_inputs); route: then the way to the bomb (model.route, from
+    the positions with their noise).
     share: (rank, world) of data-parallel training: this rank's shards, every world-th one."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
@@ -206,7 +205,7 @@ def iterate_batches(
                 before = F.expand(_shifted(data["raw"][previous[idx]], offset))
                 stood_for = None if counts is None else counts[idx]
                 way = route_inputs(_world(), shifted) if route else None
-                tokens = F.with_history(tokens, before, motion, stood_for, lead, clock, way)
+                tokens = F.with_history(tokens, before, motion, stood_for, lead, way)
             yield {
                 "tokens": tokens,
                 "labels": data["labels"][idx].astype(np.int64),

@@ -129,4 +129,4 @@ class LearnedMove(MovementSource):
         if config.stood:
             stood = self._stood = stood_steps(self._stood, stood_still(tokens, before))
         way = route_inputs(self.world, raw) if config.route else None
-        return with_history(tokens, before, config.motion, stood, config.lead, config.clock, way)
+        return with_history(tokens, before, config.motion, stood, config.lead, way)

@@ -61,12 +61,6 @@ def train_cmd(
         "that teammate closed on it over the 125 ms (implies --history; model.bait). With "
         "--init, added to a checkpoint at zero weight.",
     ),
-    clock: bool = typer.Option(
-        False,
-        "--clock",
-        help="Also the seconds since the plant up to 4 s, where players set off (implies "
-        "--history; features.start_clock). With --init, added to a checkpoint at zero weight.",
-    ),
     route: bool = typer.Option(
         False,
         "--route",
@@ -100,11 +94,6 @@ def train_cmd(
         "the other side of its decision, so that a bait weight does not teach standing behind "
         "every teammate (1: the plain mean).",
     ),
-    start_weight: float = typer.Option(
-        None,
-        help="Loss weight of the samples in a round's first 3 s after the plant, where "
-        "players set off (1: the plain mean); with --clock the model can time it.",
-    ),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
     nproc: int = typer.Option(
@@ -126,8 +115,7 @@ def train_cmd(
     if init is not None and (layers or heads or width or no_attention or history):
         fail(
             "--init takes the checkpoint's architecture: of the model options only "
-            "--feed-forward (wider), --motion, --stood, --lead, --clock and --route can "
-            "change it"
+            "--feed-forward (wider), --motion, --stood, --lead and --route can change it"
         )
     base_model, base_train = RECIPES[recipe]
 
@@ -138,11 +126,10 @@ def train_cmd(
         model = dataclasses.replace(
             base_model,
             no_attention=no_attention,
-            history=history or motion or stood or lead or clock or route,
+            history=history or motion or stood or lead or route,
             motion=motion,
             stood=stood,
             lead=lead,
-            clock=clock,
             route=route,
             **given(layers=layers, heads=heads, width=width, feed_forward=feed_forward),
         )
@@ -158,7 +145,6 @@ def train_cmd(
                 warmup_steps=warmup_steps,
                 position_noise=position_noise,
                 endgame_weight=endgame_weight,
-                start_weight=start_weight,
                 bait_weight=bait_weight,
                 follow_weight=follow_weight,
             ),

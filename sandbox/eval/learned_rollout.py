@@ -71,4 +71,4 @@ class LearnedRollout:
         count = F.stood_steps(count, F.stood_still(tokens, before)) if config.stood else None
         self._previous = (key, tokens, count)
         way = route_inputs(self.world, raw) if config.route else None
-        return F.with_history(tokens, before, config.motion, count, config.lead, config.clock, way)
+        return F.with_history(tokens, before, config.motion, count, config.lead, way)

@@ -184,10 +184,6 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
     assert led.config.input_width == history.input_width + 6
     lead = torch.cat([stood, torch.rand(2, 10, 2)], dim=-1)
     assert torch.allclose(before(tokens, alive), led(lead, alive), atol=1e-6)
-    timed = warm_start(tmp_path / "h" / "best.pt", motion=True, stood=True, lead=True, clock=True)
-    assert timed.config.input_width == history.input_width + 7
-    clock = torch.cat([lead, torch.rand(2, 10, 1)], dim=-1)
-    assert torch.allclose(before(tokens, alive), timed(clock, alive), atol=1e-6)
     routed = warm_start(tmp_path / "h" / "best.pt", motion=True, route=True)
     assert routed.config.input_width == history.input_width + 5
     # the route takes over the straight line's weights: fed the straight line, it answers as
@@ -214,29 +210,7 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
     with pytest.raises(ValueError, match="needs history"):
         ModelConfig(lead=True)
     with pytest.raises(ValueError, match="needs history"):
-        ModelConfig(clock=True)
-    with pytest.raises(ValueError, match="needs history"):
         ModelConfig(route=True)
-
-
-def test_the_start_clock_counts_the_first_seconds_since_the_plant_in_batches(dataset):
-    """The clock is the last input of a clock model's tokens and reads the seconds since the
-    plant off the bomb-time-left feature: 0 at the plant, 1 from CLOCK_SECONDS on."""
-    from model import features as F
-    from model.data.store import iterate_batches
-
-    kw = dict(shuffle=False, history=True, lead=True)
-    plain = next(iterate_batches(dataset, "train", 64, **kw))["tokens"]
-    timed = next(iterate_batches(dataset, "train", 64, clock=True, **kw))["tokens"]
-    assert timed.shape[-1] == plain.shape[-1] + 1
-    assert np.array_equal(timed[..., :-1], plain)
-    left = plain[..., F.IDX_BOMB_TIME_LEFT]
-    seconds = (1.0 - left) * F.ROUND_TIME
-    expected = np.minimum(seconds, F.CLOCK_SECONDS) / F.CLOCK_SECONDS
-    assert np.allclose(timed[..., -1], expected, atol=1e-5)
-    tokens = np.zeros((3, 10, F.N_FEATURES), dtype=np.float32)
-    tokens[:, :, F.IDX_BOMB_TIME_LEFT] = 1.0 - np.array([0.0, 1.0, 30.0])[:, None] / F.ROUND_TIME
-    assert np.allclose(F.start_clock(tokens)[:, 0, 0], [0.0, 0.25, 1.0], atol=1e-5)
 
 
 def test_a_schema_3_checkpoint_warm_starts_with_the_living_counts_at_zero_weight(tmp_path):
@@ -284,7 +258,7 @@ def test_a_warm_start_widens_the_feed_forward_and_answers_as_before(dataset, tmp
     for option in (["--layers", "2"], ["--history"]):  # not silently ignored
         result = CliRunner().invoke(app, [*run, *option])
         assert result.exit_code == 2
-        assert "only --feed-forward (wider), --motion, --stood and --lead" in result.output
+        assert "only --feed-forward (wider), --motion, --stood, --lead and --route" in result.output
 
 
 def test_cosine_schedule_warms_up_then_decays_to_its_floor():
@@ -306,7 +280,7 @@ def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
         app,
         ["model", "train", str(dataset), "--out", str(tmp_path / "r"), "--recipe", "cpu"]
         + ["--width", "32", "--epochs", "1", "--batch-size", "64", "--position-noise", "5"]
-        + ["--endgame-weight", "3", "--start-weight", "2"],
+        + ["--endgame-weight", "3"],
     )
     assert result.exit_code == 0, result.output
     run = json.loads((tmp_path / "r" / "run.json").read_text())
@@ -314,7 +288,6 @@ def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
     assert run["model"]["width"] == 32 and run["train"]["schedule"] == "cosine"
     assert run["train"]["position_noise"] == 5.0 and TrainConfig().position_noise == 20.0
     assert run["train"]["endgame_weight"] == 3.0 and TrainConfig().endgame_weight == 1.0
-    assert run["train"]["start_weight"] == 2.0 and TrainConfig().start_weight == 1.0
     with pytest.raises(ValueError, match="position_noise must be >= 0 units, got -1"):
         TrainConfig(position_noise=-1)
     with pytest.raises(ValueError, match="endgame_weight must be > 0, got 0"):
@@ -406,33 +379,9 @@ def test_endgame_weight_falls_on_samples_with_every_t_dead():
     alive[1, 5:9] = False  # one T left
     alive[2, :5] = False  # every CT dead
     none = torch.zeros(3, 10, dtype=torch.bool)
-    late = _tokens_at([10.0, 10.0, 10.0])
-    weights = _weights(late, alive, none, none, TrainConfig(endgame_weight=3.0))
+    weights = _weights(alive, none, none, TrainConfig(endgame_weight=3.0))
     assert weights[:, 0].tolist() == [3.0, 1.0, 1.0] and (weights == weights[:, :1]).all()
-    assert _weights(late, alive, none, none, TrainConfig()) is None  # the plain mean
-
-
-def _tokens_at(seconds: list[float]) -> torch.Tensor:
-    """(len, 10, N_FEATURES) tokens whose bomb-time-left feature says `seconds` since the plant."""
-    from model import features as F
-
-    tokens = torch.zeros(len(seconds), 10, F.N_FEATURES)
-    left = 1.0 - torch.tensor(seconds) / F.ROUND_TIME
-    tokens[:, :, F.IDX_BOMB_TIME_LEFT] = left[:, None]
-    return tokens
-
-
-def test_start_weight_falls_on_the_first_seconds_after_the_plant():
-    from model.train import START_SECONDS, _weights
-
-    alive = torch.ones(4, 10, dtype=torch.bool)
-    alive[3, 5:] = False  # every T dead within the first seconds: both weights
-    none = torch.zeros(4, 10, dtype=torch.bool)
-    tokens = _tokens_at([0.0, START_SECONDS - 0.1, START_SECONDS + 0.1, 1.0])
-    weights = _weights(tokens, alive, none, none, TrainConfig(start_weight=4.0, endgame_weight=2.0))
-    assert weights[:, 0].tolist() == [4.0, 4.0, 1.0, 8.0] and (weights == weights[:, :1]).all()
-    with pytest.raises(ValueError, match="start_weight must be > 0"):
-        TrainConfig(start_weight=0.0)
+    assert _weights(alive, none, none, TrainConfig()) is None  # the plain mean
 
 
 def test_bait_and_follow_weights_fall_on_their_players_and_count_in_the_mean():
@@ -446,7 +395,7 @@ def test_bait_and_follow_weights_fall_on_their_players_and_count_in_the_mean():
     following = torch.zeros(2, 10, dtype=torch.bool)
     following[0, 2] = following[1, 4] = True
     config = TrainConfig(endgame_weight=3.0, bait_weight=5.0, follow_weight=2.0)
-    weights = _weights(_tokens_at([10.0, 10.0]), alive, baiting, following, config)
+    weights = _weights(alive, baiting, following, config)
     assert weights[0, 1] == 15.0 and weights[0, 0] == 3.0 and weights[1, 3] == 5.0
     assert weights[0, 2] == 6.0 and weights[1, 4] == 2.0 and weights[1, 0] == 1.0
     logits = torch.randn(2, 10, 3, 97)
