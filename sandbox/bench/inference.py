@@ -78,7 +78,31 @@ def bench_inference(queries: int = 1000, checkpoint=None) -> dict:
             "path": str(checkpoint),
             "model": shipped.config.to_dict(),
         }
+        if shipped.config.route:
+            result["checkpoint"]["route_inputs"] = _percentiles(_route_times(queries))
     return result
+
+
+def _route_times(queries: int) -> np.ndarray:
+    """Milliseconds to find the way to the bomb (model.route) for 10 players standing on
+    random area centres: what a route model's live features add to each query."""
+    from model import features as F
+    from model.route import route_inputs
+    from simulator.map import load_map
+
+    world = load_map()
+    rng = np.random.default_rng(0)
+    raw = np.zeros((queries, 10, F.N_RAW), dtype=np.float32)
+    raw[..., :3] = world.centres[rng.integers(0, world.n_areas, (queries, 10))]
+    raw[..., F.RAW_NAMES.index("alive")] = 1.0
+    raw[..., -3:] = world.plant_position("A")
+    route_inputs(world, raw[:1])  # warm-up outside the timing
+    times = np.empty(queries)
+    for i in range(queries):
+        t0 = time.perf_counter()
+        route_inputs(world, raw[i : i + 1])
+        times[i] = time.perf_counter() - t0
+    return times * 1e3
 
 
 def _timed_queries(model, gflops: float, queries: int) -> dict:

@@ -78,3 +78,16 @@ def test_endgame_temperature_applies_once_every_t_is_dead():
         got = endgame.query(tokens[g], alive[g])[alive[g]]
         assert np.abs(got - want).max() < 1e-5
         assert np.abs(endgame.query_many(tokens, alive)[g][alive[g]] - want).max() < 1e-5
+
+
+def test_bench_inference_times_a_route_checkpoints_way_to_the_bomb(tmp_path):
+    from sandbox.bench.inference import bench_inference
+    from tests.checkpoint_helpers import random_checkpoint
+
+    config = ModelConfig(layers=1, width=32, feed_forward=64, history=True, route=True)
+    out = bench_inference(queries=20, checkpoint=random_checkpoint(tmp_path / "r.pt", config))
+    route = out["checkpoint"]["route_inputs"]
+    assert 0 < route["p10_ms"] <= route["median_ms"] <= route["p90_ms"]
+    plain = ModelConfig(layers=1, width=32, feed_forward=64, history=True)
+    out = bench_inference(queries=20, checkpoint=random_checkpoint(tmp_path / "p.pt", plain))
+    assert "route_inputs" not in out["checkpoint"]
