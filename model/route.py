@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from model.features import RAW_NAMES
 from simulator.map import Map
 
 ROUTE_WIDTH = 2
-_IDX_ALIVE = 3  # features.RAW_NAMES
+_IDX_ALIVE = RAW_NAMES.index("alive")
 
 
 def route_inputs(world: Map, raw: np.ndarray) -> np.ndarray:
