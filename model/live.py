@@ -69,7 +69,3 @@ class LiveFeatures:
             np.array([strategy]),
             obs.bomb_position[None],
         )[0]
-
-    def tokens(self, obs: Observation, strategy: int = 1) -> np.ndarray:
-        """(10, N_FEATURES) float32 model tokens of this tick."""
-        return F.expand(self.raw(obs, strategy))

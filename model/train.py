@@ -391,7 +391,7 @@ def warm_start(
     3's, today's without the features schema 4 appended (their weights start at zero).
     motion, stood, lead, route: give a HISTORY model without them the displacement input,
     the time stood still input, the teammate-ahead input (at zero weight), the way to the
-    bomb (widened).
+    bomb (with the straight line's weights: widened, TAKES_OVER).
     feed_forward: widen every encoder layer's feed-forward to this many units
     (grown_feed_forward)."""
     state = read_checkpoint(Path(path), check_features=False)

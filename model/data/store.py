@@ -9,7 +9,6 @@ Layout of a dataset folder:
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import zipfile
@@ -22,6 +21,7 @@ from model import features as F
 from model.bait import bomb_distances, decisions
 from model.route import route_inputs
 from simulator.files import atomic_write, write_json
+from simulator.map import load_map
 
 from .curate import Samples
 from .labels import HORIZONS, MISSING
@@ -204,7 +204,7 @@ def iterate_batches(
             if history:
                 before = F.expand(_shifted(data["raw"][previous[idx]], offset))
                 stood_for = None if counts is None else counts[idx]
-                way = route_inputs(_world(), shifted) if route else None
+                way = route_inputs(load_map(), shifted) if route else None
                 tokens = F.with_history(tokens, before, motion, stood_for, lead, way)
             yield {
                 "tokens": tokens,
@@ -226,14 +226,6 @@ def _shifted(raw: np.ndarray, offset) -> np.ndarray:
     raw = raw.copy()
     raw[..., :3] += offset
     return raw
-
-
-@functools.cache
-def _world():
-    """de_dust2, loaded once, for the route input."""
-    from simulator.map import load_map
-
-    return load_map()
 
 
 def _previous_samples(rounds: np.ndarray, ticks: np.ndarray) -> np.ndarray:

@@ -65,7 +65,8 @@ def train_cmd(
         False,
         "--route",
         help="Also the direction in which each player's shortest walk to the bomb heads next "
-        "(implies --history; model.route). With --init, added to a checkpoint at zero weight.",
+        "(implies --history; model.route). With --init, it takes over the weights of the "
+        "straight-line bomb direction, which restart at zero.",
     ),
     epochs: int = typer.Option(None, min=1),
     batch_size: int = typer.Option(None, min=1),

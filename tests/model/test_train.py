@@ -358,7 +358,7 @@ def test_data_parallel_training_matches_one_process(dust2, scripted, tmp_path, m
 
 def test_the_route_is_appended_last_to_a_route_models_batches(dataset):
     from model import features as F
-    from model.data.store import _world, iterate_batches
+    from model.data.store import iterate_batches
 
     kw = dict(shuffle=False, history=True, lead=True)
     plain = next(iterate_batches(dataset, "train", 64, **kw))["tokens"]
@@ -368,7 +368,6 @@ def test_the_route_is_appended_last_to_a_route_models_batches(dataset):
     norms = np.linalg.norm(routed[..., -2:], axis=-1)
     alive = plain[..., F.IDX_ALIVE] > 0.5
     assert np.all(norms[~alive] == 0) and np.mean(np.isclose(norms[alive], 1.0, atol=1e-4)) > 0.95
-    assert _world() is _world()  # the map loads once
 
 
 def test_endgame_weight_falls_on_samples_with_every_t_dead():
