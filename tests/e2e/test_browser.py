@@ -87,18 +87,25 @@ def test_the_map_and_players_show_in_2d_while_the_3d_view_loads(service, browser
     setup = {"bombsite": "B", "players": [{"team": "CT", "position": at.tolist()}]}
     body = {"setup": setup, "default_source": "idle", "paused": True}
     sid = call(service, "POST", "/api/sessions", body)["id"]
-    browser.send("Page.navigate", url=f"{service}/#session={sid}")
-    wait_for(lambda: browser.js("document.getElementById('loading') !== null"))
+    # Hold the 3-D viewer's requests (a slow client): unheld it can take over within a second of
+    # the 2-D map, too soon to look at the map reliably.
+    browser.send("Fetch.enable", patterns=[{"urlPattern": f"{service}/viewer/*"}])
+    try:
+        browser.send("Page.navigate", url=f"{service}/#session={sid}")
+        wait_for(lambda: browser.js("document.getElementById('loading') !== null"))
 
-    def dot() -> np.ndarray | None:
-        assert not browser.js("document.getElementById('loading').hidden"), "no 2-D map seen"
-        left, top, _, _ = rect(browser, "#viewer")
-        blue = np.argwhere(bluish(view_pixels(browser, SHOTS / "preview.png")))
-        return blue.mean(axis=0)[::-1] + [left, top] if len(blue) > 20 else None
+        def dot() -> np.ndarray | None:
+            assert not browser.js("document.getElementById('loading').hidden"), "no 2-D map seen"
+            left, top, _, _ = rect(browser, "#viewer")
+            blue = np.argwhere(bluish(view_pixels(browser, SHOTS / "preview.png")))
+            return blue.mean(axis=0)[::-1] + [left, top] if len(blue) > 20 else None
 
-    found = []
-    wait_for(lambda: found.append(dot()) or found[-1] is not None, timeout=30)
-    assert np.abs(found[-1] - screen_of(browser, dust2, at)).max() < 12  # framed as 3-D
+        found = []
+        wait_for(lambda: found.append(dot()) or found[-1] is not None, timeout=30)
+        assert np.abs(found[-1] - screen_of(browser, dust2, at)).max() < 12  # framed as 3-D
+    finally:
+        browser.send("Fetch.disable")  # lets the held requests go on
+    wait_for(lambda: browser.js("document.getElementById('loading').hidden"), timeout=60)
 
 
 def test_watch_drag_play_and_record(service, browser, dust2):
