@@ -22,6 +22,7 @@ class ModelConfig:
     stood: bool = False  # with history: how long each player has stood still (up to 5 s) too
     lead: bool = False  # with history: the nearest teammate ahead's lead and closing (model.bait)
     route: bool = False  # with history: where the walk to the bomb heads next (model.route)
+    route_prior: bool = False  # with route: logit bonuses read off it directly (net.RoutePrior)
     features: int = N_FEATURES
     dropout: float = 0.0
 
@@ -40,6 +41,8 @@ class ModelConfig:
             raise ValueError("lead reads the leader's closing off the history pair: needs history")
         if self.route and not self.history:
             raise ValueError("route is an input of the history models: it needs history")
+        if self.route_prior and not self.route:
+            raise ValueError("route_prior reads the route input: it needs route")
 
     @property
     def input_width(self) -> int:
@@ -85,6 +88,7 @@ class TrainConfig:
     schedule: str = "constant"
     warmup_steps: int = 0
     final_lr_fraction: float = 0.05
+    prior_rate_scale: float = 30.0  # the route prior's weights learn at this × the rate
 
     def __post_init__(self):
         if self.schedule not in SCHEDULES:
@@ -95,7 +99,7 @@ class TrainConfig:
             raise ValueError("warmup_steps must be >= 0 and final_lr_fraction in 0..1")
         if self.position_noise < 0:
             raise ValueError(f"position_noise must be >= 0 units, got {self.position_noise}")
-        for name in ("endgame_weight", "bait_weight", "follow_weight"):
+        for name in ("endgame_weight", "bait_weight", "follow_weight", "prior_rate_scale"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
 

@@ -37,7 +37,8 @@ class _AliveOnly(nn.Module):
         for layer in m.encoder.layers:
             x = layer.norm1(x + self._attend(layer.self_attn, x))
             x = layer.norm2(x + layer.linear2(torch.relu(layer.linear1(x))))
-        return m.head(x).reshape(1, -1, len(HORIZONS_MS), N_CLASSES)
+        logits = m.head(x).reshape(1, -1, len(HORIZONS_MS), N_CLASSES)
+        return m.with_prior(logits, tokens, torch.ones(tokens.shape[:2], dtype=torch.bool))
 
     def _attend(self, attn: nn.MultiheadAttention, x: torch.Tensor) -> torch.Tensor:
         c = self.model.config

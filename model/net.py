@@ -4,8 +4,8 @@ for t, t + 125 ms and t + 250 ms.
 tokens (B, 10, F) → 3-layer LeakyReLU embedding to `width` → each player's embedding
 replicated over the 3 horizons plus a sinusoidal encoding of their timestamps (30 tokens) →
 transformer encoder with dead players masked as keys (every token still attends to itself) →
-N_CLASSES logits per token (model.movement). No per-player position embedding, so the model
-is equivariant to reordering players.
+N_CLASSES logits per token (model.movement), plus with route_prior the RoutePrior's bonuses.
+No per-player position embedding, so the model is equivariant to reordering players.
 """
 
 from __future__ import annotations
@@ -16,7 +16,9 @@ import torch
 from torch import nn
 
 from model.config import ModelConfig
-from model.movement import N_CLASSES
+from model.features import IDX_TEAM
+from model.movement import HEADINGS, N_CLASSES, N_DIRECTIONS, encode
+from model.route import ROUTE_WIDTH
 
 HORIZONS_MS = (0.0, 125.0, 250.0)
 
@@ -48,6 +50,7 @@ class MovementModel(nn.Module):
         )
         self.encoder = nn.TransformerEncoder(layer, c.layers, enable_nested_tensor=False)
         self.head = nn.Linear(c.width, N_CLASSES)
+        self.route_prior = RoutePrior() if c.route_prior else None
 
     def forward(
         self, tokens: torch.Tensor, alive: torch.Tensor, temperature: float = 1.0
@@ -58,7 +61,17 @@ class MovementModel(nn.Module):
         x = self.embed(tokens)[:, :, None, :] + self.times[None, None]  # (B, P, 3, W)
         x = x.reshape(b, p * h, -1)
         x = self.encoder(x, mask=self._attention_mask(alive, h))
-        return self.head(x).reshape(b, p, h, N_CLASSES) / temperature
+        return (
+            self.with_prior(self.head(x).reshape(b, p, h, N_CLASSES), tokens, alive) / temperature
+        )
+
+    def with_prior(self, logits: torch.Tensor, tokens: torch.Tensor, alive: torch.Tensor):
+        """logits (B, P, 3, N_CLASSES) plus the route prior's bonuses where there is one."""
+        if self.route_prior is None:
+            return logits
+        is_t = tokens[..., IDX_TEAM] > 0.5
+        bonus = self.route_prior(tokens[..., -ROUTE_WIDTH:], is_t, alive)
+        return logits + bonus.reshape(logits.shape)
 
     def _attention_mask(self, alive: torch.Tensor, h: int) -> torch.Tensor:
         """(B × heads, L, L) True where attention is blocked: keys of dead players (or every
@@ -73,6 +86,35 @@ class MovementModel(nn.Module):
         eye = idx[:, None] == idx[None, :]
         blocked = blocked & ~eye  # out of place, so the graph exports to ONNX
         return blocked.repeat_interleave(self.config.heads, dim=0)
+
+
+class RoutePrior(nn.Module):
+    """Logit bonuses read straight off the way to the bomb (model.route; ModelConfig.route_prior).
+    The demonstrator's moving labels head in the route's direction bin 53-77% of the time, but
+    the transformer's answers spread over the neighbouring bins: a linear read of a unit
+    vector is broadly tuned, and near the bomb its top-1 was 0.17 where the route bin alone
+    gets 0.77 (MODEL_CARD, session 42). So the route's direction is tuned to the 16 movement
+    directions (1 on a direction, 0 from the neighbouring one on), in three groups (T; CT while
+    a T lives; CT after the last T), and mapped linearly to each horizon's logits, from zero."""
+
+    GROUPS = 3
+
+    def __init__(self):
+        super().__init__()
+        headings = HEADINGS[[encode(d) for d in range(N_DIRECTIONS)]]
+        self.register_buffer("headings", torch.tensor(headings, dtype=torch.float32), False)
+        self.neighbour = math.cos(2 * math.pi / N_DIRECTIONS)
+        outputs = len(HORIZONS_MS) * N_CLASSES
+        self.linear = nn.Linear(self.GROUPS * N_DIRECTIONS, outputs, bias=False)
+        nn.init.zeros_(self.linear.weight)
+
+    def forward(self, route: torch.Tensor, is_t: torch.Tensor, alive: torch.Tensor):
+        """route (B, P, 2), is_t and alive (B, P) bool → (B, P, 3 × N_CLASSES)."""
+        tuned = torch.relu(route @ self.headings.T - self.neighbour) / (1 - self.neighbour)
+        t = is_t.float()
+        t_alive = (alive.float() * t).amax(dim=1, keepdim=True)
+        groups = torch.stack([t, (1 - t) * t_alive, (1 - t) * (1 - t_alive)], dim=-1)
+        return self.linear((groups[..., :, None] * tuned[..., None, :]).flatten(-2))
 
 
 def masked_cross_entropy(

@@ -84,6 +84,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
                 model_config.stood,
                 model_config.lead,
                 model_config.route,
+                model_config.route_prior,
             )
         else:
             model = MovementModel(model_config)
@@ -91,7 +92,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
         state, rows = None, []
     stepped = model if ranks.world == 1 else DistributedDataParallel(model)
     optim = torch.optim.Adam(
-        stepped.parameters(), lr=config.learning_rate, betas=(0.9, 0.999), eps=1e-8
+        _parameter_groups(model, config), lr=config.learning_rate, betas=(0.9, 0.999), eps=1e-8
     )
     if state is not None:
         optim.load_state_dict(state["optimizer"])
@@ -213,6 +214,19 @@ def _autocast_dtype(device: torch.device):
     return torch.bfloat16 if device.type == "cpu" and native else None
 
 
+def _parameter_groups(model: MovementModel, config: TrainConfig) -> list[dict]:
+    """The optimizer's groups, each with the scale of the schedule's rate it learns at: the
+    route prior's zero-initialised weights at prior_rate_scale (Adam moves a weight by at most
+    about the rate per step, too little for a prior of a few nats in a short fine-tune)."""
+    named = list(model.named_parameters())
+    prior = [p for name, p in named if name.startswith("route_prior.")]
+    groups = [{"params": [p for name, p in named if not name.startswith("route_prior.")]}]
+    groups[0]["scale"] = 1.0
+    if prior:
+        groups.append({"params": prior, "scale": config.prior_rate_scale})
+    return groups
+
+
 def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, progress, ranks):
     model.train()
     total, count = 0.0, 0
@@ -227,7 +241,8 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
         if k >= per_epoch:
             break
         for group in optim.param_groups:
-            group["lr"] = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
+            rate = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
+            group["lr"] = rate * group.get("scale", 1.0)
         with torch.autocast(device.type, dtype=amp, enabled=amp is not None):
             weights = _weights(alive, baiting, following, config)
             loss = masked_cross_entropy(model(tokens, alive), labels, weights)
@@ -385,13 +400,15 @@ def warm_start(
     stood: bool = False,
     lead: bool = False,
     route: bool = False,
+    route_prior: bool = False,
 ) -> MovementModel:
     """A checkpoint's model to fine-tune. An older feature schema is accepted when its tokens
     are as wide as today's (the weights of the changed features are relearned) or are schema
     3's, today's without the features schema 4 appended (their weights start at zero).
-    motion, stood, lead, route: give a HISTORY model without them the displacement input,
-    the time stood still input, the teammate-ahead input (at zero weight), the way to the
-    bomb (with the straight line's weights: widened, TAKES_OVER).
+    motion, stood, lead, route, route_prior: give a HISTORY model without them the
+    displacement input, the time stood still input, the teammate-ahead input (at zero weight),
+    the way to the bomb (with the straight line's weights: widened, TAKES_OVER), the route
+    prior (at zero weight).
     feed_forward: widen every encoder layer's feed-forward to this many units
     (grown_feed_forward)."""
     state = read_checkpoint(Path(path), check_features=False)
@@ -410,9 +427,12 @@ def warm_start(
             stood=model.config.stood or stood,
             lead=model.config.lead or lead,
             route=model.config.route or route,
+            route_prior=model.config.route_prior or route_prior,
         )
     except ValueError as exc:
-        raise CheckpointError(f"cannot add motion, stood, lead or route to {path}: {exc}") from exc
+        raise CheckpointError(
+            f"cannot add motion, stood, lead, route or route_prior to {path}: {exc}"
+        ) from exc
     model = model if config == model.config else widened(model, config)
     if feed_forward is None or feed_forward == model.config.feed_forward:
         return model
@@ -454,10 +474,10 @@ TAKES_OVER = {
 
 
 def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
-    """The model taking config's wider input (more features, or the displacement), the
-    weights of the new inputs zero: it answers as before until training teaches it what
-    they say. An added route input instead takes the straight line's weights (TAKES_OVER),
-    whose columns start at zero."""
+    """The model taking config's wider input (more features, or the displacement) or an
+    added route prior, the weights of the new inputs zero: it answers as before until
+    training teaches it what they say. An added route input instead takes the straight
+    line's weights (TAKES_OVER), whose columns start at zero."""
     wider = MovementModel(config)
     weights = model.state_dict()
     first = weights["embed.0.weight"]
@@ -472,7 +492,7 @@ def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
             grown[:, columns.index(new)] = first[:, old[replaced]]
             grown[:, columns.index(replaced)] = 0.0
     weights["embed.0.weight"] = grown
-    wider.load_state_dict(weights)
+    wider.load_state_dict({**wider.state_dict(), **weights})  # an added route prior: its zeros
     return wider.eval()
 
 

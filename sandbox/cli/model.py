@@ -68,6 +68,13 @@ def train_cmd(
         "(implies --history; model.route). With --init, it takes over the weights of the "
         "straight-line bomb direction, which restart at zero.",
     ),
+    route_prior: bool = typer.Option(
+        False,
+        "--route-prior",
+        help="Also logit bonuses read straight off the route's direction, tuned to the 16 "
+        "movement directions, by side and phase (implies --route; model.net.RoutePrior). With "
+        "--init, added at zero weight.",
+    ),
     epochs: int = typer.Option(None, min=1),
     batch_size: int = typer.Option(None, min=1),
     learning_rate: float = typer.Option(None, help="Peak rate (the constant one for 'constant')."),
@@ -95,6 +102,11 @@ def train_cmd(
         "the other side of its decision, so that a bait weight does not teach standing behind "
         "every teammate (1: the plain mean).",
     ),
+    prior_rate_scale: float = typer.Option(
+        None,
+        help="The route prior's weights learn at this multiple of the rate (they start at "
+        "zero; Adam moves a weight about the rate per step).",
+    ),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
     nproc: int = typer.Option(
@@ -116,7 +128,8 @@ def train_cmd(
     if init is not None and (layers or heads or width or no_attention or history):
         fail(
             "--init takes the checkpoint's architecture: of the model options only "
-            "--feed-forward (wider), --motion, --stood, --lead and --route can change it"
+            "--feed-forward (wider), --motion, --stood, --lead, --route and --route-prior "
+            "can change it"
         )
     base_model, base_train = RECIPES[recipe]
 
@@ -127,11 +140,12 @@ def train_cmd(
         model = dataclasses.replace(
             base_model,
             no_attention=no_attention,
-            history=history or motion or stood or lead or route,
+            history=history or motion or stood or lead or route or route_prior,
             motion=motion,
             stood=stood,
             lead=lead,
-            route=route,
+            route=route or route_prior,
+            route_prior=route_prior,
             **given(layers=layers, heads=heads, width=width, feed_forward=feed_forward),
         )
         config = dataclasses.replace(
@@ -148,6 +162,7 @@ def train_cmd(
                 endgame_weight=endgame_weight,
                 bait_weight=bait_weight,
                 follow_weight=follow_weight,
+                prior_rate_scale=prior_rate_scale,
             ),
         )
         grow = feed_forward if init is not None else None

@@ -1,5 +1,7 @@
 """Export parity of the single-thread ONNX Runtime path (alive players only)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -91,3 +93,25 @@ def test_bench_inference_times_a_route_checkpoints_way_to_the_bomb(tmp_path):
     plain = ModelConfig(layers=1, width=32, feed_forward=64, history=True)
     out = bench_inference(queries=20, checkpoint=random_checkpoint(tmp_path / "p.pt", plain))
     assert "route_inputs" not in out["checkpoint"]
+
+
+def test_onnx_matches_torch_with_a_route_prior_as_the_ts_die():
+    from model.features import IDX_TEAM
+
+    torch.manual_seed(2)
+    config = ModelConfig(layers=1, width=64, feed_forward=128, history=True, route=True)
+    model = MovementModel(dataclasses.replace(config, route_prior=True)).eval()
+    torch.nn.init.normal_(model.route_prior.linear.weight, std=2.0)
+    fast = FastPolicyModel(model)
+    tokens = np.random.default_rng(0).normal(size=(10, config.input_width)).astype(np.float32)
+    tokens[:, IDX_TEAM] = np.arange(10) >= 5  # CTs 0-4, Ts 5-9
+    angles = np.random.default_rng(1).uniform(0, 2 * np.pi, 10)
+    tokens[:, -2:] = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    for dead in ([], [5, 6, 7, 8], [5, 6, 7, 8, 9], [0, 9]):  # the last T's death flips the CTs
+        alive = np.ones(10, dtype=bool)
+        alive[dead] = False
+        with torch.no_grad():
+            ref = torch.softmax(
+                model(torch.from_numpy(tokens)[None], torch.from_numpy(alive)[None]), dim=-1
+            )[0].numpy()
+        assert np.abs(fast.query(tokens, alive)[alive] - ref[alive]).max() < 1e-4

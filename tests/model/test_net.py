@@ -96,3 +96,28 @@ def test_weighted_loss_counts_each_sample_by_its_weight():
     assert masked_cross_entropy(logits, labels, weights).item() == pytest.approx(want.item())
     plain = masked_cross_entropy(logits, labels, torch.ones(3))
     assert plain.item() == pytest.approx(masked_cross_entropy(logits, labels).item(), rel=1e-6)
+
+
+def test_the_route_prior_favours_the_routes_direction_for_its_own_side_and_phase():
+    from model.movement import N_DIRECTIONS, encode
+    from model.net import RoutePrior
+
+    prior = RoutePrior()
+    assert torch.all(prior.linear.weight == 0)  # it starts out adding nothing
+    # outputs: (horizon, class); inputs: (group T / CT while a T lives / CT after, direction)
+    weight = prior.linear.weight.detach().view(3, N_CLASSES, RoutePrior.GROUPS, N_DIRECTIONS)
+    for d in range(N_DIRECTIONS):
+        weight[:, encode(d), 2, d] = 5.0  # after the last T: each direction votes for its run
+    angle = torch.tensor(2 * torch.pi * 3 / N_DIRECTIONS + 0.05)  # near direction 3, off centre
+    route = torch.stack([torch.cos(angle), torch.sin(angle)]).expand(1, 10, 2)
+    is_t = torch.arange(10)[None] >= 5  # players 5-9 are Ts
+    alive = torch.ones(1, 10, dtype=torch.bool)
+    with torch.no_grad():
+        assert torch.all(prior(route, is_t, alive) == 0)  # a T lives: not the CTs' endgame
+        alive[0, 5:] = False
+        bonus = prior(route, is_t, alive).view(10, 3, N_CLASSES)
+        assert torch.all(prior(torch.zeros(1, 10, 2), is_t, alive) == 0)  # no route, no bonus
+    ct = bonus[0, 0]
+    assert ct.argmax() == encode(3) and ct[encode(3)] > ct[encode(4)] > 0
+    assert ct[encode(2)] == 0 and ct[encode(5)] == 0  # tuned: nothing past the neighbour bin
+    assert torch.all(bonus[5:] == 0)  # the Ts' group has no weights here

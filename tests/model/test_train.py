@@ -213,6 +213,28 @@ def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_pat
         ModelConfig(route=True)
 
 
+def test_a_route_prior_is_added_at_zero_weight_and_learns_at_its_own_rate(dataset, tmp_path):
+    routed = ModelConfig(layers=1, width=32, feed_forward=64, history=True, route=True)
+    train(dataset, tmp_path / "r", routed, TrainConfig(epochs=1, batch_size=64), progress=False)
+    before = load_model(tmp_path / "r" / "best.pt")
+    after = warm_start(tmp_path / "r" / "best.pt", route_prior=True)
+    assert after.config == dataclasses.replace(routed, route_prior=True)
+    tokens, alive = torch.randn(2, 10, routed.input_width), torch.rand(2, 10) > 0.3
+    assert torch.allclose(before(tokens, alive), after(tokens, alive))  # answers as before
+    init = ["--init", str(tmp_path / "r" / "best.pt"), "--epochs", "1", "--batch-size", "64"]
+    run = ["model", "train", str(dataset), "--out", str(tmp_path / "p"), *init]
+    result = CliRunner().invoke(app, [*run, "--route-prior", "--prior-rate-scale", "50"])
+    assert result.exit_code == 0, result.output
+    state = torch.load(tmp_path / "p" / "last.pt", weights_only=True)
+    groups = state["optimizer"]["param_groups"]
+    assert groups[1]["lr"] == pytest.approx(50 * groups[0]["lr"])  # the prior's group
+    assert load_model(tmp_path / "p" / "best.pt").route_prior.linear.weight.abs().sum() > 0
+    history = ModelConfig(layers=1, width=32, feed_forward=64, history=True)
+    train(dataset, tmp_path / "h", history, TrainConfig(epochs=1, batch_size=64), progress=False)
+    with pytest.raises(CheckpointError, match="needs route"):
+        warm_start(tmp_path / "h" / "best.pt", route_prior=True)
+
+
 def test_a_schema_3_checkpoint_warm_starts_with_the_living_counts_at_zero_weight(tmp_path):
     from model import features as F
     from model.train import save_checkpoint
@@ -258,7 +280,7 @@ def test_a_warm_start_widens_the_feed_forward_and_answers_as_before(dataset, tmp
     for option in (["--layers", "2"], ["--history"]):  # not silently ignored
         result = CliRunner().invoke(app, [*run, *option])
         assert result.exit_code == 2
-        assert "only --feed-forward (wider), --motion, --stood, --lead and --route" in result.output
+        assert "only --feed-forward (wider), --motion, --stood, --lead, --route" in result.output
 
 
 def test_cosine_schedule_warms_up_then_decays_to_its_floor():
