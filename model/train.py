@@ -218,12 +218,12 @@ def _parameter_groups(model: MovementModel, config: TrainConfig) -> list[dict]:
     """The optimizer's groups, each with the scale of the schedule's rate it learns at: the
     route prior's zero-initialised weights at prior_rate_scale (Adam moves a weight by at most
     about the rate per step, too little for a prior of a few nats in a short fine-tune)."""
-    named = list(model.named_parameters())
-    prior = [p for name, p in named if name.startswith("route_prior.")]
-    groups = [{"params": [p for name, p in named if not name.startswith("route_prior.")]}]
-    groups[0]["scale"] = 1.0
-    if prior:
-        groups.append({"params": prior, "scale": config.prior_rate_scale})
+    split = {False: [], True: []}
+    for name, p in model.named_parameters():
+        split[name.startswith("route_prior.")].append(p)
+    groups = [{"params": split[False], "scale": 1.0}]
+    if split[True]:
+        groups.append({"params": split[True], "scale": config.prior_rate_scale})
     return groups
 
 
@@ -240,9 +240,9 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
     for k, (tokens, alive, labels, baiting, following) in enumerate(bar):
         if k >= per_epoch:
             break
+        rate = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
         for group in optim.param_groups:
-            rate = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
-            group["lr"] = rate * group.get("scale", 1.0)
+            group["lr"] = rate * group.get("scale", 1.0)  # runs saved before scales: 1
         with torch.autocast(device.type, dtype=amp, enabled=amp is not None):
             weights = _weights(alive, baiting, following, config)
             loss = masked_cross_entropy(model(tokens, alive), labels, weights)

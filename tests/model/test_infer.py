@@ -12,6 +12,17 @@ from model.infer import FastPolicyModel
 from model.net import MovementModel
 
 
+def _fast_and_torch(model, fast, tokens, dead):
+    """The fast path's and the torch model's probabilities for one game with `dead` dead."""
+    alive = np.ones(10, dtype=bool)
+    alive[dead] = False
+    with torch.no_grad():
+        ref = torch.softmax(
+            model(torch.from_numpy(tokens)[None], torch.from_numpy(alive)[None]), dim=-1
+        )[0].numpy()
+    return fast.query(tokens, alive), ref, alive
+
+
 @pytest.mark.parametrize(
     "config",
     [
@@ -26,13 +37,7 @@ def test_onnx_on_alive_players_matches_torch_within_1e_4(config):
     fast = FastPolicyModel(model)
     tokens = np.random.default_rng(0).normal(size=(10, N_FEATURES)).astype(np.float32)
     for dead in ([], [4, 8, 9], [0, 1, 2, 3]):
-        alive = np.ones(10, dtype=bool)
-        alive[dead] = False
-        with torch.no_grad():
-            ref = torch.softmax(
-                model(torch.from_numpy(tokens)[None], torch.from_numpy(alive)[None]), dim=-1
-            )[0].numpy()
-        got = fast.query(tokens, alive)
+        got, ref, alive = _fast_and_torch(model, fast, tokens, dead)
         assert np.abs(got[alive] - ref[alive]).max() < 1e-4
         assert (got[~alive] == 0).all()
         assert np.allclose(got[alive].sum(-1), 1.0, atol=1e-5)
@@ -108,10 +113,5 @@ def test_onnx_matches_torch_with_a_route_prior_as_the_ts_die():
     angles = np.random.default_rng(1).uniform(0, 2 * np.pi, 10)
     tokens[:, -2:] = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
     for dead in ([], [5, 6, 7, 8], [5, 6, 7, 8, 9], [0, 9]):  # the last T's death flips the CTs
-        alive = np.ones(10, dtype=bool)
-        alive[dead] = False
-        with torch.no_grad():
-            ref = torch.softmax(
-                model(torch.from_numpy(tokens)[None], torch.from_numpy(alive)[None]), dim=-1
-            )[0].numpy()
-        assert np.abs(fast.query(tokens, alive)[alive] - ref[alive]).max() < 1e-4
+        got, ref, alive = _fast_and_torch(model, fast, tokens, dead)
+        assert np.abs(got[alive] - ref[alive]).max() < 1e-4
