@@ -66,6 +66,7 @@ class ModelConfig:
 
 
 SCHEDULES = ("constant", "cosine")
+NOISE_SCOPES = ("all", "encoding")
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,9 @@ class TrainConfig:
     batch_size: int = 1024
     epochs: int = 20
     position_noise: float = 20.0
+    # "all": everything read off positions is noised; "encoding": only the position encoding,
+    # so the bomb's direction and distance, the lead and the route stay exact, as in play
+    noise_scope: str = "all"
     endgame_weight: float = 1.0  # loss weight of samples with every T dead (the walk to defuse)
     bait_weight: float = 1.0  # loss weight of CTs the bait rule makes stand (model.bait)
     follow_weight: float = 1.0  # of CTs with a teammate ahead that the rule lets walk
@@ -93,6 +97,10 @@ class TrainConfig:
     def __post_init__(self):
         if self.schedule not in SCHEDULES:
             raise ValueError(f"schedule {self.schedule!r}; allowed: {', '.join(SCHEDULES)}")
+        if self.noise_scope not in NOISE_SCOPES:
+            raise ValueError(
+                f"noise_scope {self.noise_scope!r}; allowed: {', '.join(NOISE_SCOPES)}"
+            )
         if not (self.learning_rate > 0 and self.batch_size >= 1 and self.epochs >= 1):
             raise ValueError("learning_rate must be > 0, batch_size and epochs >= 1")
         if self.warmup_steps < 0 or not 0 <= self.final_lr_fraction <= 1:

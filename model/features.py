@@ -35,6 +35,7 @@ FEATURE_SCHEMA = 4
 BOUNDS_LO = np.array([-2257.0, -1207.0, -204.0])
 BOUNDS_HI = np.array([1832.0, 3157.0, 236.0])
 FREQUENCIES = 10
+POSITION_WIDTH = 3 * (1 + 2 * FREQUENCIES)  # the encoding's columns, first in a token
 ANGLE_SCALE = 30.0  # degrees
 SINCE_SCALE = 5.0  # seconds
 ROUND_TIME = 40.0

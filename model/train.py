@@ -164,6 +164,7 @@ def _batches(dataset, split, config, seed, noise, device, model_config, ranks=No
         config.batch_size // ranks.world,
         seed=seed,
         position_noise=noise,
+        noise_scope=config.noise_scope,
         history=model_config.history,
         motion=model_config.motion,
         stood=model_config.stood,

@@ -153,6 +153,7 @@ def iterate_batches(
     seed: int = 0,
     shuffle: bool = True,
     position_noise: float = 0.0,
+    noise_scope: str = "all",
     history: bool = False,
     share: tuple[int, int] = (0, 1),
     motion: bool = False,
@@ -168,13 +169,15 @@ def iterate_batches(
     shard.
     position_noise: std (world units) of Gaussian noise added to positions before encoding;
     a player's sample and its history sample get the same offset, so the noise moves the
-    pair and leaves the displacement between them as it was played.
+    pair and leaves the displacement between them as it was played. noise_scope "all"
+    noises everything read off the positions; "encoding" only the position encoding, so the
+    bomb's direction and distance, the lead and the route are the played ones (σ 20 puts the
+    route in another 22.5° bin for over half of the CT samples, MODEL_CARD session 43).
     history: tokens (B, 10, 2 × N_FEATURES), each sample followed by the one 125 ms before it
     in its round (itself where there is none), as the HISTORY ablation reads them; motion:
     then the displacement between them (features.with_history); stood: then how many
     decisions each player had stood still in a row (_stood_counts); lead: then the nearest
-    teammate ahead (features.lead_inputs); route: then the way to the bomb (model.route, from
-    the positions with their noise).
+    teammate ahead (features.lead_inputs); route: then the way to the bomb (model.route).
     share: (rank, world) of data-parallel training: this rank's shards, every world-th one."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
@@ -199,12 +202,12 @@ def iterate_batches(
             idx = keep[start : start + batch_size]
             raw = data["raw"][idx]
             offset = rng.normal(0.0, position_noise, raw[..., :3].shape) if position_noise else 0
-            shifted = _shifted(raw, offset)
-            tokens = F.expand(shifted)
+            tokens = _noised_tokens(raw, offset, noise_scope)
             if history:
-                before = F.expand(_shifted(data["raw"][previous[idx]], offset))
+                before = _noised_tokens(data["raw"][previous[idx]], offset, noise_scope)
                 stood_for = None if counts is None else counts[idx]
-                way = route_inputs(load_map(), shifted) if route else None
+                at = _shifted(raw, offset) if noise_scope == "all" else raw
+                way = route_inputs(load_map(), at) if route else None
                 tokens = F.with_history(tokens, before, motion, stood_for, lead, way)
             yield {
                 "tokens": tokens,
@@ -220,6 +223,16 @@ def dataset_folders(folders: Path | Sequence[Path]) -> list[Path]:
     if isinstance(folders, str | Path):
         return [Path(folders)]
     return [Path(f) for f in folders]
+
+
+def _noised_tokens(raw: np.ndarray, offset, scope: str) -> np.ndarray:
+    """Tokens of positions moved by offset: every feature ("all") or only the position
+    encoding ("encoding")."""
+    if scope == "all":
+        return F.expand(_shifted(raw, offset))
+    tokens = F.expand(raw)
+    tokens[..., : F.POSITION_WIDTH] = F.encode_positions(raw[..., :3] + offset)
+    return tokens
 
 
 def _shifted(raw: np.ndarray, offset) -> np.ndarray:

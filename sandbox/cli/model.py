@@ -86,6 +86,12 @@ def train_cmd(
         help="Std (world units) of the Gaussian noise added to training positions (SPEC §5: "
         "20); a player's sample and its history move together.",
     ),
+    noise_scope: str = typer.Option(
+        None,
+        help="What the position noise moves: all (every feature read off positions) or "
+        "encoding (only the position encoding; the bomb's direction and distance, the lead "
+        "and the route stay as played).",
+    ),
     endgame_weight: float = typer.Option(
         None,
         help="Loss weight of the samples in which every T is dead, the CTs' walk to the "
@@ -159,6 +165,7 @@ def train_cmd(
                 schedule=schedule,
                 warmup_steps=warmup_steps,
                 position_noise=position_noise,
+                noise_scope=noise_scope,
                 endgame_weight=endgame_weight,
                 bait_weight=bait_weight,
                 follow_weight=follow_weight,

@@ -140,6 +140,30 @@ def test_motion_is_the_played_displacement_even_under_position_noise(dataset):
     assert np.any(np.abs(expected) > 0.2)  # the scripted players do move
 
 
+def test_noise_scope_encoding_keeps_the_directions_as_played(dataset):
+    """noise_scope "encoding": the noise moves only the position encoding of the pair; the
+    bomb's direction and distance, the lead and the route are those of the played positions,
+    as in live play. "all" noises them too."""
+    from model import features as F
+    from model.data.store import iterate_batches
+
+    def first(noise, scope="all"):
+        kw = dict(shuffle=False, history=True, motion=True, lead=True, route=True)
+        kw.update(position_noise=noise, noise_scope=scope)
+        return next(iterate_batches(dataset, "train", 64, **kw))["tokens"]
+
+    clean, exact, noisy = first(0.0), first(20.0, "encoding"), first(20.0)
+    n, width = F.N_FEATURES, F.POSITION_WIDTH
+    encoding = np.zeros(clean.shape[-1], dtype=bool)
+    encoding[:width] = encoding[n : n + width] = True
+    assert not np.allclose(exact[..., encoding], clean[..., encoding], atol=1e-3)
+    assert np.allclose(exact[..., ~encoding], clean[..., ~encoding], atol=1e-3)
+    bomb = [F.FEATURE_NAMES.index(f"bomb_direction_{c}") for c in "xy"]
+    route = [clean.shape[-1] - 2, clean.shape[-1] - 1]
+    for columns in (bomb, route):
+        assert not np.allclose(noisy[..., columns], clean[..., columns], atol=1e-3)
+
+
 def test_training_counts_the_time_stood_still_as_the_live_agent_does(dataset):
     """The stood input of each sample is what the live agent's count (features.stood_steps
     over its 125 ms queries) would be there, even under position noise."""
@@ -302,7 +326,7 @@ def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
         app,
         ["model", "train", str(dataset), "--out", str(tmp_path / "r"), "--recipe", "cpu"]
         + ["--width", "32", "--epochs", "1", "--batch-size", "64", "--position-noise", "5"]
-        + ["--endgame-weight", "3"],
+        + ["--endgame-weight", "3", "--noise-scope", "encoding"],
     )
     assert result.exit_code == 0, result.output
     run = json.loads((tmp_path / "r" / "run.json").read_text())
@@ -310,6 +334,9 @@ def test_recipes_set_the_defaults_and_flags_override_them(dataset, tmp_path):
     assert run["model"]["width"] == 32 and run["train"]["schedule"] == "cosine"
     assert run["train"]["position_noise"] == 5.0 and TrainConfig().position_noise == 20.0
     assert run["train"]["endgame_weight"] == 3.0 and TrainConfig().endgame_weight == 1.0
+    assert run["train"]["noise_scope"] == "encoding" and TrainConfig().noise_scope == "all"
+    with pytest.raises(ValueError, match="noise_scope 'route'; allowed: all, encoding"):
+        TrainConfig(noise_scope="route")
     with pytest.raises(ValueError, match="position_noise must be >= 0 units, got -1"):
         TrainConfig(position_noise=-1)
     with pytest.raises(ValueError, match="endgame_weight must be > 0, got 0"):
