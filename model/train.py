@@ -79,12 +79,12 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
         if init:
             model = warm_start(
                 init,
-                model_config.motion,
-                init_feed_forward,
-                model_config.stood,
-                model_config.lead,
-                model_config.route,
-                model_config.route_prior,
+                motion=model_config.motion,
+                feed_forward=init_feed_forward,
+                stood=model_config.stood,
+                lead=model_config.lead,
+                route=model_config.route,
+                route_prior=model_config.route_prior,
             )
         else:
             model = MovementModel(model_config)
@@ -396,6 +396,7 @@ def load_model(path: Path, expect: ModelConfig | None = None) -> MovementModel:
 
 def warm_start(
     path: Path,
+    *,
     motion: bool = False,
     feed_forward: int | None = None,
     stood: bool = False,
