@@ -202,12 +202,11 @@ def iterate_batches(
             idx = keep[start : start + batch_size]
             raw = data["raw"][idx]
             offset = rng.normal(0.0, position_noise, raw[..., :3].shape) if position_noise else 0
-            tokens = _noised_tokens(raw, offset, noise_scope)
+            tokens, read = _noised_tokens(raw, offset, noise_scope)
             if history:
-                before = _noised_tokens(data["raw"][previous[idx]], offset, noise_scope)
+                before, _ = _noised_tokens(data["raw"][previous[idx]], offset, noise_scope)
                 stood_for = None if counts is None else counts[idx]
-                at = _shifted(raw, offset) if noise_scope == "all" else raw
-                way = route_inputs(load_map(), at) if route else None
+                way = route_inputs(load_map(), read) if route else None
                 tokens = F.with_history(tokens, before, motion, stood_for, lead, way)
             yield {
                 "tokens": tokens,
@@ -225,14 +224,16 @@ def dataset_folders(folders: Path | Sequence[Path]) -> list[Path]:
     return [Path(f) for f in folders]
 
 
-def _noised_tokens(raw: np.ndarray, offset, scope: str) -> np.ndarray:
-    """Tokens of positions moved by offset: every feature ("all") or only the position
-    encoding ("encoding")."""
+def _noised_tokens(raw: np.ndarray, offset, scope: str) -> tuple[np.ndarray, np.ndarray]:
+    """Tokens of positions moved by offset, on every feature ("all") or only the position
+    encoding ("encoding"), and the raw values the other inputs (the route) read: the moved
+    ones or the played ones."""
     if scope == "all":
-        return F.expand(_shifted(raw, offset))
+        shifted = _shifted(raw, offset)
+        return F.expand(shifted), shifted
     tokens = F.expand(raw)
     tokens[..., : F.POSITION_WIDTH] = F.encode_positions(raw[..., :3] + offset)
-    return tokens
+    return tokens, raw
 
 
 def _shifted(raw: np.ndarray, offset) -> np.ndarray:
