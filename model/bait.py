@@ -1,4 +1,11 @@
-"""The stalled-leader bait rule: a CT stands while the teammate just ahead of it stalls.
+"""The CTs' push and bait rules.
+
+The push rule: a CT with a teammate close behind it pushes, so its start delay and its
+waits at waypoints do not hold it (they would let the teammate catch up). The demonstrator
+follows it by default (`DemonstratorConfig.push_spacing`).
+
+The stalled-leader bait rule (off by default): a CT stands while the teammate just ahead of
+it stalls.
 
 One CT pushes, the one behind baits: it keeps its distance to the bomb over the pusher's
 by standing whenever the pusher stops closing on the bomb (a start delay, a wait at a
@@ -19,6 +26,18 @@ BAIT_SPACING = 300.0  # units: a teammate nearer the bomb by less than this lead
 MIN_LEAD = 200.0  # units: closer behind its leader than this, the bait stands even while it walks
 TOGETHER = 1000.0  # units: only a teammate this close leads
 CLEAR_OF_BOMB = 300.0  # units: nobody baits this close to the bomb (go and defuse)
+
+
+def pushing(
+    pos: np.ndarray, bomb: np.ndarray, alive: np.ndarray, is_t: np.ndarray, spacing: float
+) -> np.ndarray:
+    """(..., 10) bool: the alive CTs with an alive CT teammate less than spacing farther from
+    the bomb (straight-line, as the bomb-distance feature) and within TOGETHER of them. pos
+    (..., 10, 3) feet; bomb (..., 3) or (..., 10, 3); alive, is_t (..., 10) bool."""
+    pos = np.asarray(pos, dtype=np.float64)
+    ct = np.asarray(alive, bool) & ~np.asarray(is_t, bool)
+    lead = _leads(pos, bomb_distances(pos, bomb), ct[..., :, None] & ct[..., None, :])
+    return ct & (lead < spacing).any(axis=-2)  # lead[..., j, i]: i is ahead of j
 
 
 def baiting(

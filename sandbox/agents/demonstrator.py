@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from model.bait import DECISION, baiting
+from model.bait import DECISION, baiting, pushing
 from model.movement import (
     CROUCH,
     N_CLASSES,
@@ -72,6 +72,7 @@ class DemonstratorConfig:
     crouch_near_goal: float = 0.3  # chance to crouch-walk the last 200 units near enemies
     direction_noise: float = 0.1  # probability mass moved to the two neighbouring directions
     bait: bool = False  # CTs follow the stalled-leader bait rule (model.bait); off: as bundled
+    push_spacing: float = 600.0  # a CT this close ahead of a teammate does not wait (0: off)
 
     def __post_init__(self):
         for name in (
@@ -83,6 +84,8 @@ class DemonstratorConfig:
         ):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"DemonstratorConfig.{name} must lie in 0..1")
+        if self.push_spacing < 0:
+            raise ValueError("DemonstratorConfig.push_spacing must be >= 0 (0 turns it off)")
         if self.route_temperature <= 0 or min(self.reaction_weights) < 0:
             raise ValueError("DemonstratorConfig: route_temperature > 0, reaction weights >= 0")
 
@@ -130,9 +133,14 @@ class Demonstrator(MovementSource):
 
     def _sample_route(self, view: TeamView, name: str) -> tuple:
         routes = list(OFFENSE_ROUTES[view.obs.bombsite])
-        if self.rng.random() < self.config.flank_probability:
+        if self.rng.random() < self._flank_probability(view, name):
             routes += FLANKS[view.obs.bombsite]
         return routes[self._softmax_choice(self._route_logits(view, name, routes))]
+
+    def _flank_probability(self, view: TeamView, name: str) -> float:
+        """A pusher takes a main route: a flank leads away from the bomb first, and the
+        teammate behind would pass it."""
+        return 0.0 if self._pushes(view, view.slot(name)) else self.config.flank_probability
 
     def _route_logits(self, view: TeamView, name: str, routes) -> np.ndarray:
         """The route choice's logits: shorter walks to a route's first waypoint are likelier."""
@@ -175,6 +183,9 @@ class Demonstrator(MovementSource):
     def _move(self, view: TeamView, name: str) -> int:
         obs, slot, st = view.obs, view.slot(name), self.state[name]
         pos = obs.position[slot]
+        if self._pushes(view, slot):  # its timers would let the teammate behind catch up
+            st["delay_until"] = min(st["delay_until"], view.now)
+            st["wait_until"] = min(st["wait_until"], view.now)
         if not obs.alive[slot] or view.now < st["delay_until"]:
             return STAND_STILL
         threat = self._threat(view, slot)
@@ -196,6 +207,15 @@ class Demonstrator(MovementSource):
         point = self._next_point(view, name)
         moving = decode(view.moves.get(name, STAND_STILL)).moving
         return move_toward(pos, point, view.speed(name), moving, stature)
+
+    def _pushes(self, view: TeamView, slot: int) -> bool:
+        """A CT with a teammate close behind it (model.bait.pushing)."""
+        if not self.config.push_spacing or view.team != "CT":
+            return False
+        obs = view.obs
+        alive = obs.alive & obs.present
+        at = pushing(obs.position, obs.bomb_position, alive, obs.is_t, self.config.push_spacing)
+        return bool(at[slot])
 
     def _baits(self, view: TeamView, slot: int) -> bool:
         """A CT standing behind its stalled leader (model.bait)."""
@@ -429,7 +449,7 @@ class ShadowDemonstrator(Demonstrator):
         """(len(routes),) the probability the demonstrator's _sample_route gives each of the
         main routes, then the flanks."""
         main = len(OFFENSE_ROUTES[view.obs.bombsite])
-        flank = self.config.flank_probability
+        flank = self._flank_probability(view, name)
         prior = flank * softmax(self._route_logits(view, name, routes))
         prior[:main] += (1 - flank) * softmax(self._route_logits(view, name, routes[:main]))
         return prior

@@ -23,7 +23,7 @@ PLAYERS = [  # push_bait_spacing's start: the pusher, the bait, a T (dead)
 
 class HeldPusher:
     """A round on that start of the demonstrator with the bait rule and without waypoint
-    waits, the pusher (CT0) held at its start until release()."""
+    waits or the push rule, the pusher (CT0) held at its start until release()."""
 
     def __init__(self, world):
         self.sim = Simulator(world)
@@ -33,7 +33,9 @@ class HeldPusher:
         self.sim.set_state(players={"T0": {"alive": False}})
         self.sim.step(self.agents.act(self.sim.observe()))
         demo = self.agents.instances[("CT", "demonstrator")]
-        demo.config = dataclasses.replace(demo.config, wait_probability=0.0, bait=True)
+        demo.config = dataclasses.replace(
+            demo.config, wait_probability=0.0, bait=True, push_spacing=0.0
+        )
         self.state = demo.state
         self.state["CT0"]["delay_until"] = np.inf
         self.state["CT1"].update(delay_until=0.0, wait_until=0.0)
