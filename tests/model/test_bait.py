@@ -1,8 +1,8 @@
-"""The stalled-leader bait rule (model.bait) on hand-placed CTs."""
+"""The push rule and the stalled-leader bait rule (model.bait) on hand-placed CTs."""
 
 import numpy as np
 
-from model.bait import BAIT_SPACING, MIN_LEAD, STALLED_BELOW, baiting, decisions
+from model.bait import BAIT_SPACING, MIN_LEAD, STALLED_BELOW, baiting, decisions, pushing
 
 BOMB = np.array([0.0, 2000.0, 0.0])
 
@@ -97,3 +97,18 @@ def test_the_lead_input_is_the_nearest_teammate_ahead_and_what_it_closed():
     assert np.allclose(lead[0], [2.0, 0.0])  # nobody ahead of the front CT
     assert np.allclose(lead[5, 0], 250.0 / BAIT_SPACING, atol=1e-3)  # Ts lead Ts
     assert lead.shape == (10, F.LEAD_WIDTH)
+
+
+def test_the_ct_with_a_teammate_close_behind_pushes_the_one_behind_does_not():
+    pos, _, alive = _pair(lead=500.0, leader_closed=0.0)
+    is_t = np.zeros(10, bool)
+    assert pushing(pos, BOMB, alive, is_t, 600.0)[:2].tolist() == [True, False]
+    assert not pushing(pos, BOMB, alive, is_t, 400.0).any()  # the teammate is farther behind
+    pos, _, alive = _pair(lead=500.0, leader_closed=0.0, apart_x=1200.0)
+    assert not pushing(pos, BOMB, alive, is_t, 600.0).any()  # too far apart to be followed
+    pos, _, alive = _pair(lead=500.0, leader_closed=0.0)
+    alive[1] = False
+    assert not pushing(pos, BOMB, alive, is_t, 600.0).any()  # nobody alive behind
+    pos, _, alive = _pair(lead=500.0, leader_closed=0.0)
+    is_t[:2] = True
+    assert not pushing(pos, BOMB, alive, is_t, 600.0).any()  # Ts do not push

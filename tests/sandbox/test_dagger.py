@@ -12,7 +12,7 @@ from model.config import ModelConfig
 from model.data.curate import Samples, curate
 from model.data.labels import MISSING
 from model.data.store import iterate_batches, read_manifest
-from model.movement import STAND_STILL, encode, one_hot
+from model.movement import STAND_STILL, decode, encode, one_hot
 from model.train import load_model
 from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import FLANKS, ShadowDemonstrator
@@ -36,9 +36,19 @@ def tiny_checkpoint(tmp_path_factory):
 
 
 def _agreement(samples: Samples, labels: np.ndarray) -> float:
-    """Share of labelled t-labels equal to the velocity labels of what was really done."""
+    """Share of labelled t-labels that agree with the velocity labels of what was really
+    done: both stand, or both move in directions at most one bin apart (a path's heading
+    and the velocity of the player on it often fall in neighbouring bins)."""
     both = (labels[..., 0] != MISSING) & (samples.labels[..., 0] != MISSING)
-    return float((labels[..., 0] == samples.labels[..., 0])[both].mean())
+    pairs = zip(labels[..., 0][both], samples.labels[..., 0][both], strict=True)
+    return float(np.mean([_close(decode(int(a)), decode(int(b))) for a, b in pairs]))
+
+
+def _close(a, b) -> bool:
+    if a.moving != b.moving:
+        return False
+    apart = (a.direction - b.direction) % 16
+    return not a.moving or min(apart, 16 - apart) <= 1
 
 
 def test_labels_are_the_shadow_demonstrators_decisions(dust2, tiny_checkpoint):

@@ -18,9 +18,9 @@ def test_generate_resumes_and_stats_draw_pictures(tmp_path):
     assert result.exit_code == 0, result.output
     first = read_manifest(out)
     assert [r["id"] for r in first["rounds"]] == ["0-0", "0-1"]
-    result = runner.invoke(app, ["data", "generate", "--rounds", "3", "--out", str(out)])
+    result = runner.invoke(app, ["data", "generate", "--rounds", "5", "--out", str(out)])
     manifest = read_manifest(out)
-    assert [r["id"] for r in manifest["rounds"]] == ["0-0", "0-1", "0-2"]  # resumed, not redone
+    assert [r["id"] for r in manifest["rounds"]] == [f"0-{k}" for k in range(5)]  # resumed
     assert manifest["rounds"][:2] == first["rounds"]
     assert all(
         r["result"] in {"bomb_exploded", "bomb_defused", "offense_eliminated"}
@@ -34,7 +34,7 @@ def test_generate_resumes_and_stats_draw_pictures(tmp_path):
     result = runner.invoke(app, ["data", "stats", str(out), "--out", str(tmp_path / "stats")])
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output)
-    assert summary["rounds"] == 3 and 0 <= summary["stand_still_fraction"] <= 1
+    assert summary["rounds"] == 5 and 0 <= summary["stand_still_fraction"] <= 1
     for team in ("CT", "T"):  # the demonstrator keeps a stand and keeps a run
         still_next = summary["still_next"][team]
         assert still_next["after_standing"] > 0.7 and still_next["after_moving"] < 0.3
