@@ -26,6 +26,7 @@ BAIT_SPACING = 300.0  # units: a teammate nearer the bomb by less than this lead
 MIN_LEAD = 200.0  # units: closer behind its leader than this, the bait stands even while it walks
 TOGETHER = 1000.0  # units: only a teammate this close leads
 CLEAR_OF_BOMB = 300.0  # units: nobody baits this close to the bomb (go and defuse)
+PUSH_SPACING = 600.0  # units: the demonstrator's default; push_bait_spacing passes 30/30 seeds
 
 
 def pushing(

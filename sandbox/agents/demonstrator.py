@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from model.bait import DECISION, baiting, pushing
+from model.bait import DECISION, PUSH_SPACING, baiting, pushing
 from model.movement import (
     CROUCH,
     N_CLASSES,
@@ -72,7 +72,7 @@ class DemonstratorConfig:
     crouch_near_goal: float = 0.3  # chance to crouch-walk the last 200 units near enemies
     direction_noise: float = 0.1  # probability mass moved to the two neighbouring directions
     bait: bool = False  # CTs follow the stalled-leader bait rule (model.bait); off: as bundled
-    push_spacing: float = 600.0  # a CT this close ahead of a teammate does not wait (0: off)
+    push_spacing: float = PUSH_SPACING  # a CT this close ahead of a teammate does not wait (0: off)
 
     def __post_init__(self):
         for name in (

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import typer
 
+from model.bait import PUSH_SPACING as PUSH_DEFAULT
+
 from .common import ADDRESS, EXECUTOR, close, executor_from, fail, read_json
 
 BAIT = typer.Option(
@@ -17,6 +19,24 @@ BAIT = typer.Option(
     "bundled): a CT stands while a teammate leads it on the bomb by less than 200, or by less "
     "than 300 and stalls.",
 )
+
+PUSH_SPACING = typer.Option(
+    PUSH_DEFAULT,
+    "--push-spacing",
+    min=0.0,
+    help="The demonstrator's push rule (model.bait): a CT with a teammate less than this "
+    "many units farther from the bomb behind it ends its start delay and waits and takes no "
+    "flank; 0 turns it off (as every dataset made before session 44).",
+)
+
+
+def _rules(bait: bool, push_spacing: float) -> dict:
+    """The demonstrator rules that differ from its defaults (recorded in the manifest)."""
+    return {
+        **({"bait": True} if bait else {}),
+        **({"push_spacing": push_spacing} if push_spacing != PUSH_DEFAULT else {}),
+    }
+
 
 data_app = typer.Typer(help="Demonstrations and datasets: generate, inspect.", no_args_is_help=True)
 
@@ -33,6 +53,7 @@ def data_generate(
     workers: int = typer.Option(1, min=1, help="Processes (or local Ray CPUs)."),
     seed: int = typer.Option(0, help="Run seed: round ids, starts, styles, split."),
     bait: bool = BAIT,
+    push_spacing: float = PUSH_SPACING,
     executor: str = EXECUTOR,
     address: str = ADDRESS,
 ) -> None:
@@ -44,7 +65,7 @@ def data_generate(
         mix = StartMix.parse(starts)
         runner = executor_from(executor, workers, address)
         try:
-            play = functools.partial(demonstrations, bait=bait)
+            play = functools.partial(demonstrations, rules=_rules(bait, push_spacing))
             counts = generate(out, rounds, starts=mix, seed=seed, play=play, executor=runner)
         finally:
             close(runner)
@@ -73,6 +94,7 @@ def data_dagger(
     workers: int = WORKERS,
     seed: int = SEED,
     bait: bool = BAIT,
+    push_spacing: float = PUSH_SPACING,
     executor: str = EXECUTOR,
     address: str = ADDRESS,
 ) -> None:
@@ -81,7 +103,8 @@ def data_dagger(
     from sandbox.data.dagger import labelled_round
 
     source = f"DAgger: {checkpoint.name} drives, shadow demonstrator labels"
-    play = functools.partial(labelled_round, expert_share=expert_share, bait=bait)
+    rules = _rules(bait, push_spacing)
+    play = functools.partial(labelled_round, expert_share=expert_share, rules=rules)
     _student_rounds(
         play, source, checkpoint, rounds, out, starts, seed, (executor, workers, address)
     )

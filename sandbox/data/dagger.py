@@ -17,6 +17,7 @@ trains on the aggregate.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -126,15 +127,15 @@ def play_round(
     styles: tuple[str, str],
     checkpoint: Path,
     expert_share: float = 0.0,
-    bait: bool = False,
+    rules: Mapping | None = None,
 ) -> tuple[Simulator, DaggerMove]:
-    """One round driven by the learned model with a shadow demonstrator per team (with the
-    bait rule of model.bait when bait)."""
+    """One round driven by the learned model with a shadow demonstrator per team (with rules
+    as generate.demonstrator_config takes them)."""
     sim, agents = new_round(round_id, start, LEARNED, {LEARNED: {"checkpoint": checkpoint}})
     world = sim.world
     rng = np.random.default_rng(round_seed(round_id)).spawn(4)
     shadows = {
-        team: ShadowDemonstrator(world, r, demonstrator_config(style, bait))
+        team: ShadowDemonstrator(world, r, demonstrator_config(style, rules))
         for team, style, r in zip(("CT", "T"), styles, rng[:2], strict=True)
     }
     learned = LearnedMove(world, rng[2], checkpoint)
@@ -150,14 +151,12 @@ def labelled_round(
     styles: tuple[str, str],
     checkpoint: Path,
     expert_share: float = 0.0,
-    bait: bool = False,
+    rules: Mapping | None = None,
 ) -> tuple[Samples, dict]:
     """A DAgger round's samples (tokens by curation, labels by the shadow) and its manifest
     entry (datagen.generate's `play`)."""
-    sim, mover = play_round(round_id, start, styles, checkpoint, expert_share, bait)
-    info = {"labels": "shadow demonstrator", "expert_share": expert_share}
-    if bait:
-        info["bait"] = True
+    sim, mover = play_round(round_id, start, styles, checkpoint, expert_share, rules)
+    info = {"labels": "shadow demonstrator", "expert_share": expert_share, **(rules or {})}
     return relabelled(sim, mover, checkpoint, info)
 
 

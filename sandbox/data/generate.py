@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -132,10 +133,10 @@ def _is_number(text: str) -> bool:
 
 
 def play_round(
-    round_id: str, start, styles: tuple[str, str], bait: bool = False
+    round_id: str, start, styles: tuple[str, str], rules: Mapping | None = None
 ) -> tuple[Simulator, float]:
     """One demonstrator-vs-demonstrator round; returns the simulator and its wall time."""
-    options = style_options("demonstrator", styles, bait)
+    options = style_options("demonstrator", styles, rules)
     sim, agents = new_round(round_id, start, "demonstrator", options)
     return sim, run_round(sim, agents)
 
@@ -153,17 +154,18 @@ def new_round(round_id: str, start, source: str, options: dict) -> tuple[Simulat
     return sim, agents
 
 
-def style_options(source: str, styles: tuple[str, str], bait: bool = False) -> dict:
+def style_options(source: str, styles: tuple[str, str], rules: Mapping | None = None) -> dict:
     """AgentSystem source options giving each team's `source` its demonstrator style."""
     return {
-        f"{team}:{source}": {"config": demonstrator_config(style, bait)}
+        f"{team}:{source}": {"config": demonstrator_config(style, rules)}
         for team, style in zip(("CT", "T"), styles, strict=True)
     }
 
 
-def demonstrator_config(style: str, bait: bool = False) -> DemonstratorConfig:
-    """A style's demonstrator, with the bait rule (model.bait) when bait."""
-    return replace(STYLES[style], bait=bait)
+def demonstrator_config(style: str, rules: Mapping | None = None) -> DemonstratorConfig:
+    """A style's demonstrator with rules, DemonstratorConfig fields every style shares
+    (model.bait's rules: {"bait": True}, {"push_spacing": 0.0})."""
+    return replace(STYLES[style], **(rules or {}))
 
 
 def run_round(sim: Simulator, agents: AgentSystem, max_ticks: float = float("inf")) -> float:
@@ -176,15 +178,13 @@ def run_round(sim: Simulator, agents: AgentSystem, max_ticks: float = float("inf
 
 
 def demonstrations(
-    round_id: str, start, styles: tuple[str, str], bait: bool = False
+    round_id: str, start, styles: tuple[str, str], rules: Mapping | None = None
 ) -> tuple[Samples, dict]:
     """A demonstrator round's samples (labels from its velocities) and what the manifest
-    keeps of it."""
-    sim, _ = play_round(round_id, start, styles, bait)
+    keeps of it (the rules too)."""
+    sim, _ = play_round(round_id, start, styles, rules)
     info = {"ticks": sim.tick, "result": sim.result.reason, "think_every": THINK_EVERY}
-    if bait:
-        info["bait"] = True
-    return curate(sim.trace(), sim.world), info
+    return curate(sim.trace(), sim.world), {**info, **(rules or {})}
 
 
 def _work(round_id: str, starts: StartMix, play):

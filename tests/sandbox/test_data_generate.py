@@ -113,19 +113,22 @@ def test_a_start_mixture_draws_from_each_source_by_weight(tmp_path):
     assert {"s0.json", "s1.json", "s2.json"} <= set(labels)
 
 
-def test_the_bait_switch_reaches_both_teams_demonstrators_and_the_manifest(tmp_path):
-    """--bait turns the rule on for every style, in self-play and in DAgger's shadows, and the
-    manifest says so; without it the styles are as bundled."""
+def test_the_rule_switches_reach_both_teams_demonstrators_and_the_manifest(tmp_path):
+    """--bait and --push-spacing set the rules for every style, in self-play and in DAgger's
+    shadows, and the manifest says so; without them the styles are as bundled."""
     from sandbox.data.generate import STYLES, style_options
 
     for style in STYLES:
-        options = style_options("demonstrator", (style, style), bait=True)
-        assert all(o["config"].bait for o in options.values())
+        rules = {"bait": True, "push_spacing": 0.0}
+        options = style_options("demonstrator", (style, style), rules)
+        assert all(o["config"].bait and not o["config"].push_spacing for o in options.values())
         plain = style_options("demonstrator", (style, style))
         assert [o["config"] for o in plain.values()] == [STYLES[style]] * 2
     out = tmp_path / "ds"
-    run = ["data", "generate", "--rounds", "1", "--out", str(out), "--bait"]
+    run = ["data", "generate", "--rounds", "1", "--out", str(out), "--bait", "--push-spacing", "0"]
     result = CliRunner().invoke(app, run)
     assert result.exit_code == 0, result.output
-    manifest = json.loads((out / "manifest.json").read_text())
-    assert [r.get("bait") for r in manifest["rounds"]] == [True]
+    (entry,) = json.loads((out / "manifest.json").read_text())["rounds"]
+    assert entry["bait"] is True and entry["push_spacing"] == 0.0
+    result = CliRunner().invoke(app, [*run[:-1], "-5"])
+    assert result.exit_code == 2 and "--push-spacing" in result.output
