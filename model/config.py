@@ -85,6 +85,7 @@ class TrainConfig:
     endgame_weight: float = 1.0  # loss weight of samples with every T dead (the walk to defuse)
     bait_weight: float = 1.0  # loss weight of CTs the bait rule makes stand (model.bait)
     follow_weight: float = 1.0  # of CTs with a teammate ahead that the rule lets walk
+    push_weight: float = 1.0  # of CTs with a teammate close behind (model.bait.pushing)
     seed: int = 0
     device: str = "auto"  # cuda when present, else cpu
     mixed_precision: bool = True  # train in fp16 (CUDA) / bf16 (CPUs with bf16 units)
@@ -107,7 +108,8 @@ class TrainConfig:
             raise ValueError("warmup_steps must be >= 0 and final_lr_fraction in 0..1")
         if self.position_noise < 0:
             raise ValueError(f"position_noise must be >= 0 units, got {self.position_noise}")
-        for name in ("endgame_weight", "bait_weight", "follow_weight", "prior_rate_scale"):
+        weights = ("endgame_weight", "bait_weight", "follow_weight", "push_weight")
+        for name in (*weights, "prior_rate_scale"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
 

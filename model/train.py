@@ -176,8 +176,7 @@ def _batches(dataset, split, config, seed, noise, device, model_config, ranks=No
             torch.from_numpy(b["tokens"]).to(device),
             torch.from_numpy(b["alive"]).to(device),
             torch.from_numpy(b["labels"]).to(device),
-            torch.from_numpy(b["baiting"]).to(device),
-            torch.from_numpy(b["following"]).to(device),
+            {name: torch.from_numpy(b[key]).to(device) for name, key in RULE.items()},
         )
 
 
@@ -238,14 +237,14 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
     bar = tqdm(
         batches, desc=f"epoch {epoch + 1}", disable=not (progress and ranks.main), unit="batch"
     )
-    for k, (tokens, alive, labels, baiting, following) in enumerate(bar):
+    for k, (tokens, alive, labels, rules) in enumerate(bar):
         if k >= per_epoch:
             break
         rate = config.rate(epoch * per_epoch + k, config.epochs * per_epoch)
         for group in optim.param_groups:
             group["lr"] = rate * group.get("scale", 1.0)  # runs saved before scales: 1
         with torch.autocast(device.type, dtype=amp, enabled=amp is not None):
-            weights = _weights(alive, baiting, following, config)
+            weights = _weights(alive, rules, config)
             loss = masked_cross_entropy(model(tokens, alive), labels, weights)
         optim.zero_grad()
         scaler.scale(loss).backward()
@@ -256,15 +255,16 @@ def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, prog
     return distributed.mean(total / max(count, 1), ranks)
 
 
-def _weights(alive, baiting, following, config: TrainConfig):
+def _weights(alive, rules: dict, config: TrainConfig):
     """Each player's loss weight (B, 10), or None for all 1: endgame_weight where every T
-    (tokens 5-9) is dead, times bait_weight for a CT the bait rule makes stand, or
-    follow_weight for one with a teammate ahead that it lets walk."""
-    if (config.endgame_weight, config.bait_weight, config.follow_weight) == (1.0, 1.0, 1.0):
+    (tokens 5-9) is dead, times bait_weight for a CT the bait rule makes stand,
+    follow_weight for one with a teammate ahead that it lets walk, and push_weight for one
+    with a teammate close behind (rules: RULE's masks by name)."""
+    weight = {name: getattr(config, f"{name}_weight") for name in RULE}
+    if config.endgame_weight == 1.0 and set(weight.values()) == {1.0}:
         return None
     endgame = 1.0 + (config.endgame_weight - 1.0) * F.every_t_dead(alive).float()
-    rule = (config.bait_weight - 1.0) * baiting.float()
-    rule = rule + (config.follow_weight - 1.0) * following.float()
+    rule = sum((weight[name] - 1.0) * rules[name].float() for name in RULE)
     return endgame[:, None] * (1.0 + rule)
 
 
@@ -279,7 +279,8 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
     "stand still" among the t labels, on the given splits (the test split by default). At
     the t labels of the CTs the bait rule makes stand (model.bait): their share of the t
     labels, the share of them labelled "stand still" and the model's mean probability of it;
-    the same for the CTs with a teammate ahead that it lets walk (follow_*)."""
+    the same for the CTs with a teammate ahead that it lets walk (follow_*) and for those with
+    a teammate close behind, which the push rule lets no timer hold (push_*)."""
     model.eval()
     loss_sum = n_batches = 0
     hits = {k: np.zeros(3) for k in (1, 5)}
@@ -290,7 +291,7 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
     batches = (
         b for s in splits for b in _batches(dataset, s, config, 0, 0.0, device, model.config)
     )
-    for k, (tokens, alive, labels, baiting, following) in enumerate(batches):
+    for k, (tokens, alive, labels, rules) in enumerate(batches):
         if max_batches is not None and k >= max_batches:
             break
         logits = model(tokens, alive)
@@ -299,8 +300,8 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
         top5 = logits.topk(5, dim=-1).indices
         mask = labels >= 0
         still += (labels[..., 0] == STAND_STILL).sum().item()
-        _rule_scores(tallies["bait"], logits, labels, baiting)
-        _rule_scores(tallies["follow"], logits, labels, following)
+        for name in RULE:
+            _rule_scores(tallies[name], logits, labels, rules[name])
         for h in range(3):
             m = mask[..., h]
             labelled[h] += m.sum().item()
@@ -319,7 +320,8 @@ def evaluate(model, dataset, batch_size, device="cpu", max_batches=None, splits=
     return out
 
 
-RULE = ("bait", "follow")  # the bait rule's two decisions, as evaluate reports them
+# the bait rule's two decisions and the push rule's, as evaluate reports them: name → batch key
+RULE = {"bait": "baiting", "follow": "following", "push": "pushing"}
 
 
 def _rule_scores(tally: dict, logits, labels, at_players) -> None:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from model import features as F
-from model.bait import bomb_distances, decisions
+from model.bait import PUSH_SPACING, bomb_distances, decisions, pushing
 from model.route import route_inputs
 from simulator.files import atomic_write, write_json
 from simulator.map import load_map
@@ -164,7 +164,8 @@ def iterate_batches(
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
     masked), alive (B, 10), baiting and following (B, 10): the CTs model.bait makes stand
-    and those with a teammate ahead it lets walk. Shards (of all the datasets) and the
+    and those with a teammate ahead it lets walk; pushing (B, 10): the CTs its push rule
+    (at the demonstrator's default spacing) lets no timer hold. Shards (of all the datasets) and the
     samples within each are shuffled with the seed, so samples mix across the rounds of a
     shard.
     position_noise: std (world units) of Gaussian noise added to positions before encoding;
@@ -196,6 +197,7 @@ def iterate_batches(
         previous = _previous_samples(data["round"], data["tick"])
         counts = _stood_counts(data["raw"], previous) if stood else None
         baits, follows = _bait_decisions(data["raw"], previous)
+        pushes = _pushers(data["raw"])
         if shuffle:
             rng.shuffle(keep)
         for start in range(0, len(keep), batch_size):
@@ -214,6 +216,7 @@ def iterate_batches(
                 "alive": data["alive"][idx],
                 "baiting": baits[idx],
                 "following": follows[idx],
+                "pushing": pushes[idx],
             }
 
 
@@ -259,6 +262,12 @@ def _bait_decisions(raw: np.ndarray, previous: np.ndarray) -> tuple[np.ndarray, 
     to_bomb = bomb_distances(raw[..., :3], raw[..., -3:])
     closed = to_bomb[previous] - to_bomb
     return decisions(raw[..., :3], raw[..., -3:], closed, alive, is_t)
+
+
+def _pushers(raw: np.ndarray) -> np.ndarray:
+    """(S, 10) bool: the CTs with a teammate close behind (model.bait.pushing)."""
+    alive, is_t = raw[..., 3] > 0.5, raw[..., 4] > 0.5
+    return pushing(raw[..., :3], raw[..., -3:], alive, is_t, PUSH_SPACING)
 
 
 def _stood_counts(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:

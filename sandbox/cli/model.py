@@ -108,6 +108,11 @@ def train_cmd(
         "the other side of its decision, so that a bait weight does not teach standing behind "
         "every teammate (1: the plain mean).",
     ),
+    push_weight: float = typer.Option(
+        None,
+        help="Loss weight of the CTs with a teammate close behind, whose start delay and "
+        "waits the demonstrator's push rule ends (model.bait; 1: the plain mean).",
+    ),
     prior_rate_scale: float = typer.Option(
         None,
         help="The route prior's weights learn at this multiple of the rate (they start at "
@@ -169,6 +174,7 @@ def train_cmd(
                 endgame_weight=endgame_weight,
                 bait_weight=bait_weight,
                 follow_weight=follow_weight,
+                push_weight=push_weight,
                 prior_rate_scale=prior_rate_scale,
             ),
         )

@@ -112,3 +112,15 @@ def test_the_ct_with_a_teammate_close_behind_pushes_the_one_behind_does_not():
     pos, _, alive = _pair(lead=500.0, leader_closed=0.0)
     is_t[:2] = True
     assert not pushing(pos, BOMB, alive, is_t, 600.0).any()  # Ts do not push
+
+
+def test_the_loader_marks_the_pushers_from_stored_columns():
+    """The training mask (--push-weight) reads position, alive, team and bomb columns."""
+    from model.data.store import _pushers
+
+    pos, _, alive = _pair(lead=500.0, leader_closed=0.0)
+    raw = np.zeros((1, 10, 19))
+    raw[0, :, :3], raw[0, :, 3], raw[0, :, -3:] = pos, alive, BOMB
+    assert _pushers(raw)[0, :2].tolist() == [True, False]
+    raw[0, :2, 4] = 1.0  # Ts
+    assert not _pushers(raw).any()

@@ -426,13 +426,13 @@ def test_endgame_weight_falls_on_samples_with_every_t_dead():
     alive[0, 5:] = False  # every T dead: the CTs' walk to the defuse
     alive[1, 5:9] = False  # one T left
     alive[2, :5] = False  # every CT dead
-    none = torch.zeros(3, 10, dtype=torch.bool)
-    weights = _weights(alive, none, none, TrainConfig(endgame_weight=3.0))
+    none = dict.fromkeys(("bait", "follow", "push"), torch.zeros(3, 10, dtype=torch.bool))
+    weights = _weights(alive, none, TrainConfig(endgame_weight=3.0))
     assert weights[:, 0].tolist() == [3.0, 1.0, 1.0] and (weights == weights[:, :1]).all()
-    assert _weights(alive, none, none, TrainConfig()) is None  # the plain mean
+    assert _weights(alive, none, TrainConfig()) is None  # the plain mean
 
 
-def test_bait_and_follow_weights_fall_on_their_players_and_count_in_the_mean():
+def test_bait_follow_and_push_weights_fall_on_their_players_and_count_in_the_mean():
     from model.net import masked_cross_entropy
     from model.train import _weights
 
@@ -442,10 +442,14 @@ def test_bait_and_follow_weights_fall_on_their_players_and_count_in_the_mean():
     baiting[0, 1] = baiting[1, 3] = True
     following = torch.zeros(2, 10, dtype=torch.bool)
     following[0, 2] = following[1, 4] = True
-    config = TrainConfig(endgame_weight=3.0, bait_weight=5.0, follow_weight=2.0)
-    weights = _weights(alive, baiting, following, config)
+    pushing = torch.zeros(2, 10, dtype=torch.bool)
+    pushing[1, 0] = True
+    rules = {"bait": baiting, "follow": following, "push": pushing}
+    config = TrainConfig(endgame_weight=3.0, bait_weight=5.0, follow_weight=2.0, push_weight=4.0)
+    weights = _weights(alive, rules, config)
     assert weights[0, 1] == 15.0 and weights[0, 0] == 3.0 and weights[1, 3] == 5.0
-    assert weights[0, 2] == 6.0 and weights[1, 4] == 2.0 and weights[1, 0] == 1.0
+    assert weights[0, 2] == 6.0 and weights[1, 4] == 2.0 and weights[1, 0] == 4.0
+    assert weights[1, 1] == 1.0
     logits = torch.randn(2, 10, 3, 97)
     labels = torch.randint(0, 97, (2, 10, 3))
     labels[1, 5:] = -1
@@ -459,3 +463,5 @@ def test_bait_and_follow_weights_fall_on_their_players_and_count_in_the_mean():
         TrainConfig(bait_weight=0.0)
     with pytest.raises(ValueError, match="follow_weight must be > 0"):
         TrainConfig(follow_weight=-1.0)
+    with pytest.raises(ValueError, match="push_weight must be > 0"):
+        TrainConfig(push_weight=0.0)
