@@ -196,8 +196,7 @@ def iterate_batches(
         keep = np.flatnonzero(in_split[data["round"]])
         previous = _previous_samples(data["round"], data["tick"])
         counts = _stood_counts(data["raw"], previous) if stood else None
-        baits, follows = _bait_decisions(data["raw"], previous)
-        pushes = _pushers(data["raw"])
+        baits, follows, pushes = _rule_masks(data["raw"], previous)
         if shuffle:
             rng.shuffle(keep)
         for start in range(0, len(keep), batch_size):
@@ -255,19 +254,15 @@ def _previous_samples(rounds: np.ndarray, ticks: np.ndarray) -> np.ndarray:
     return np.where(ok, prev, idx)
 
 
-def _bait_decisions(raw: np.ndarray, previous: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(S, 10) bool each: the CTs the stalled-leader bait rule makes stand and those it lets
-    follow (model.bait.decisions); a player with no sample 125 ms before closed nothing."""
-    alive, is_t = raw[..., 3] > 0.5, raw[..., 4] > 0.5
-    to_bomb = bomb_distances(raw[..., :3], raw[..., -3:])
+def _rule_masks(raw: np.ndarray, previous: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(S, 10) bool each: the CTs the stalled-leader bait rule makes stand, those it lets
+    follow (model.bait.decisions; a player with no sample 125 ms before closed nothing), and
+    those with a teammate close behind (model.bait.pushing, at the default spacing)."""
+    pos, bomb, alive, is_t = raw[..., :3], raw[..., -3:], raw[..., 3] > 0.5, raw[..., 4] > 0.5
+    to_bomb = bomb_distances(pos, bomb)
     closed = to_bomb[previous] - to_bomb
-    return decisions(raw[..., :3], raw[..., -3:], closed, alive, is_t)
-
-
-def _pushers(raw: np.ndarray) -> np.ndarray:
-    """(S, 10) bool: the CTs with a teammate close behind (model.bait.pushing)."""
-    alive, is_t = raw[..., 3] > 0.5, raw[..., 4] > 0.5
-    return pushing(raw[..., :3], raw[..., -3:], alive, is_t, PUSH_SPACING)
+    baits, follows = decisions(pos, bomb, closed, alive, is_t)
+    return baits, follows, pushing(pos, bomb, alive, is_t, PUSH_SPACING)
 
 
 def _stood_counts(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:

@@ -116,11 +116,12 @@ def test_the_ct_with_a_teammate_close_behind_pushes_the_one_behind_does_not():
 
 def test_the_loader_marks_the_pushers_from_stored_columns():
     """The training mask (--push-weight) reads position, alive, team and bomb columns."""
-    from model.data.store import _pushers
+    from model.data.store import _rule_masks
 
     pos, _, alive = _pair(lead=500.0, leader_closed=0.0)
     raw = np.zeros((1, 10, 19))
     raw[0, :, :3], raw[0, :, 3], raw[0, :, -3:] = pos, alive, BOMB
-    assert _pushers(raw)[0, :2].tolist() == [True, False]
+    itself = np.zeros(1, int)  # no sample 125 ms before
+    assert _rule_masks(raw, itself)[2][0, :2].tolist() == [True, False]
     raw[0, :2, 4] = 1.0  # Ts
-    assert not _pushers(raw).any()
+    assert not _rule_masks(raw, itself)[2].any()
