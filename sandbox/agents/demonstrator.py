@@ -31,7 +31,7 @@ from model.movement import (
 from simulator.map import Map
 
 from .coordinator import planar_distances
-from .routing import PathFollower, move_toward, waypoint_areas
+from .routing import PathFollower, move_toward, was_moving, waypoint_areas
 from .rulemove import OFFENSE_ROUTES
 from .source import MovementSource
 from .view import TeamView
@@ -205,8 +205,7 @@ class Demonstrator(MovementSource):
         if view.now < st["wait_until"] or self._baits(view, slot):
             return STAND_STILL
         point = self._next_point(view, name)
-        moving = decode(view.moves.get(name, STAND_STILL)).moving
-        return move_toward(pos, point, view.speed(name), moving, stature)
+        return move_toward(pos, point, view.speed(name), was_moving(view, name), stature)
 
     def _pushes(self, view: TeamView, slot: int) -> bool:
         """A CT with a teammate close behind it (model.bait.pushing)."""
@@ -233,7 +232,7 @@ class Demonstrator(MovementSource):
         if view.team == "T":
             follower = self.followers[name]
             follower.set_goal(st["spot"])
-            return follower.next_point(obs.position[slot], obs.area[slot])
+            return follower.next_point(obs.position[slot], obs.area[slot], was_moving(view, name))
         last = len(st["route"]) - 1
         areas = waypoint_areas(self.world, st["route"][st["waypoint"]])
         if st["waypoint"] < last and obs.area[slot] in areas:
@@ -265,7 +264,7 @@ class Demonstrator(MovementSource):
             follower.set_goal(
                 world.centres[areas[np.argmin(world.geodesic[obs.area[slot], areas])]]
             )
-        return follower.next_point(obs.position[slot], obs.area[slot])
+        return follower.next_point(obs.position[slot], obs.area[slot], was_moving(view, name))
 
     def _stature(self, view: TeamView, name: str, pos: np.ndarray) -> int:
         """Near possible enemies: crouch over the last stretch to the goal, or walk."""

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from model.movement import STAND_STILL, decode, one_hot
+from model.movement import STAND_STILL, one_hot
 from simulator.map import Map
 
-from .routing import PathFollower, move_toward
+from .routing import PathFollower, move_toward, was_moving
 from .source import MovementSource
 from .view import TeamView
 
@@ -34,8 +34,8 @@ class GameBot(MovementSource):
             return STAND_STILL
         follower = self.followers.setdefault(name, PathFollower(self.world))
         follower.set_goal(obs.bomb_position if view.team == "CT" else self._spot(view, name))
-        point = follower.next_point(obs.position[slot], obs.area[slot])
-        moving = decode(view.moves.get(name, STAND_STILL)).moving
+        moving = was_moving(view, name)
+        point = follower.next_point(obs.position[slot], obs.area[slot], moving)
         return move_toward(obs.position[slot], point, view.speed(name), moving)
 
     def _spot(self, view: TeamView, name: str) -> np.ndarray:

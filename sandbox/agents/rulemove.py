@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from model.movement import STAND_STILL, decode, one_hot
+from model.movement import STAND_STILL, one_hot
 from simulator.map import Map
 
-from .routing import PathFollower, move_toward, waypoint_areas
+from .routing import PathFollower, move_toward, was_moving, waypoint_areas
 from .source import MovementSource
 from .view import TeamView
 
@@ -100,13 +100,14 @@ class RuleMove(MovementSource):
         point = self._next_point(view, name)
         if point is None and view.team == "CT" and self._advance(view, name):
             point = self._next_point(view, name)
-        moving = decode(view.moves.get(name, STAND_STILL)).moving
-        return move_toward(obs.position[slot], point, view.speed(name), moving)
+        return move_toward(obs.position[slot], point, view.speed(name), was_moving(view, name))
 
     def _next_point(self, view: TeamView, name: str):
-        slot = view.slot(name)
-        self.followers[name].set_goal(self._target(view, name))
-        return self.followers[name].next_point(view.obs.position[slot], view.obs.area[slot])
+        slot, follower = view.slot(name), self.followers[name]
+        follower.set_goal(self._target(view, name))
+        return follower.next_point(
+            view.obs.position[slot], view.obs.area[slot], was_moving(view, name)
+        )
 
     def _advance(self, view: TeamView, name: str) -> bool:
         """Arrived at a waypoint's spot without entering its place: go on to the next."""

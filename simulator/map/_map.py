@@ -110,10 +110,12 @@ class Map:
         return np.flatnonzero(self.nav.place == self.places.index(place))
 
     # --- walking ----------------------------------------------------------------------------
-    def path(self, start: int, goal: int) -> list[int]:
-        """A* path of area indices from start to goal, avoiding the stuck areas (SPEC §2)."""
+    def path(self, start: int, goal: int, avoid: np.ndarray | None = None) -> list[int]:
+        """A* path of area indices from start to goal, avoiding the stuck areas (SPEC §2) and
+        any other areas marked in `avoid` (bool per area)."""
         self._check_areas([start, goal])
-        path = _graph.astar(self.graph, self.centres, int(start), int(goal), self.stuck)
+        blocked = self.stuck if avoid is None else self.stuck | avoid
+        path = _graph.astar(self.graph, self.centres, int(start), int(goal), blocked)
         if not path:
             raise MapError(f"no walkable path from area {self.ids[start]} to {self.ids[goal]}")
         return path
@@ -138,15 +140,16 @@ class Map:
         walking_distance."""
         self._check_areas(goals)
         p = _points(point)[0]
-        near = self._walk_starts(p)
+        near = self.walk_starts(p)
         legs = np.linalg.norm(self.centres[near] - p, axis=1)
         return np.min(legs[:, None] + self.geodesic[np.ix_(near, np.asarray(goals))], axis=0)
 
-    def _walk_starts(self, p: np.ndarray) -> np.ndarray:
+    def walk_starts(self, point) -> np.ndarray:
         """The areas a walk from point p may set off through: its own and its neighbours; or,
         where its area has no nav connection (74 of de_dust2's, players stand on some), the
         connected areas within STAND_IN_REACH of p at about its height (else the nearest), so
         that such a point is not out of reach."""
+        p = _points(point)[0]
         area = int(self.nearest_area(p)[0])
         if self.connected[area]:
             return np.r_[area, self._neighbours(area)]
