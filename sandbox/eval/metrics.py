@@ -116,6 +116,15 @@ def stop_seconds(
     return MetricResult.of(motion.mean_stops(traces))
 
 
+@register("stalled_seconds")
+def stalled_seconds(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per team (CT, T): seconds per round that living players press movement keys without
+    getting anywhere (walking into a wall, jumping at a ledge)."""
+    return MetricResult.of(motion.stalled_seconds(traces))
+
+
 def _configuration_error(
     traces: Sequence[Trace],
     reference: Sequence[Trace],

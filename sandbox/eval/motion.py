@@ -16,6 +16,8 @@ from simulator.trace import Trace
 from .rounds import DEFENSE, OFFENSE
 
 STILL_SPEED = 10.0  # units/s: a living player slower than this stands (is in a stop)
+STALL_SECONDS = 2.0  # a player pressing movement keys this long...
+STALL_HEADWAY = 30.0  # ...that gets less than this far (units; a walk covers 250) is stalled
 TEAMS = (OFFENSE, DEFENSE)  # CT, T
 
 
@@ -60,3 +62,31 @@ def mean_stops(traces: Sequence[Trace]) -> np.ndarray:
     """(2,) per team: the mean length of a stop in seconds; NaN for a team that never stops."""
     stops = pooled(team_stops, traces)
     return np.array([np.mean(s) if len(s) else np.nan for s in stops])
+
+
+def stalled(trace: Trace) -> np.ndarray:
+    """(T, 10) bool: the player is alive and has pressed movement keys at every sample of the
+    last STALL_SECONDS, but is less than STALL_HEADWAY from where it was at their start: it
+    walks into a wall or jumps at a ledge. Imported games carry no keys: never stalled."""
+    window = round(STALL_SECONDS * trace.tick_rate)
+    out = np.zeros(trace.alive.shape, dtype=bool)
+    if trace.n_ticks <= window:
+        return out
+    pressing = trace.alive & ((trace.column("forward") != 0) | (trace.column("side") != 0))
+    count = np.cumsum(np.pad(pressing, ((1, 0), (0, 0))), axis=0)
+    held = count[window + 1 :] - count[1:-window] == window  # every sample of (k - window, k]
+    xy = trace.positions[..., :2]
+    headway = np.linalg.norm(xy[window:] - xy[:-window], axis=-1)
+    out[window:] = held & (headway < STALL_HEADWAY)
+    return out
+
+
+def stalled_seconds(traces: Sequence[Trace]) -> np.ndarray:
+    """(2,) per team: stalled player-seconds per round (`stalled`); NaN without rounds."""
+    if not traces:
+        return np.full(2, np.nan)
+    total = np.zeros(2)
+    for trace in traces:
+        stuck = stalled(trace)
+        total += [stuck[:, trace.teams == t].sum() / trace.tick_rate for t in TEAMS]
+    return total / len(traces)

@@ -20,7 +20,7 @@ from simulator.files import atomic_write
 from simulator.map import load_map
 
 from .agents import LEARNED, REFERENCE
-from .motion import STILL_SPEED
+from .motion import STALL_HEADWAY, STALL_SECONDS, STILL_SPEED
 from .occupancy import GRID
 from .scores import BASELINE_ORDER
 from .teamwork import FLANKS, SPREADS
@@ -220,26 +220,26 @@ def movement_table(metrics: dict) -> str:
     if "still_share" not in metrics["reference"]["entries"]:
         return ""  # scored before these metrics existed
     ratios = (metrics.get("noise_floor") or {}).get("ratios", {})
+    columns = {"still_share": _percent(0), "stop_seconds": _digits(2)}
+    headers = ["CT standing %", "T standing %", "CT mean stop (s)", "T mean stop (s)"]
+    if "stalled_seconds" in metrics["reference"]["entries"]:  # scored since session 45
+        columns["stalled_seconds"] = _digits(2)
+        headers += ["CT stalled (s/round)", "T stalled (s/round)"]
     rows = []
     for label, config in _with_reference(metrics):
         speed = config["summary"].get("speed_wasserstein")
         ratio = ratios.get(label, {}).get("speed_wasserstein")
         cells = ["" if speed is None else _times(_fmt(speed), ratio)]
-        cells += _entry_cells(config, {"still_share": _percent(0), "stop_seconds": _digits(2)})
+        cells += _entry_cells(config, columns)
         rows.append([html.escape(label), *cells])
     return _table(
-        [
-            "configuration",
-            "speed distance (units/s)",
-            "CT standing %",
-            "T standing %",
-            "CT mean stop (s)",
-            "T mean stop (s)",
-        ],
+        ["configuration", "speed distance (units/s)", *headers],
         rows,
         "Movement — CT + T 1-D Wasserstein distance of living players' speeds to the "
         "reference's (× the noise floor's), the share of living time spent standing (under "
-        f"{STILL_SPEED:g} units/s) and the mean length of a stop; median ± IQR over iterations",
+        f"{STILL_SPEED:g} units/s), the mean length of a stop, and seconds per round spent "
+        f"pressing movement keys without getting {STALL_HEADWAY:g} units in "
+        f"{STALL_SECONDS:g} s (stalled at a wall); median ± IQR over iterations",
     )
 
 

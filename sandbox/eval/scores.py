@@ -44,6 +44,7 @@ DESCRIPTIVE = (
     "mistake_rounds",
     "still_share",
     "stop_seconds",
+    "stalled_seconds",
     "site_time_share",
     "cleared_seconds",
     *PER_ROUND,

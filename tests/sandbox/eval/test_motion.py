@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sandbox.eval import METRICS, MetricOptions
-from sandbox.eval.motion import team_speeds, team_stops
+from sandbox.eval.motion import STALL_SECONDS, stalled, team_speeds, team_stops
 
 from .builders import make_trace
 
@@ -54,3 +54,24 @@ def test_standing_share_and_mean_stop_per_team(dust2):
     np.testing.assert_allclose(share.value, [(320 - 8) / 320, (320 - 32) / 320])
     stop = METRICS["stop_seconds"](traces, traces, options)
     np.testing.assert_allclose(stop.value, [(0.5 + 1.0 + 2.0 * 9) / 11, 2.0])
+
+
+def test_a_player_pressing_keys_without_getting_anywhere_is_stalled(dust2):
+    """CT0 presses forward at a wall for 3 s; CT1 presses and walks; CT2 stands without
+    pressing; T0 presses while jittering in place, then dies. 16 Hz samples."""
+    ticks = 48
+    positions = np.zeros((ticks, 10, 3))
+    positions[:, 1, 0] = np.arange(ticks) * 250.0 / RATE  # CT1 walks at 250 units/s
+    positions[::2, 5, 0] = 10.0  # T0 jumps 10 units back and forth
+    alive = np.ones((ticks, 10), np.int64)
+    alive[40:, 5] = 0
+    trace = make_trace(positions, alive, rate=RATE)
+    forward = trace.column("forward")
+    forward[:, [0, 1, 5]] = 1.0
+    stuck = stalled(trace)
+    window = round(STALL_SECONDS * RATE)
+    assert not stuck[:window].any()  # not yet pressing for a whole window
+    assert stuck[window:, 0].all() and not stuck[:, [1, 2]].any()
+    assert stuck[window:40, 5].all() and not stuck[40:, 5].any()
+    seconds = METRICS["stalled_seconds"]([trace], [trace], MetricOptions(dust2)).value
+    np.testing.assert_allclose(seconds, [(ticks - window) / RATE, (40 - window) / RATE])

@@ -27,6 +27,7 @@ EXPECTED = {
     "speed_wasserstein": (),
     "still_share": (2,),
     "stop_seconds": (2,),
+    "stalled_seconds": (2,),
     "site_time_share": (2,),
     "cleared_seconds": (2,),
     "flank_error": (5,),
