@@ -13,8 +13,9 @@ from simulator.map import Map
 ARRIVE = 24.0  # units from a target point that count as there
 NEAR = 48.0  # units from a target point where a stalled player takes it as reached
 STUCK_SPEED = 10.0  # u/s: commanded to move but this slow -> an obstacle: jump + crouch
-STALL_DECISIONS = 8  # calls (decisions, 1 s) without headway: the way ahead is blocked
-STALL_PROGRESS = 32.0  # net units over those calls that count as headway (a walk is 130+)
+STALL_DECISIONS = 16  # calls (decisions, 2 s) without headway: the way ahead is blocked
+STALL_PROGRESS = 32.0  # net units over those calls that count as headway (a walk is 250+)
+DETOUR = 400.0  # units a way round a blocked area may add to the walk
 
 
 def waypoint_areas(world: Map, spec) -> np.ndarray:
@@ -30,8 +31,9 @@ class PathFollower:
     A player can stall where the nav mesh says it may walk (a connection its hull does not fit
     through, a ledge too high to jump) or stand in one of the areas with no nav connection.
     After STALL_DECISIONS calls in a row without STALL_PROGRESS of headway the follower
-    avoids the area ahead and replans, or, within NEAR of the goal, takes it as reached (until
-    the goal changes); off the graph it walks into a connected area beside it. A goal in an
+    avoids the area ahead where a way round adds at most DETOUR, or, within NEAR of the goal,
+    takes it as reached (until the goal changes); off the graph it walks into a connected
+    area beside it. A goal in an
     unconnected area is walked to through the connected area nearest it."""
 
     def __init__(self, world: Map):
@@ -72,8 +74,7 @@ class PathFollower:
             return self._off_graph(position, stalled)
         ahead = None if area == self.goal_area else self._ahead(area)
         if stalled and ahead not in (None, self.goal_area):
-            self.blocked[ahead], self.path = True, []
-            ahead = self._ahead(area)
+            ahead = self._detour(area, ahead)
         return self.goal if ahead is None else self._portal(area, ahead)
 
     def _stalled(self, position: np.ndarray, moving: bool) -> bool:
@@ -90,6 +91,26 @@ class PathFollower:
             return False
         self._trail.clear()
         return True
+
+    def _detour(self, area: int, ahead: int) -> int | None:
+        """Avoid the area ahead where a path round it is at most DETOUR longer; else keep
+        the path (and the jump heuristic): a long way round, picked at a door a teammate
+        jams, walked CTs across the map."""
+        path, world = self.path, self.world
+        self.blocked[ahead], self.path = True, []
+        around = self._ahead(area)
+        if (
+            around is not None
+            and self._length(self.path) <= world.geodesic[area, self.goal_area] + DETOUR
+        ):
+            return around
+        self.blocked[ahead], self.path = False, path
+        return ahead
+
+    def _length(self, path: list[int]) -> float:
+        """Walking length of a path of areas, centre to centre."""
+        centres = self.world.centres[path]
+        return float(np.linalg.norm(np.diff(centres, axis=0), axis=1).sum())
 
     def _ahead(self, area: int) -> int | None:
         """The next area on a path from area to the goal's avoiding the blocked ones (those

@@ -11,6 +11,8 @@ from simulator.sim import Simulator
 B_LEDGE = [-1257.05, 2653.05, 128.77]  # above B: the path's way through area 8661 is shut
 B_BOMB = [-1684.03, 2541.06, 6.03]
 OFF_GRAPH = 4303  # a long A area with no nav connection, on the way to the long doors
+OUTSIDE_LONG_DOORS = 1433  # the way on to long A leads through the doors' areas
+LONG_A = [1288.0, 1062.0, -4.0]
 
 
 def _ct_round(dust2, position, bombsite, route, waypoint, bomb=None):
@@ -74,6 +76,20 @@ def test_a_stalled_walk_avoids_the_area_ahead_and_replans(dust2):
     again = _stall(follower, start, area)
     assert follower.blocked[ahead] and ahead not in follower.path
     assert follower.path[0] == area and not np.allclose(first, again)
+
+
+def test_a_stalled_walk_keeps_its_path_where_the_way_round_is_long(dust2):
+    """Round the long doors is a walk across T spawn and mid: a CT jammed in the doors by a
+    teammate used to take it and stray for the rest of the round. It keeps pressing on."""
+    area = int(dust2.index_of([OUTSIDE_LONG_DOORS])[0])
+    start = dust2.centres[area]
+    follower = PathFollower(dust2)
+    follower.set_goal(np.array(LONG_A))
+    first = follower.next_point(start, area)
+    ahead = follower.path[1]
+    again = _stall(follower, start, area)
+    assert not follower.blocked.any() and follower.path[1] == ahead
+    np.testing.assert_allclose(first, again)
 
 
 def test_a_walk_stalled_near_its_goal_takes_it_as_reached_until_the_goal_changes(dust2):
