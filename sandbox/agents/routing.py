@@ -151,7 +151,7 @@ class PathFollower:
         return int(areas[np.argmin(np.linalg.norm(self.world.centres[areas] - point, axis=1))])
 
     def _portal(self, a: int, b: int) -> np.ndarray:
-        return self.world.portals([a], [b])[0]
+        return self.world.portal(a, b)
 
 
 def was_moving(view, name: str) -> bool:

@@ -48,6 +48,7 @@ class Map:
         self.area_index = _locate.build_area_index(nav, self.floor_plane)
         self.sight_grid = _sight.build_sight_grid(nav, self.floor_plane, self.sight_config)
         self.graph = _graph.walk_graph(nav.ids, nav.connections, self.centres)
+        self._portal_cache: dict[tuple[int, int], np.ndarray] = {}
 
     # --- areas and points -------------------------------------------------------------------
     def index_of(self, area_ids) -> np.ndarray:
@@ -187,6 +188,16 @@ class Map:
         xy = np.clip(centre[:, :2], inner_lo, inner_hi)
         apart = np.any(lo > hi + 1.0, axis=1)
         return np.where(apart[:, None], centre, np.c_[xy, centre[:, 2]])
+
+    def portal(self, a: int, b: int) -> np.ndarray:
+        """portals() of one pair, cached (read-only): walks ask for the same few each decision."""
+        key = (int(a), int(b))
+        point = self._portal_cache.get(key)
+        if point is None:
+            point = self.portals([a], [b])[0]
+            point.setflags(write=False)
+            self._portal_cache[key] = point
+        return point
 
     @functools.cached_property
     def _neighbour_table(self) -> tuple[np.ndarray, np.ndarray]:
