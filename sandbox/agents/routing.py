@@ -33,8 +33,8 @@ class PathFollower:
     After STALL_DECISIONS calls in a row without STALL_PROGRESS of headway the follower
     avoids the area ahead where a way round adds at most DETOUR, or, within NEAR of the goal,
     takes it as reached (until the goal changes); off the graph it walks into a connected
-    area beside it. A goal in an
-    unconnected area is walked to through the connected area nearest it."""
+    area beside it. A goal in an unconnected area is walked to through the connected area
+    nearest it."""
 
     def __init__(self, world: Map):
         self.world = world
@@ -62,10 +62,11 @@ class PathFollower:
         was one (a player standing by choice shows no stall)."""
         if self.goal is None or self.reached:
             return None
-        if np.linalg.norm(self.goal[:2] - position[:2]) <= ARRIVE:
+        to_goal = np.linalg.norm(self.goal[:2] - position[:2])
+        if to_goal <= ARRIVE:
             return None
         stalled = self._stalled(position, moving)
-        if stalled and np.linalg.norm(self.goal[:2] - position[:2]) <= NEAR:
+        if stalled and to_goal <= NEAR:
             self.reached = True  # as near as it gets (a centre within a wall's reach)
             return None
         if area < 0:
@@ -75,7 +76,7 @@ class PathFollower:
         ahead = None if area == self.goal_area else self._ahead(area)
         if stalled and ahead not in (None, self.goal_area):
             ahead = self._detour(area, ahead)
-        return self.goal if ahead is None else self._portal(area, ahead)
+        return self.goal if ahead is None else self.world.portal(area, ahead)
 
     def _stalled(self, position: np.ndarray, moving: bool) -> bool:
         """Whether the last STALL_DECISIONS calls, each after a move, made under
@@ -92,7 +93,7 @@ class PathFollower:
         self._trail.clear()
         return True
 
-    def _detour(self, area: int, ahead: int) -> int | None:
+    def _detour(self, area: int, ahead: int) -> int:
         """Avoid the area ahead where a path round it is at most DETOUR longer; else keep
         the path (and the jump heuristic): a long way round, picked at a door a teammate
         jams, walked CTs across the map."""
@@ -145,13 +146,10 @@ class PathFollower:
         if np.linalg.norm(inside - position[:2]) > ARRIVE:  # step into it first
             return np.r_[inside, world.centres[entry, 2]]
         ahead = None if entry == self.goal_area else self._ahead(entry)
-        return self.goal if ahead is None else self._portal(entry, ahead)
+        return self.goal if ahead is None else self.world.portal(entry, ahead)
 
     def _nearest(self, areas: np.ndarray, point: np.ndarray) -> int:
         return int(areas[np.argmin(np.linalg.norm(self.world.centres[areas] - point, axis=1))])
-
-    def _portal(self, a: int, b: int) -> np.ndarray:
-        return self.world.portal(a, b)
 
 
 def was_moving(view, name: str) -> bool:
