@@ -32,6 +32,7 @@ class Samples:
     labels: np.ndarray  # (S, 10, 3) int16, MISSING where masked
     alive: np.ndarray  # (S, 10) bool
     tick: np.ndarray  # (S,) int32 trace tick of each sample
+    stature: np.ndarray  # (S, 10, 2) bool: walking and crouched (features.stature_flags)
 
     def __len__(self) -> int:
         return len(self.tick)
@@ -95,7 +96,9 @@ def curate(trace: Trace, world: Map, strategy: int = 1) -> Samples:
         np.full(len(ticks), strategy),
         np.broadcast_to(bomb, (len(ticks), 3)),
     )
-    return Samples(raw, _labels(trace, ticks, alive, rate), alive, ticks.astype(np.int32))
+    stature = F.stature_flags(trace.column("walking")[ticks] == 1, crouch)
+    labels = _labels(trace, ticks, alive, rate)
+    return Samples(raw, labels, alive, ticks.astype(np.int32), stature)
 
 
 def _labels(trace: Trace, ticks: np.ndarray, alive: np.ndarray, rate: int) -> np.ndarray:
@@ -130,4 +133,5 @@ def _empty() -> Samples:
         np.zeros((0, PLAYER_SLOTS, 3), np.int16),
         np.zeros((0, PLAYER_SLOTS), bool),
         np.zeros(0, np.int32),
+        np.zeros((0, PLAYER_SLOTS, 2), bool),
     )

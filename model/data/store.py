@@ -4,7 +4,9 @@ that streams shards into torch batches without loading everything into memory.
 Layout of a dataset folder:
   manifest.json       schema versions, feature names, source, per-round entries and counts
   shard-00000.npz     raw (S, 10, N_RAW) float32, labels (S, 10, 3) int16, alive (S, 10),
-                      round (S,) int32 index into the manifest's rounds, tick (S,) int32
+                      round (S,) int32 index into the manifest's rounds, tick (S,) int32,
+                      stature (S, 10, 2) bool walking and crouched (datasets whose manifest
+                      says "stature": true; older ones lack it)
 """
 
 from __future__ import annotations
@@ -62,6 +64,7 @@ class DatasetWriter:
                 "raw_names": list(F.RAW_NAMES),
                 "source": source,
                 "split": {"seed": split_seed, "test_fraction": test_fraction},
+                "stature": True,  # every shard holds the stature array
                 "rounds": [],
                 "shards": [],
             }
@@ -95,6 +98,7 @@ class DatasetWriter:
             "alive": np.concatenate([s.alive for s in parts]),
             "round": np.concatenate([np.full(len(s), i, np.int32) for i, s, _ in self._buffer]),
             "tick": np.concatenate([s.tick for s in parts]),
+            "stature": np.concatenate([s.stature for s in parts]),
         }
         atomic_write(self.folder / name, lambda f: np.savez(f, **arrays))
         for *_, entry in self._buffer:
@@ -160,6 +164,7 @@ def iterate_batches(
     stood: bool = False,
     lead: bool = False,
     route: bool = False,
+    stature: bool = False,
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
@@ -178,7 +183,9 @@ def iterate_batches(
     in its round (itself where there is none), as the HISTORY ablation reads them; motion:
     then the displacement between them (features.with_history); stood: then how many
     decisions each player had stood still in a row (_stood_counts); lead: then the nearest
-    teammate ahead (features.lead_inputs); route: then the way to the bomb (model.route).
+    teammate ahead (features.lead_inputs); route: then the way to the bomb (model.route);
+    stature: then each player's walk and crouch flags (features.stature_flags), which only
+    datasets made since they were recorded hold.
     share: (rank, world) of data-parallel training: this rank's shards, every world-th one."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
@@ -186,13 +193,18 @@ def iterate_batches(
     shards = []
     for folder in dataset_folders(folders):
         manifest = read_manifest(folder)
+        if stature and not manifest.get("stature"):
+            raise DatasetError(
+                f"{folder} records no walk and crouch flags (it was made before they were): "
+                "a --stature model needs a dataset made again by mlmove data generate or dagger"
+            )
         in_split = np.array([r["split"] == split for r in manifest["rounds"]], dtype=bool)
         shards += [(folder / s["file"], in_split) for s in manifest["shards"]]
     shards = shards[share[0] :: share[1]]
     order = rng.permutation(len(shards)) if shuffle else range(len(shards))
     for k in order:
         path, in_split = shards[k]
-        data = load_shard(path)
+        data = load_shard(path, SHARD_ARRAYS + (("stature",) if stature else ()))
         keep = np.flatnonzero(in_split[data["round"]])
         previous = _previous_samples(data["round"], data["tick"])
         counts = _stood_counts(data["raw"], previous) if stood else None
@@ -208,7 +220,8 @@ def iterate_batches(
                 before, _ = _noised_tokens(data["raw"][previous[idx]], offset, noise_scope)
                 stood_for = None if counts is None else counts[idx]
                 way = route_inputs(load_map(), read) if route else None
-                tokens = F.with_history(tokens, before, motion, stood_for, lead, way)
+                flags = data["stature"][idx] if stature else None
+                tokens = F.with_history(tokens, before, motion, stood_for, lead, way, flags)
             yield {
                 "tokens": tokens,
                 "labels": data["labels"][idx].astype(np.int64),

@@ -54,6 +54,12 @@ def train_cmd(
         help="Also how long each player has stood still, up to 5 s (implies --history). With "
         "--init, added to a checkpoint at zero weight.",
     ),
+    stature: bool = typer.Option(
+        False,
+        "--stature",
+        help="Also whether each player walks and is crouched now (implies --history; needs "
+        "datasets that record it, made since). With --init, added at zero weight.",
+    ),
     lead: bool = typer.Option(
         False,
         "--lead",
@@ -139,7 +145,8 @@ def train_cmd(
     if init is not None and (layers or heads or width or no_attention or history):
         fail(
             "--init takes the checkpoint's architecture: of the model options only "
-            "--feed-forward (wider), --motion, --stood, --lead, --route and --route-prior "
+            "--feed-forward (wider), --motion, --stood, --stature, --lead, --route and "
+            "--route-prior "
             "can change it"
         )
     base_model, base_train = RECIPES[recipe]
@@ -151,9 +158,10 @@ def train_cmd(
         model = dataclasses.replace(
             base_model,
             no_attention=no_attention,
-            history=history or motion or stood or lead or route or route_prior,
+            history=history or motion or stood or stature or lead or route or route_prior,
             motion=motion,
             stood=stood,
+            stature=stature,
             lead=lead,
             route=route or route_prior,
             route_prior=route_prior,

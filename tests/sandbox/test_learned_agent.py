@@ -161,6 +161,34 @@ def test_a_stood_model_counts_how_long_each_player_has_stood_still(dust2, tmp_pa
     assert counts.max() >= 8  # the RuleMove players wait, so some count up
 
 
+def test_a_stature_model_sees_live_the_walk_and_crouch_flags_curation_records(dust2, tmp_path):
+    """A stature model's two inputs after the time stood still are each player's walking and
+    crouched flags: in play read off the observation, in training off the trace (curation),
+    the same at every decision of a demonstrator round, which walks and crouches."""
+    config = ModelConfig(**SMALL, history=True, motion=True, stood=True, stature=True)
+    source = LearnedMove(dust2, np.random.default_rng(0), checkpoint=random_checkpoint(
+        tmp_path / "w.pt", config))  # fmt: skip
+    agents = AgentSystem(dust2, default_source="demonstrator", seed=8)
+    sim, _ = play(dust2, 8, agents)
+    live = {}
+    width = F.STATURE_WIDTH
+    while sim.result is None:
+        obs = sim.observe()
+        source.observe(obs)
+        if obs.tick % 16 == 0:
+            tokens = source.tokens(obs)
+            assert tokens.shape[-1] == config.input_width
+            live[obs.tick] = tokens[:, -width:]
+        sim.step(agents.act(obs))
+    samples = curate(sim.trace(), dust2)
+    ticks = [k for k, tick in enumerate(samples.tick) if tick in live]
+    assert len(ticks) > 20
+    for k in ticks:
+        assert np.array_equal(live[samples.tick[k]], samples.stature[k]), samples.tick[k]
+    flags = samples.stature[ticks][samples.alive[ticks]]
+    assert flags[:, 0].any() and flags[:, 1].any() and not flags.all()  # walks, crouches, runs
+
+
 def test_a_route_model_reads_the_way_to_the_bomb_live(dust2, tmp_path):
     """The last two inputs of a route model are model.route's directions for the observed
     positions: the same function training reads from its datasets."""
