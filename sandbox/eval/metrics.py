@@ -125,6 +125,15 @@ def stalled_seconds(
     return MetricResult.of(motion.stalled_seconds(traces))
 
 
+@register("stature_switches")
+def stature_switches(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """Per team (CT, T): changes of stature (run, walk, crouch) per 100 pairs of moving
+    decisions: how often players switch between walking and running."""
+    return MetricResult.of(motion.stature_switches(traces))
+
+
 def _configuration_error(
     traces: Sequence[Trace],
     reference: Sequence[Trace],

@@ -11,6 +11,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from model.data.labels import statures
 from simulator.trace import Trace
 
 from .rounds import DEFENSE, OFFENSE
@@ -18,6 +19,7 @@ from .rounds import DEFENSE, OFFENSE
 STILL_SPEED = 10.0  # units/s: a living player slower than this stands (is in a stop)
 STALL_SECONDS = 2.0  # a player pressing movement keys this long...
 STALL_HEADWAY = 30.0  # ...that gets less than this far (units; a walk covers 250) is stalled
+DECISION_SECONDS = 0.125  # the agents' think interval: stature switches are counted across it
 TEAMS = (OFFENSE, DEFENSE)  # CT, T
 
 
@@ -90,3 +92,23 @@ def stalled_seconds(traces: Sequence[Trace]) -> np.ndarray:
         stuck = stalled(trace)
         total += [stuck[:, trace.teams == t].sum() / trace.tick_rate for t in TEAMS]
     return total / len(traces)
+
+
+def stature_switches(traces: Sequence[Trace]) -> np.ndarray:
+    """(2,) per team: of the pairs of a living player's samples one decision apart at which it
+    moves (STILL_SPEED or faster) both times, how many per 100 change stature (run, walk,
+    crouch). The demonstrator draws once a round whether a player walks near enemies, so its
+    players keep their stature; a model that draws it afresh each decision switches often.
+    NaN for a team that never moves."""
+    switched, pairs = np.zeros(2), np.zeros(2)
+    for trace in traces:
+        gap = max(round(DECISION_SECONDS * trace.tick_rate), 1)
+        stature = statures(trace.column("walking") == 1, trace.column("duck") >= 0.5)
+        moving = trace.alive & (planar_speeds(trace) >= STILL_SPEED)
+        both = moving[gap:] & moving[:-gap]
+        change = both & (stature[gap:] != stature[:-gap])
+        for k, t in enumerate(TEAMS):
+            pairs[k] += both[:, trace.teams == t].sum()
+            switched[k] += change[:, trace.teams == t].sum()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(pairs > 0, 100.0 * switched / pairs, np.nan)

@@ -225,6 +225,9 @@ def movement_table(metrics: dict) -> str:
     if "stalled_seconds" in metrics["reference"]["entries"]:  # scored since session 45
         columns["stalled_seconds"] = _digits(2)
         headers += ["CT stalled (s/round)", "T stalled (s/round)"]
+    if "stature_switches" in metrics["reference"]["entries"]:  # scored since session 46
+        columns["stature_switches"] = _digits(1)
+        headers += ["CT stature switches", "T stature switches"]
     rows = []
     for label, config in _with_reference(metrics):
         speed = config["summary"].get("speed_wasserstein")
@@ -239,7 +242,8 @@ def movement_table(metrics: dict) -> str:
         "reference's (× the noise floor's), the share of living time spent standing (under "
         f"{STILL_SPEED:g} units/s), the mean length of a stop, and seconds per round spent "
         f"pressing movement keys without getting {STALL_HEADWAY:g} units in "
-        f"{STALL_SECONDS:g} s (stalled at a wall); median ± IQR over iterations",
+        f"{STALL_SECONDS:g} s (stalled at a wall), and changes between running, walking and "
+        "crouching per 100 pairs of moving decisions; median ± IQR over iterations",
     )
 
 

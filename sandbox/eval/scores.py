@@ -45,6 +45,7 @@ DESCRIPTIVE = (
     "still_share",
     "stop_seconds",
     "stalled_seconds",
+    "stature_switches",
     "site_time_share",
     "cleared_seconds",
     *PER_ROUND,

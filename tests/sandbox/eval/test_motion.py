@@ -75,3 +75,24 @@ def test_a_player_pressing_keys_without_getting_anywhere_is_stalled(dust2):
     assert stuck[window:40, 5].all() and not stuck[40:, 5].any()
     seconds = METRICS["stalled_seconds"]([trace], [trace], MetricOptions(dust2)).value
     np.testing.assert_allclose(seconds, [(ticks - window) / RATE, (40 - window) / RATE])
+
+
+def test_stature_switches_count_changes_between_moving_decisions_per_team(dust2):
+    """At 16 Hz a decision is two samples. CT0 runs 1 s then walks 1 s (one change, at the
+    decisions that straddle it); CT1 walks throughout; CT2 alternates walk and run every
+    decision; T0 walks, stands, then runs (no moving pair across the stop); the rest stand."""
+    ticks = 32
+    velocity = np.zeros((ticks, 10, 3))
+    velocity[:, [0, 1, 2], 0] = 200.0
+    velocity[:10, 5, 0] = velocity[22:, 5, 0] = 200.0
+    walking = np.zeros((ticks, 10), np.int64)
+    walking[16:, 0] = walking[:, 1] = walking[:10, 5] = 1
+    walking[(np.arange(ticks) // 2) % 2 == 1, 2] = 1
+    alive = np.ones((ticks, 10), np.int64)
+    trace = make_trace(
+        np.zeros((ticks, 10, 3)), alive, rate=RATE, velocity=velocity, walking=walking
+    )
+    switches = METRICS["stature_switches"]([trace], [trace], MetricOptions(dust2)).value
+    pairs = ticks - 2  # per moving CT: samples two apart
+    ct_changes = 2 + 0 + pairs  # CT0 across its change, CT1 never, CT2 at every pair
+    np.testing.assert_allclose(switches, [100 * ct_changes / (3 * pairs), 0.0])

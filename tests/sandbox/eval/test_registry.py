@@ -28,6 +28,7 @@ EXPECTED = {
     "still_share": (2,),
     "stop_seconds": (2,),
     "stalled_seconds": (2,),
+    "stature_switches": (2,),
     "site_time_share": (2,),
     "cleared_seconds": (2,),
     "flank_error": (5,),
