@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from model.features import LEAD_WIDTH, MOTION_WIDTH, N_FEATURES, STATURE_WIDTH
+from model.features import LEAD_WIDTH, MOTION_WIDTH, N_FEATURES, STATE_FLAGS
 from model.route import ROUTE_WIDTH
 
 
@@ -20,7 +20,7 @@ class ModelConfig:
     history: bool = False  # HISTORY ablation: the previous sample's tokens as extra input
     motion: bool = False  # with history: each player's displacement over those 125 ms too
     stood: bool = False  # with history: how long each player has stood still (up to 5 s) too
-    stature: bool = False  # with history: whether each player walks and crouches now
+    state_flags: bool = False  # with history: whether each player walks, crouches, defuses now
     lead: bool = False  # with history: the nearest teammate ahead's lead and closing (model.bait)
     route: bool = False  # with history: where the walk to the bomb heads next (model.route)
     route_prior: bool = False  # with route: logit bonuses read off it directly (net.RoutePrior)
@@ -38,8 +38,8 @@ class ModelConfig:
             )
         if self.stood and not self.history:
             raise ValueError("stood counts the history samples stood still: it needs history")
-        if self.stature and not self.history:
-            raise ValueError("stature is an input of the history models: it needs history")
+        if self.state_flags and not self.history:
+            raise ValueError("state_flags are an input of the history models: they need history")
         if self.lead and not self.history:
             raise ValueError("lead reads the leader's closing off the history pair: needs history")
         if self.route and not self.history:
@@ -50,11 +50,12 @@ class ModelConfig:
     @property
     def input_width(self) -> int:
         """Numbers per player token: the features, twice with HISTORY (now and 125 ms before),
-        then the displacement with motion, the time stood still with stood, the walk and crouch
-        flags with stature, the teammate ahead with lead, the way to the bomb with route."""
+        then the displacement with motion, the time stood still with stood, the walk, crouch
+        and defuse flags with state_flags, the teammate ahead with lead, the way to the bomb
+        with route."""
         pair = self.features * (2 if self.history else 1)
         extra = (MOTION_WIDTH if self.motion else 0) + (1 if self.stood else 0)
-        extra += STATURE_WIDTH if self.stature else 0
+        extra += len(STATE_FLAGS) if self.state_flags else 0
         extra += LEAD_WIDTH if self.lead else 0
         return pair + extra + (ROUTE_WIDTH if self.route else 0)
 

@@ -187,15 +187,16 @@ STILL_BELOW = 2.5  # units moved in 125 ms (20 units/s): a player moving less st
 
 
 LEAD_WIDTH = 2
-STATURE_WIDTH = 2  # walking, crouching
+STATE_FLAGS = ("walking", "crouched", "defusing")
 
 
-def stature_flags(walking: np.ndarray, crouching: np.ndarray) -> np.ndarray:
-    """(..., 10, STATURE_WIDTH) bool: whether each player holds walk and is crouched now.
-    The demonstrator draws once a round whether a player walks near enemies; the displacement
-    shows that only faintly, and a model without it switched between walk and run ten times
-    as often as its teacher (MODEL_CARD.md, session 46)."""
-    return np.stack([np.asarray(walking, bool), np.asarray(crouching, bool)], axis=-1)
+def state_flags(walking: np.ndarray, crouched: np.ndarray, defusing: np.ndarray) -> np.ndarray:
+    """(..., 10, len(STATE_FLAGS)) bool: what each player does now that the positions cannot
+    show (MODEL_CARD.md, session 46). The demonstrator draws once a round whether a player
+    walks near enemies, and a model that read it off the displacement kept its stature 77% of
+    the time where its teacher kept it 98%. Beside a teammate who defuses a CT stands half the
+    time, and alone it walks on: without the flag a lone CT creeps up to the bomb."""
+    return np.stack([np.asarray(f, bool) for f in (walking, crouched, defusing)], axis=-1)
 
 
 def with_history(
@@ -205,7 +206,7 @@ def with_history(
     stood: np.ndarray | None = None,
     lead: bool = False,
     route: np.ndarray | None = None,
-    stature: np.ndarray | None = None,
+    flags: np.ndarray | None = None,
 ) -> np.ndarray:
     """A HISTORY model's input: each token followed by the same player's token 125 ms earlier
     (the current one again where there is none). Training, live play and rollouts all pair
@@ -218,7 +219,7 @@ def with_history(
     teammate closed on it over the 125 ms (lead_inputs): a 1-layer model reads neither off
     the log-scaled bomb distances of two tokens (a 300-unit lead 1600 units out is 0.04).
     route: (..., 10, ROUTE_WIDTH) the way to the bomb (model.route.route_inputs, which needs
-    the map), appended last. stature: (..., 10, STATURE_WIDTH) stature_flags, after stood."""
+    the map), appended last. flags: (..., 10, len(STATE_FLAGS)) state_flags, after stood."""
     before = tokens if before is None else before
     parts = [tokens, before]
     if motion:
@@ -226,8 +227,8 @@ def with_history(
         parts.append(np.clip(moved, -2.0, 2.0).astype(np.float32))
     if stood is not None:
         parts.append((np.asarray(stood)[..., None] / STOOD_STEPS).astype(np.float32))
-    if stature is not None:
-        parts.append(np.asarray(stature, dtype=np.float32))
+    if flags is not None:
+        parts.append(np.asarray(flags, dtype=np.float32))
     if lead:
         parts.append(lead_inputs(tokens, before))
     if route is not None:

@@ -85,7 +85,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
                 lead=model_config.lead,
                 route=model_config.route,
                 route_prior=model_config.route_prior,
-                stature=model_config.stature,
+                state_flags=model_config.state_flags,
             )
         else:
             model = MovementModel(model_config)
@@ -171,7 +171,7 @@ def _batches(dataset, split, config, seed, noise, device, model_config, ranks=No
         stood=model_config.stood,
         lead=model_config.lead,
         route=model_config.route,
-        stature=model_config.stature,
+        state_flags=model_config.state_flags,
         share=ranks.share,
     ):
         yield (
@@ -407,15 +407,15 @@ def warm_start(
     lead: bool = False,
     route: bool = False,
     route_prior: bool = False,
-    stature: bool = False,
+    state_flags: bool = False,
 ) -> MovementModel:
     """A checkpoint's model to fine-tune. An older feature schema is accepted when its tokens
     are as wide as today's (the weights of the changed features are relearned) or are schema
     3's, today's without the features schema 4 appended (their weights start at zero).
-    motion, stood, lead, route, route_prior, stature: give a HISTORY model without them the
+    motion, stood, lead, route, route_prior, state_flags: give a HISTORY model without them the
     displacement input, the time stood still input, the teammate-ahead input (at zero weight),
     the way to the bomb (with the straight line's weights: widened, TAKES_OVER), the route
-    prior, the walk and crouch flags (at zero weight).
+    prior, the walk, crouch and defuse flags (at zero weight).
     feed_forward: widen every encoder layer's feed-forward to this many units
     (grown_feed_forward)."""
     state = read_checkpoint(Path(path), check_features=False)
@@ -435,11 +435,11 @@ def warm_start(
             lead=model.config.lead or lead,
             route=model.config.route or route,
             route_prior=model.config.route_prior or route_prior,
-            stature=model.config.stature or stature,
+            state_flags=model.config.state_flags or state_flags,
         )
     except ValueError as exc:
         raise CheckpointError(
-            f"cannot add motion, stood, stature, lead, route or route_prior to {path}: {exc}"
+            f"cannot add motion, stood, state flags, lead, route or route_prior to {path}: {exc}"
         ) from exc
     model = model if config == model.config else widened(model, config)
     if feed_forward is None or feed_forward == model.config.feed_forward:
@@ -506,14 +506,14 @@ def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
 
 def _input_columns(config: ModelConfig) -> list[tuple[str, int]]:
     """What each input of the embedding is: ("now" or "before", feature index), then
-    ("motion", axis), then ("stood", 0), then ("stature", k), then ("lead", k), then
+    ("motion", axis), then ("stood", 0), then ("flags", k), then ("lead", k), then
     ("route", k). Feature
     indices carry across schemas because new ones are appended."""
     blocks = ("now", "before") if config.history else ("now",)
     columns = [(b, i) for b in blocks for i in range(config.features)]
     columns += [("motion", i) for i in range(F.MOTION_WIDTH if config.motion else 0)]
     columns += [("stood", 0)] if config.stood else []
-    columns += [("stature", k) for k in range(F.STATURE_WIDTH if config.stature else 0)]
+    columns += [("flags", k) for k in range(len(F.STATE_FLAGS) if config.state_flags else 0)]
     columns += [("lead", k) for k in range(F.LEAD_WIDTH if config.lead else 0)]
     return columns + [("route", k) for k in range(ROUTE_WIDTH if config.route else 0)]
 

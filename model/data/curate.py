@@ -32,7 +32,7 @@ class Samples:
     labels: np.ndarray  # (S, 10, 3) int16, MISSING where masked
     alive: np.ndarray  # (S, 10) bool
     tick: np.ndarray  # (S,) int32 trace tick of each sample
-    stature: np.ndarray  # (S, 10, 2) bool: walking and crouched (features.stature_flags)
+    flags: np.ndarray  # (S, 10, len(STATE_FLAGS)) bool (features.state_flags)
 
     def __len__(self) -> int:
         return len(self.tick)
@@ -96,9 +96,10 @@ def curate(trace: Trace, world: Map, strategy: int = 1) -> Samples:
         np.full(len(ticks), strategy),
         np.broadcast_to(bomb, (len(ticks), 3)),
     )
-    stature = F.stature_flags(trace.column("walking")[ticks] == 1, crouch)
+    defusing = trace.column("defusing")[ticks] == 1
+    flags = F.state_flags(trace.column("walking")[ticks] == 1, crouch, defusing)
     labels = _labels(trace, ticks, alive, rate)
-    return Samples(raw, labels, alive, ticks.astype(np.int32), stature)
+    return Samples(raw, labels, alive, ticks.astype(np.int32), flags)
 
 
 def _labels(trace: Trace, ticks: np.ndarray, alive: np.ndarray, rate: int) -> np.ndarray:
@@ -133,5 +134,5 @@ def _empty() -> Samples:
         np.zeros((0, PLAYER_SLOTS, 3), np.int16),
         np.zeros((0, PLAYER_SLOTS), bool),
         np.zeros(0, np.int32),
-        np.zeros((0, PLAYER_SLOTS, 2), bool),
+        np.zeros((0, PLAYER_SLOTS, len(F.STATE_FLAGS)), bool),
     )

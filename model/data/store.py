@@ -5,8 +5,8 @@ Layout of a dataset folder:
   manifest.json       schema versions, feature names, source, per-round entries and counts
   shard-00000.npz     raw (S, 10, N_RAW) float32, labels (S, 10, 3) int16, alive (S, 10),
                       round (S,) int32 index into the manifest's rounds, tick (S,) int32,
-                      stature (S, 10, 2) bool walking and crouched (datasets whose manifest
-                      says "stature": true; older ones lack it)
+                      flags (S, 10, k) bool, features.STATE_FLAGS (datasets whose manifest
+                      names them under "flags"; older ones lack it)
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ class DatasetWriter:
                 "raw_names": list(F.RAW_NAMES),
                 "source": source,
                 "split": {"seed": split_seed, "test_fraction": test_fraction},
-                "stature": True,  # every shard holds the stature array
+                "flags": list(F.STATE_FLAGS),  # every shard holds these state flags
                 "rounds": [],
                 "shards": [],
             }
@@ -98,7 +98,7 @@ class DatasetWriter:
             "alive": np.concatenate([s.alive for s in parts]),
             "round": np.concatenate([np.full(len(s), i, np.int32) for i, s, _ in self._buffer]),
             "tick": np.concatenate([s.tick for s in parts]),
-            "stature": np.concatenate([s.stature for s in parts]),
+            "flags": np.concatenate([s.flags for s in parts]),
         }
         atomic_write(self.folder / name, lambda f: np.savez(f, **arrays))
         for *_, entry in self._buffer:
@@ -164,7 +164,7 @@ def iterate_batches(
     stood: bool = False,
     lead: bool = False,
     route: bool = False,
-    stature: bool = False,
+    state_flags: bool = False,
 ) -> Iterator[dict[str, np.ndarray]]:
     """Batches of one split of one dataset or several (aggregated, as DAgger trains), one
     shard in memory at a time: tokens (B, 10, N_FEATURES), labels (B, 10, 3) int64 (MISSING
@@ -184,8 +184,8 @@ def iterate_batches(
     then the displacement between them (features.with_history); stood: then how many
     decisions each player had stood still in a row (_stood_counts); lead: then the nearest
     teammate ahead (features.lead_inputs); route: then the way to the bomb (model.route);
-    stature: then each player's walk and crouch flags (features.stature_flags), which only
-    datasets made since they were recorded hold.
+    state_flags: then whether each player walks, crouches and defuses (features.state_flags),
+    which only datasets made since they were recorded hold.
     share: (rank, world) of data-parallel training: this rank's shards, every world-th one."""
     if split not in ("train", "test"):
         raise DatasetError(f"split must be 'train' or 'test', got {split!r}")
@@ -193,10 +193,11 @@ def iterate_batches(
     shards = []
     for folder in dataset_folders(folders):
         manifest = read_manifest(folder)
-        if stature and not manifest.get("stature"):
+        if state_flags and manifest.get("flags") != list(F.STATE_FLAGS):
             raise DatasetError(
-                f"{folder} records no walk and crouch flags (it was made before they were): "
-                "a --stature model needs a dataset made again by mlmove data generate or dagger"
+                f"{folder} records the state flags {manifest.get('flags')}, not "
+                f"{list(F.STATE_FLAGS)} (it was made before they were): a --state-flags model "
+                "needs a dataset made again by mlmove data generate or data dagger"
             )
         in_split = np.array([r["split"] == split for r in manifest["rounds"]], dtype=bool)
         shards += [(folder / s["file"], in_split) for s in manifest["shards"]]
@@ -204,7 +205,7 @@ def iterate_batches(
     order = rng.permutation(len(shards)) if shuffle else range(len(shards))
     for k in order:
         path, in_split = shards[k]
-        data = load_shard(path, SHARD_ARRAYS + (("stature",) if stature else ()))
+        data = load_shard(path, SHARD_ARRAYS + (("flags",) if state_flags else ()))
         keep = np.flatnonzero(in_split[data["round"]])
         previous = _previous_samples(data["round"], data["tick"])
         counts = _stood_counts(data["raw"], previous) if stood else None
@@ -220,7 +221,7 @@ def iterate_batches(
                 before, _ = _noised_tokens(data["raw"][previous[idx]], offset, noise_scope)
                 stood_for = None if counts is None else counts[idx]
                 way = route_inputs(load_map(), read) if route else None
-                flags = data["stature"][idx] if stature else None
+                flags = data["flags"][idx] if state_flags else None
                 tokens = F.with_history(tokens, before, motion, stood_for, lead, way, flags)
             yield {
                 "tokens": tokens,

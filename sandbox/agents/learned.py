@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from model.data.labels import HORIZONS
-from model.features import expand, stature_flags, stood_steps, stood_still, with_history
+from model.features import expand, state_flags, stood_steps, stood_still, with_history
 from model.infer import FastPolicyModel
 from model.live import LiveFeatures
 from model.movement import N_CLASSES, class_at, one_hot
@@ -129,5 +129,7 @@ class LearnedMove(MovementSource):
         if config.stood:
             stood = self._stood = stood_steps(self._stood, stood_still(tokens, before))
         way = route_inputs(self.world, raw) if config.route else None
-        flags = stature_flags(obs.walking, obs.crouching) if config.stature else None
+        flags = None
+        if config.state_flags:
+            flags = state_flags(obs.walking, obs.crouching, obs.defusing)
         return with_history(tokens, before, config.motion, stood, config.lead, way, flags)

@@ -54,11 +54,11 @@ def train_cmd(
         help="Also how long each player has stood still, up to 5 s (implies --history). With "
         "--init, added to a checkpoint at zero weight.",
     ),
-    stature: bool = typer.Option(
+    state_flags: bool = typer.Option(
         False,
-        "--stature",
-        help="Also whether each player walks and is crouched now (implies --history; needs "
-        "datasets that record it, made since). With --init, added at zero weight.",
+        "--state-flags",
+        help="Also whether each player walks, is crouched and defuses now (implies --history; "
+        "needs datasets that record them, made since). With --init, added at zero weight.",
     ),
     lead: bool = typer.Option(
         False,
@@ -145,7 +145,7 @@ def train_cmd(
     if init is not None and (layers or heads or width or no_attention or history):
         fail(
             "--init takes the checkpoint's architecture: of the model options only "
-            "--feed-forward (wider), --motion, --stood, --stature, --lead, --route and "
+            "--feed-forward (wider), --motion, --stood, --state-flags, --lead, --route and "
             "--route-prior "
             "can change it"
         )
@@ -158,10 +158,10 @@ def train_cmd(
         model = dataclasses.replace(
             base_model,
             no_attention=no_attention,
-            history=history or motion or stood or stature or lead or route or route_prior,
+            history=history or motion or stood or state_flags or lead or route or route_prior,
             motion=motion,
             stood=stood,
-            stature=stature,
+            state_flags=state_flags,
             lead=lead,
             route=route or route_prior,
             route_prior=route_prior,

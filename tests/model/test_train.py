@@ -188,37 +188,38 @@ def test_training_counts_the_time_stood_still_as_the_live_agent_does(dataset):
     assert np.all(stood[:2] == 0)  # no history at the start of the round
 
 
-def test_a_stature_model_trains_on_the_recorded_flags_and_old_datasets_are_refused(
+def test_a_state_flag_model_trains_on_the_recorded_flags_and_old_datasets_are_refused(
     dataset, dust2, scripted, tmp_path
 ):
-    """A stature model's batches end (before the lead and route) with the walk and crouch flags
-    the dataset recorded; a dataset made before they were says so and how to remake it; a
-    HISTORY checkpoint takes them at zero weight and answers as before."""
+    """A state-flag model's batches end (before the lead and route) with the flags the dataset
+    recorded; a dataset made before they were says so and how to remake it; a HISTORY
+    checkpoint takes them at zero weight and answers as before."""
     import json
 
     from model import features as F
     from model.data.store import DatasetError, iterate_batches
 
-    stature = curate(scripted, dust2).stature
-    kw = dict(shuffle=False, history=True, motion=True, stood=True, stature=True)
-    tokens = next(iterate_batches(dataset, "train", len(stature), **kw))["tokens"]
-    assert tokens.shape[-1] == 2 * F.N_FEATURES + 3 + 1 + F.STATURE_WIDTH
-    assert np.array_equal(tokens[..., -F.STATURE_WIDTH :], stature.astype(np.float32))
+    flags = curate(scripted, dust2).flags
+    kw = dict(shuffle=False, history=True, motion=True, stood=True, state_flags=True)
+    tokens = next(iterate_batches(dataset, "train", len(flags), **kw))["tokens"]
+    k = len(F.STATE_FLAGS)
+    assert tokens.shape[-1] == 2 * F.N_FEATURES + 3 + 1 + k
+    assert np.array_equal(tokens[..., -k:], flags.astype(np.float32))
     manifest = json.loads((dataset / "manifest.json").read_text())
-    del manifest["stature"]
+    del manifest["flags"]
     (dataset / "manifest.json").write_text(json.dumps(manifest))
-    with pytest.raises(DatasetError, match="no walk and crouch flags.*made again"):
+    with pytest.raises(DatasetError, match="state flags None, not.*made again"):
         next(iterate_batches(dataset, "train", 64, **kw))
     history = ModelConfig(layers=1, width=32, feed_forward=64, history=True, motion=True)
     train(dataset, tmp_path / "h", history, TrainConfig(epochs=1, batch_size=64), progress=False)
     before = load_model(tmp_path / "h" / "best.pt")
-    after = warm_start(tmp_path / "h" / "best.pt", stature=True)
-    assert after.config.stature and after.config.input_width == history.input_width + 2
+    after = warm_start(tmp_path / "h" / "best.pt", state_flags=True)
+    assert after.config.state_flags and after.config.input_width == history.input_width + k
     x, alive = torch.randn(2, 10, history.input_width), torch.ones(2, 10, dtype=torch.bool)
-    flagged = torch.cat([x, torch.ones(2, 10, 2)], dim=-1)
+    flagged = torch.cat([x, torch.ones(2, 10, k)], dim=-1)
     assert torch.allclose(before(x, alive), after(flagged, alive), atol=1e-6)
-    with pytest.raises(ValueError, match="needs history"):
-        ModelConfig(stature=True)
+    with pytest.raises(ValueError, match="need history"):
+        ModelConfig(state_flags=True)
 
 
 def test_motion_is_added_to_a_history_checkpoint_at_zero_weight(dataset, tmp_path):
@@ -338,7 +339,7 @@ def test_a_warm_start_widens_the_feed_forward_and_answers_as_before(dataset, tmp
         result = CliRunner().invoke(app, [*run, *option])
         assert result.exit_code == 2
         assert (
-            "only --feed-forward (wider), --motion, --stood, --stature, --lead, --route"
+            "only --feed-forward (wider), --motion, --stood, --state-flags, --lead, --route"
             in result.output
         )
 

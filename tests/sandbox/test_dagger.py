@@ -80,7 +80,7 @@ def test_horizon_labels_are_the_latest_decision_at_that_time():
         labels=np.zeros((4, 10, 3), np.int16),
         alive=np.ones((4, 10), bool),
         tick=np.array([0, 8, 16, 24], np.int32),
-        stature=np.zeros((4, 10, 2), bool),
+        flags=np.zeros((4, 10, 3), bool),
     )
     samples.labels[3, 2] = MISSING  # masked by curation stays masked
     decisions = {t: np.full(10, t // 16, np.int64) for t in (0, 16, 32, 48)}

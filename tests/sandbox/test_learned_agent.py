@@ -161,17 +161,17 @@ def test_a_stood_model_counts_how_long_each_player_has_stood_still(dust2, tmp_pa
     assert counts.max() >= 8  # the RuleMove players wait, so some count up
 
 
-def test_a_stature_model_sees_live_the_walk_and_crouch_flags_curation_records(dust2, tmp_path):
-    """A stature model's two inputs after the time stood still are each player's walking and
-    crouched flags: in play read off the observation, in training off the trace (curation),
-    the same at every decision of a demonstrator round, which walks and crouches."""
-    config = ModelConfig(**SMALL, history=True, motion=True, stood=True, stature=True)
+def test_a_state_flag_model_sees_live_the_flags_curation_records(dust2, tmp_path):
+    """A state-flag model's inputs after the time stood still are whether each player walks,
+    is crouched and defuses: in play read off the observation, in training off the trace
+    (curation), the same at every decision of a demonstrator round that has all three."""
+    config = ModelConfig(**SMALL, history=True, motion=True, stood=True, state_flags=True)
     source = LearnedMove(dust2, np.random.default_rng(0), checkpoint=random_checkpoint(
         tmp_path / "w.pt", config))  # fmt: skip
     agents = AgentSystem(dust2, default_source="demonstrator", seed=8)
     sim, _ = play(dust2, 8, agents)
     live = {}
-    width = F.STATURE_WIDTH
+    width = len(F.STATE_FLAGS)
     while sim.result is None:
         obs = sim.observe()
         source.observe(obs)
@@ -184,9 +184,9 @@ def test_a_stature_model_sees_live_the_walk_and_crouch_flags_curation_records(du
     ticks = [k for k, tick in enumerate(samples.tick) if tick in live]
     assert len(ticks) > 20
     for k in ticks:
-        assert np.array_equal(live[samples.tick[k]], samples.stature[k]), samples.tick[k]
-    flags = samples.stature[ticks][samples.alive[ticks]]
-    assert flags[:, 0].any() and flags[:, 1].any() and not flags.all()  # walks, crouches, runs
+        assert np.array_equal(live[samples.tick[k]], samples.flags[k]), samples.tick[k]
+    flags = samples.flags[ticks][samples.alive[ticks]]
+    assert flags.any(axis=0).all() and not flags.any(axis=1).all()  # each flag, and none
 
 
 def test_a_route_model_reads_the_way_to_the_bomb_live(dust2, tmp_path):
