@@ -321,6 +321,7 @@ class ShadowDemonstrator(Demonstrator):
             self._follow_spot(view, name)
         self._follow_heading(view, name)
         self._follow_stops(view, name)
+        self._follow_stature(view, name)
         st = self.state[name]
         st["asked"], st["said"] = view.now, super()._move(view, name)
         return st["said"]
@@ -352,6 +353,23 @@ class ShadowDemonstrator(Demonstrator):
             st["delay_until"] = self.rng.uniform(before, delay_end)
         elif view.team == "CT" and before < wait_end:
             st["wait_until"] = self.rng.uniform(before, wait_end)
+
+    def _follow_stature(self, view: TeamView, name: str) -> None:
+        """Take the stature a moving player shows where the demonstrator's applies (an enemy
+        may be near) as the one the shadow drew: walking sets its walk draw, running clears
+        it, and within CROUCH_RANGE of the goal crouching sets the crouch draw, walking or
+        running clears it. With draws of its own the shadow told a walking player to run
+        and a running one to walk: its moving labels had the moving player's stature 65% of
+        the time, the demonstrator's own 98% (session 46), which taught the model to switch."""
+        move = decode(view.moves.get(name, STAND_STILL))
+        pos = view.obs.position[view.slot(name)]
+        if not move.moving or not self._enemy_near(view, pos):
+            return
+        st, goal = self.state[name], self.followers[name].goal
+        if goal is not None and np.linalg.norm(goal - pos) < CROUCH_RANGE:
+            st["crouch"] = move.stature == CROUCH
+        if move.stature != CROUCH:
+            st["walk"] = move.stature == WALK
 
     def _follow_reaction(self, view: TeamView, name: str, move) -> bool:
         """Where the last decision was a reaction: standing was holding, moving toward the

@@ -12,7 +12,7 @@ from model.config import ModelConfig
 from model.data.curate import Samples, curate
 from model.data.labels import MISSING
 from model.data.store import iterate_batches, read_manifest
-from model.movement import STAND_STILL, decode, encode, one_hot
+from model.movement import RUN, STAND_STILL, WALK, decode, encode, one_hot
 from model.train import load_model
 from sandbox.agents import AgentSystem
 from sandbox.agents.demonstrator import FLANKS, ShadowDemonstrator
@@ -223,11 +223,13 @@ def test_a_standing_player_keeps_the_shadow_waiting_while_the_demonstrator_could
 
 
 class _Toward(MovementSource):
-    """A student that runs every player to one point (`point`) by the shortest path."""
+    """A student that runs (or walks, crouches: `stature`) every player to one point (`point`)
+    by the shortest path."""
 
-    def __init__(self, world, point):
+    def __init__(self, world, point, stature=RUN):
         super().__init__(world, np.random.default_rng(0))
         self.point, self.followers = np.asarray(point, dtype=float), {}
+        self.stature = stature
 
     def query(self, view):
         out = {}
@@ -236,7 +238,8 @@ class _Toward(MovementSource):
             follower = self.followers.setdefault(name, PathFollower(self.world))
             follower.set_goal(self.point)
             target = follower.next_point(view.obs.position[slot], view.obs.area[slot])
-            out[name] = one_hot(move_toward(view.obs.position[slot], target, 250.0, False))
+            step = move_toward(view.obs.position[slot], target, 250.0, False, self.stature)
+            out[name] = one_hot(step)
         return out
 
 
@@ -287,3 +290,30 @@ def test_the_shadow_t_takes_a_spot_the_player_heads_for(dust2):
     assert dust2.walking_distance(position, dust2.nearest_area(state["spot"] + [0, 0, 1])[0]) < (
         dust2.walking_distance(position, dust2.nearest_area(a + [0, 0, 1])[0])
     )  # the new spot lies ahead of it, the drawn one behind
+
+
+def test_the_shadow_takes_the_stature_of_a_player_walking_or_running_near_enemies(dust2):
+    """Near a possible enemy the demonstrator walks or runs by a draw made once a round; the
+    shadow takes the draw the player shows, so its moving labels keep the player's stature
+    (a CT in its spawn, a T on site A out of sight, the shadow's draw the other one)."""
+    spawn = dust2.centres[dust2.areas_of_place("CTSpawn")[5]]
+    site = dust2.centres[dust2.areas_of_place("BombsiteA")[0]]
+    players = [{"team": "CT", "position": spawn.tolist()}, {"team": "T", "position": site.tolist()}]
+    for stature, drawn in ((WALK, False), (RUN, True)):
+        shadows = {
+            t: ShadowDemonstrator(dust2, np.random.default_rng(k))
+            for k, t in enumerate(("CT", "T"))
+        }
+        mover = DaggerMove(_Toward(dust2, site, stature), shadows, np.random.default_rng(2), 0.0)
+        sim, obs, agents = _moved_by(dust2, players, mover)
+        state = shadows["CT"].state["CT0"]
+        state.update(walk=drawn, crouch=False, delay_until=0.0)
+        slot, labels = obs.names.index("CT0"), []
+        for _ in range(16 * 8):
+            obs = sim.observe()
+            sim.step(agents.act(obs))
+            if obs.tick in mover.decisions:
+                labels.append(decode(mover.decisions[obs.tick][slot]))
+        walks = [m.stature for m in labels[1:] if m.moving and not m.jump]  # jumps: at ledges
+        assert state["walk"] == (stature == WALK) and len(walks) >= 3
+        assert all(s == stature for s in walks), walks
