@@ -193,9 +193,10 @@ STATE_FLAGS = ("walking", "crouched", "defusing")
 def state_flags(walking: np.ndarray, crouched: np.ndarray, defusing: np.ndarray) -> np.ndarray:
     """(..., 10, len(STATE_FLAGS)) bool: what each player does now that the positions cannot
     show (MODEL_CARD.md, session 46). The demonstrator draws once a round whether a player
-    walks near enemies, and a model that read it off the displacement kept its stature 77% of
-    the time where its teacher kept it 98%. Beside a teammate who defuses a CT stands half the
-    time, and alone it walks on: without the flag a lone CT creeps up to the bomb."""
+    walks near enemies; a model that read it off the displacement put 76% of its moving
+    probability on the player's stature, where the teacher keeps it 98% of the time. Beside
+    a teammate who defuses a CT stands half the time, and alone it walks on: without the
+    flag a lone CT creeps up to the bomb."""
     return np.stack([np.asarray(f, bool) for f in (walking, crouched, defusing)], axis=-1)
 
 

@@ -507,8 +507,7 @@ def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
 def _input_columns(config: ModelConfig) -> list[tuple[str, int]]:
     """What each input of the embedding is: ("now" or "before", feature index), then
     ("motion", axis), then ("stood", 0), then ("flags", k), then ("lead", k), then
-    ("route", k). Feature
-    indices carry across schemas because new ones are appended."""
+    ("route", k). Feature indices carry across schemas because new ones are appended."""
     blocks = ("now", "before") if config.history else ("now",)
     columns = [(b, i) for b in blocks for i in range(config.features)]
     columns += [("motion", i) for i in range(F.MOTION_WIDTH if config.motion else 0)]
