@@ -268,13 +268,17 @@ class Demonstrator(MovementSource):
 
     def _stature(self, view: TeamView, name: str, pos: np.ndarray) -> int:
         """Near possible enemies: crouch over the last stretch to the goal, or walk."""
-        st, follower = self.state[name], self.followers[name]
+        st = self.state[name]
         if not self._enemy_near(view, pos):
             return RUN
-        close = follower.goal is not None and np.linalg.norm(follower.goal - pos) < CROUCH_RANGE
-        if st["crouch"] and close:
+        if st["crouch"] and self._near_goal(name, pos):
             return CROUCH
         return WALK if st["walk"] else RUN
+
+    def _near_goal(self, name: str, pos: np.ndarray) -> bool:
+        """Within CROUCH_RANGE of the follower's goal: the stretch a crouch draw applies to."""
+        goal = self.followers[name].goal
+        return goal is not None and np.linalg.norm(goal - pos) < CROUCH_RANGE
 
     def _threat(self, view: TeamView, slot: int):
         """Position of a visible enemy, else of an enemy shot heard within range, else None."""
@@ -365,8 +369,8 @@ class ShadowDemonstrator(Demonstrator):
         pos = view.obs.position[view.slot(name)]
         if not move.moving or not self._enemy_near(view, pos):
             return
-        st, goal = self.state[name], self.followers[name].goal
-        if goal is not None and np.linalg.norm(goal - pos) < CROUCH_RANGE:
+        st = self.state[name]
+        if self._near_goal(name, pos):
             st["crouch"] = move.stature == CROUCH
         if move.stature != CROUCH:
             st["walk"] = move.stature == WALK

@@ -53,15 +53,16 @@ class LearnedRollout:
         raw[..., :3] = state.positions
         alive = np.broadcast_to(state.alive, (k, PLAYER_SLOTS))
         horizon = self.model.model.config.acting_horizon
-        flags = np.repeat(samples.flags[at][None], k, axis=0)
-        out[:] = self.model.query_many(self._tokens(state, raw, flags), alive)[:, :, horizon]
+        tokens = self._tokens(state, raw, samples.flags[at])
+        out[:] = self.model.query_many(tokens, alive)[:, :, horizon]
         return out
 
     def _tokens(self, state: RolloutState, raw: np.ndarray, flags: np.ndarray) -> np.ndarray:
         """HISTORY models get the previous step's tokens beside the current ones (the current
         twice at a window's first step), as the live agent pairs its queries; the time stood
-        still counts from a window's first step. flags: the logged state flags of the step
-        (state-flag models), as the logged round's other features."""
+        still counts from a window's first step. flags: (10, len(STATE_FLAGS)) the logged
+        state flags of the step, which a state-flag model reads as it reads the logged round's
+        other features."""
         tokens = F.expand(raw)
         config = self.model.model.config
         if not config.history:
@@ -73,5 +74,8 @@ class LearnedRollout:
         count = F.stood_steps(count, F.stood_still(tokens, before)) if config.stood else None
         self._previous = (key, tokens, count)
         way = route_inputs(self.world, raw) if config.route else None
-        flags = flags if config.state_flags else None
+        if config.state_flags:  # the same logged flags for each of the k rollouts
+            flags = np.broadcast_to(flags, (*raw.shape[:-1], flags.shape[-1]))
+        else:
+            flags = None
         return F.with_history(tokens, before, config.motion, count, config.lead, way, flags)

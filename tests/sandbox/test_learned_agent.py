@@ -166,8 +166,8 @@ def test_a_state_flag_model_sees_live_the_flags_curation_records(dust2, tmp_path
     is crouched and defuses: in play read off the observation, in training off the trace
     (curation), the same at every decision of a demonstrator round that has all three."""
     config = ModelConfig(**SMALL, history=True, motion=True, stood=True, state_flags=True)
-    source = LearnedMove(dust2, np.random.default_rng(0), checkpoint=random_checkpoint(
-        tmp_path / "w.pt", config))  # fmt: skip
+    path = random_checkpoint(tmp_path / "w.pt", config)
+    source = LearnedMove(dust2, np.random.default_rng(0), checkpoint=path)
     agents = AgentSystem(dust2, default_source="demonstrator", seed=8)
     sim, _ = play(dust2, 8, agents)
     live = {}

@@ -219,14 +219,14 @@ def test_a_history_model_rolls_out_too(tmp_path, dust2):
     from model.config import ModelConfig
     from tests.checkpoint_helpers import random_checkpoint
 
-    path = random_checkpoint(
-        tmp_path / "h.pt", ModelConfig(layers=1, width=32, feed_forward=64, history=True)
-    )
     out = tmp_path / "round.parquet"
     scenario = bundled_scenarios()["a_three_way_retake"]
     play_round(RoundTask(REFERENCE_AGENT, None, scenario, 3, out, 6 * 128, 1))
-    errors = trajectory_errors(load_traces([out]), LearnedRollout(dust2, path), k=2)
-    assert errors.shape == (1, 2) and np.isfinite(errors).all()
+    for flags in (False, True):  # a state-flag model reads the logged flags
+        config = ModelConfig(layers=1, width=32, feed_forward=64, history=True, state_flags=flags)
+        path = random_checkpoint(tmp_path / f"h{flags}.pt", config)
+        errors = trajectory_errors(load_traces([out]), LearnedRollout(dust2, path), k=2)
+        assert errors.shape == (1, 2) and np.isfinite(errors).all()
 
 
 def test_the_noise_floor_is_the_listed_demonstrator_or_an_added_one():
