@@ -125,6 +125,15 @@ def softmax(logits: np.ndarray) -> np.ndarray:
     return z / z.sum(axis=-1, keepdims=True)
 
 
+def statures_of(cls: int) -> np.ndarray | None:
+    """The classes moving in cls's direction, with its jump, in each stature (RUN, WALK,
+    CROUCH order); None for standing still."""
+    move = _DECODED[cls]
+    if not move.moving:
+        return None
+    return encode(np.full(N_STATURES, move.direction), np.arange(N_STATURES), move.jump)
+
+
 def class_at(cumulative: np.ndarray, quantile: float) -> int:
     """The class at `quantile` (0..1) of a distribution given by its cumulative sums (which
     need not end at 1): how the agents draw a class, from a fresh or a held random number."""

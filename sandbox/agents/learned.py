@@ -16,7 +16,7 @@ from model.data.labels import HORIZONS
 from model.features import expand, state_flags, stood_steps, stood_still, with_history
 from model.infer import FastPolicyModel
 from model.live import LiveFeatures
-from model.movement import N_CLASSES, class_at, one_hot
+from model.movement import N_CLASSES, class_at, one_hot, statures_of
 from model.route import route_inputs
 from simulator.api import Observation
 from simulator.constants import PLAYER_SLOTS
@@ -42,7 +42,12 @@ class LearnedMove(MovementSource):
     every decision, as trained). Each decision still follows the model's distribution, but
     consecutive ones agree where it is mixed (wait or go, this route or that), the way the
     demonstrator's hidden plans make its moves agree. endgame_temperature: the temperature
-    once every T is dead (None: temperature), where the model is flatter than its labels."""
+    once every T is dead (None: temperature), where the model is flatter than its labels.
+    stature_hold: mean number of moving decisions a player keeps its stature quantile: the
+    class is drawn as trained, then its stature is the one at that quantile among the
+    statures of the drawn direction. Each decision's stature still follows the model, but a
+    player walks or runs where the model is torn the way the demonstrator does, by a draw
+    that lasts (a round's, for a large K) instead of a coin flipped every 125 ms."""
 
     shared_across_teams = True
 
@@ -55,6 +60,7 @@ class LearnedMove(MovementSource):
         argmax: bool = False,
         hold: float = 1.0,
         endgame_temperature: float | None = None,
+        stature_hold: float = 1.0,
     ):
         for name, value in (
             ("temperature", temperature),
@@ -62,12 +68,13 @@ class LearnedMove(MovementSource):
         ):
             if value is not None and value <= 0:
                 raise ValueError(f"{name} must be positive, got {value}")
-        if not hold >= 1:
-            raise ValueError(f"hold must be at least 1 decision, got {hold}")
+        for name, value in (("hold", hold), ("stature_hold", stature_hold)):
+            if not value >= 1:
+                raise ValueError(f"{name} must be at least 1 decision, got {value}")
         super().__init__(world, rng)
         endgame = None if endgame_temperature is None else float(endgame_temperature)
         self.model = _policy_model(str(checkpoint), float(temperature), endgame)
-        self.argmax, self.hold = argmax, float(hold)
+        self.argmax, self.hold, self.stature_hold = argmax, float(hold), float(stature_hold)
         self.reset()
 
     def reset(self) -> None:
@@ -77,6 +84,7 @@ class LearnedMove(MovementSource):
         self.distribution = np.zeros((PLAYER_SLOTS, len(HORIZONS), N_CLASSES), np.float32)
         self._queried_at = -1
         self._quantile = self.rng.random(PLAYER_SLOTS)
+        self._stature_quantile = self.rng.random(PLAYER_SLOTS)
 
     def observe(self, obs: Observation) -> None:
         self.features.observe(obs)
@@ -100,11 +108,28 @@ class LearnedMove(MovementSource):
             p = self.distribution[slot, self.acting_horizon]
             if self.argmax:
                 out[name] = one_hot(int(np.argmax(p)))
-            elif self.hold > 1:
-                out[name] = one_hot(self._held_sample(slot, p))
+            elif self.hold > 1 or self.stature_hold > 1:
+                out[name] = one_hot(self._sample(slot, p))
             else:
                 out[name] = p
         return out
+
+    def _sample(self, slot: int, p: np.ndarray) -> int:
+        """A class drawn from p by the player's held quantiles (see hold and stature_hold)."""
+        cls = self._held_sample(slot, p)
+        if self.stature_hold > 1:
+            cls = self._held_stature(slot, p, cls)
+        return cls
+
+    def _held_stature(self, slot: int, p: np.ndarray, cls: int) -> int:
+        """cls's direction in the stature at the player's stature quantile of p among that
+        direction's statures; the quantile is redrawn with chance 1/stature_hold."""
+        options = statures_of(cls)
+        if options is None:
+            return cls
+        if self.rng.random() < 1.0 / self.stature_hold:
+            self._stature_quantile[slot] = self.rng.random()
+        return int(options[class_at(np.cumsum(p[options]), self._stature_quantile[slot])])
 
     def _held_sample(self, slot: int, p: np.ndarray) -> int:
         """The class at the player's quantile of p; the quantile is redrawn with chance 1/hold."""

@@ -20,7 +20,8 @@ def eval_command(
         help="Comma-separated [LABEL=]SOURCE[@CHECKPOINT][?temperature=T&hold=K]; sources "
         "mlmove, rulemove, gamebot, demonstrator (only mlmove takes sampling options: "
         "a temperature, a hold: mean decisions a player keeps its sampling quantile, and "
-        "an endgame_temperature: the temperature once every T is dead); "
+        "an endgame_temperature: the temperature once every T is dead, and a stature_hold: "
+        "mean moving decisions a player keeps its stature quantile); "
         "e.g. mlmove,noattn=mlmove@runs/noattn/best.pt,mlmove?temperature=0.7,mlmove?hold=8.",
     ),
     iterations: int = typer.Option(5, min=1, help="Rounds per scenario and configuration."),

@@ -7,7 +7,7 @@ from model import features as F
 from model.config import ModelConfig
 from model.data.curate import curate
 from model.live import LiveFeatures
-from model.movement import N_CLASSES, STAND_STILL, encode
+from model.movement import N_CLASSES, RUN, STAND_STILL, WALK, encode
 from sandbox.agents import AgentSystem
 from sandbox.agents.learned import DEFAULT_CHECKPOINT, LearnedMove
 from sandbox.agents.view import TeamView
@@ -93,6 +93,25 @@ def test_held_sampling_keeps_the_marginal_and_makes_decisions_agree(dust2):
     assert np.mean(choices[1:] == choices[:-1]) > 0.85
     with pytest.raises(ValueError, match="hold must be at least 1 decision"):
         LearnedMove(dust2, np.random.default_rng(0), hold=0.5)
+
+
+def test_held_stature_keeps_direction_and_marginal_and_makes_players_keep_their_stature(dust2):
+    """stature_hold=1000: moving east, the model torn between running and walking: each
+    decision keeps the drawn direction and, over players, walks half the time, but a player
+    keeps the stature it drew (independent draws would switch every second decision)."""
+    torn = np.zeros(N_CLASSES)
+    torn[[STAND_STILL, encode(0, RUN), encode(0, WALK)]] = 1 / 3
+    walked, switches = [], 0
+    for seed in range(40):
+        source = LearnedMove(dust2, np.random.default_rng(seed), stature_hold=1000)
+        moves = [source._sample(3, torn) for _ in range(60)]
+        assert set(moves) <= {STAND_STILL, encode(0, RUN), encode(0, WALK)}
+        statures = [m for m in moves if m != STAND_STILL]
+        walked.append(np.mean(np.array(statures) == encode(0, WALK)))
+        switches += np.sum(np.diff(statures) != 0)
+    assert 0.3 < np.mean(walked) < 0.7 and switches < 10
+    with pytest.raises(ValueError, match="stature_hold must be at least 1 decision"):
+        LearnedMove(dust2, np.random.default_rng(0), stature_hold=0)
 
 
 SMALL = dict(layers=1, width=32, feed_forward=64)
