@@ -16,7 +16,7 @@ from model.data.labels import HORIZONS
 from model.features import expand, state_flags, stood_steps, stood_still, with_history
 from model.infer import FastPolicyModel
 from model.live import LiveFeatures
-from model.movement import N_CLASSES, class_at, one_hot, statures_of
+from model.movement import N_CLASSES, STAND_STILL, class_at, one_hot, statures_of
 from model.route import route_inputs
 from simulator.api import Observation
 from simulator.constants import PLAYER_SLOTS
@@ -47,7 +47,10 @@ class LearnedMove(MovementSource):
     class is drawn as trained, then its stature is the one at that quantile among the
     statures of the drawn direction. Each decision's stature still follows the model, but a
     player walks or runs where the model is torn the way the demonstrator does, by a draw
-    that lasts (a round's, for a large K) instead of a coin flipped every 125 ms."""
+    that lasts (a round's, for a large K) instead of a coin flipped every 125 ms.
+    move_hold: mean number of decisions a player keeps its quantile for standing still or
+    moving (the class among the moving ones is then drawn as hold says): where the model is
+    torn between waiting and going, consecutive decisions agree, so stops and runs last."""
 
     shared_across_teams = True
 
@@ -61,6 +64,7 @@ class LearnedMove(MovementSource):
         hold: float = 1.0,
         endgame_temperature: float | None = None,
         stature_hold: float = 1.0,
+        move_hold: float = 1.0,
     ):
         for name, value in (
             ("temperature", temperature),
@@ -68,13 +72,15 @@ class LearnedMove(MovementSource):
         ):
             if value is not None and value <= 0:
                 raise ValueError(f"{name} must be positive, got {value}")
-        for name, value in (("hold", hold), ("stature_hold", stature_hold)):
+        holds = {"hold": hold, "stature_hold": stature_hold, "move_hold": move_hold}
+        for name, value in holds.items():
             if not value >= 1:
                 raise ValueError(f"{name} must be at least 1 decision, got {value}")
         super().__init__(world, rng)
         endgame = None if endgame_temperature is None else float(endgame_temperature)
         self.model = _policy_model(str(checkpoint), float(temperature), endgame)
-        self.argmax, self.hold, self.stature_hold = argmax, float(hold), float(stature_hold)
+        self.argmax = argmax
+        self.hold, self.stature_hold, self.move_hold = (float(h) for h in holds.values())
         self.reset()
 
     def reset(self) -> None:
@@ -85,6 +91,7 @@ class LearnedMove(MovementSource):
         self._queried_at = -1
         self._quantile = self.rng.random(PLAYER_SLOTS)
         self._stature_quantile = self.rng.random(PLAYER_SLOTS)
+        self._move_quantile = self.rng.random(PLAYER_SLOTS)
 
     def observe(self, obs: Observation) -> None:
         self.features.observe(obs)
@@ -108,34 +115,32 @@ class LearnedMove(MovementSource):
             p = self.distribution[slot, self.acting_horizon]
             if self.argmax:
                 out[name] = one_hot(int(np.argmax(p)))
-            elif self.hold > 1 or self.stature_hold > 1:
+            elif max(self.hold, self.stature_hold, self.move_hold) > 1:
                 out[name] = one_hot(self._sample(slot, p))
             else:
                 out[name] = p
         return out
 
     def _sample(self, slot: int, p: np.ndarray) -> int:
-        """A class drawn from p by the player's held quantiles (see hold and stature_hold)."""
-        cls = self._held_sample(slot, p)
-        if self.stature_hold > 1:
-            cls = self._held_stature(slot, p, cls)
-        return cls
-
-    def _held_stature(self, slot: int, p: np.ndarray, cls: int) -> int:
-        """cls's direction in the stature at the player's stature quantile of p among that
-        direction's statures; the quantile is redrawn with chance 1/stature_hold."""
-        options = statures_of(cls)
+        """A class drawn from p by the player's held quantiles: whether it moves (move_hold),
+        the class (hold; among the moving ones once move_hold decided), its stature
+        (stature_hold)."""
+        if self.move_hold > 1:
+            if self._held(self._move_quantile, slot, self.move_hold) * p.sum() < p[STAND_STILL]:
+                return STAND_STILL
+            p = np.where(np.arange(N_CLASSES) == STAND_STILL, 0.0, p)
+        cls = class_at(np.cumsum(p, dtype=np.float64), self._held(self._quantile, slot, self.hold))
+        options = statures_of(cls) if self.stature_hold > 1 else None
         if options is None:
             return cls
-        if self.rng.random() < 1.0 / self.stature_hold:
-            self._stature_quantile[slot] = self.rng.random()
-        return int(options[class_at(np.cumsum(p[options]), self._stature_quantile[slot])])
+        held = self._held(self._stature_quantile, slot, self.stature_hold)
+        return int(options[class_at(np.cumsum(p[options]), held)])
 
-    def _held_sample(self, slot: int, p: np.ndarray) -> int:
-        """The class at the player's quantile of p; the quantile is redrawn with chance 1/hold."""
-        if self.rng.random() < 1.0 / self.hold:
-            self._quantile[slot] = self.rng.random()
-        return class_at(np.cumsum(p, dtype=np.float64), self._quantile[slot])
+    def _held(self, quantiles: np.ndarray, slot: int, hold: float) -> float:
+        """The player's quantile in `quantiles`, redrawn first with chance 1/hold."""
+        if self.rng.random() < 1.0 / hold:
+            quantiles[slot] = self.rng.random()
+        return quantiles[slot]
 
     def prefill(self, tick: int, distribution: np.ndarray) -> None:
         """Take this tick's (10, 3, N_CLASSES) distribution from a query batched across games (call

@@ -19,9 +19,10 @@ def eval_command(
         "mlmove,rulemove,gamebot",
         help="Comma-separated [LABEL=]SOURCE[@CHECKPOINT][?temperature=T&hold=K]; sources "
         "mlmove, rulemove, gamebot, demonstrator (only mlmove takes sampling options: "
-        "a temperature, a hold: mean decisions a player keeps its sampling quantile, and "
-        "an endgame_temperature: the temperature once every T is dead, and a stature_hold: "
-        "mean moving decisions a player keeps its stature quantile); "
+        "a temperature; a hold: mean decisions a player keeps its sampling quantile; "
+        "an endgame_temperature: the temperature once every T is dead; a stature_hold: "
+        "mean moving decisions a player keeps its stature quantile; a move_hold: mean "
+        "decisions it keeps its quantile for standing or moving); "
         "e.g. mlmove,noattn=mlmove@runs/noattn/best.pt,mlmove?temperature=0.7,mlmove?hold=8.",
     ),
     iterations: int = typer.Option(5, min=1, help="Rounds per scenario and configuration."),

@@ -1,15 +1,16 @@
 """Agent configurations under evaluation: `--agents mlmove,rulemove,noattn=mlmove@ckpt.pt`.
 
 Each item is [LABEL=]SOURCE[@CHECKPOINT][?OPTION=VALUE[&...]] with the sampling options
-temperature=T, hold=K, endgame_temperature=E and stature_hold=K. The label names the
-configuration in the report and its trace folder; by default it is the source, or
+temperature=T, hold=K, endgame_temperature=E, stature_hold=K and move_hold=K. The label
+names the configuration in the report and its trace folder; by default it is the source, or
 SOURCE-<checkpoint stem> with a checkpoint, plus -tT with a temperature, -hK with a hold, -eE
-with an endgame temperature and -sK with a stature hold.
+with an endgame temperature, -sK with a stature hold and -mK with a move hold.
 A checkpoint (the ablations and size variants of Tables 7.3 and 7.5), a sampling temperature
 (how the distribution over movement classes is sharpened before sampling), a hold (mean
 decisions a player keeps its sampling quantile, LearnedMove) and an endgame temperature (the
-temperature once every T is dead) and a stature hold (mean moving decisions a player keeps
-its stature quantile, LearnedMove) are only meaningful for the learned source.
+temperature once every T is dead), a stature hold (mean moving decisions a player keeps
+its stature quantile) and a move hold (mean decisions a player keeps its quantile for
+standing or moving; both LearnedMove) are only meaningful for the learned source.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ class AgentConfig:
     hold: float | None = None  # None: a fresh draw every decision
     endgame_temperature: float | None = None  # None: temperature once every T is dead too
     stature_hold: float | None = None  # None: each moving decision's stature drawn afresh
+    move_hold: float | None = None  # None: standing or moving drawn afresh every decision
 
     @property
     def spec(self) -> str:
@@ -52,12 +54,13 @@ class AgentConfig:
         return f"{self.label}={self.source}{where}" + (f"?{sampling}" if sampling else "")
 
     def sampling(self) -> dict[str, float]:
-        """The sampling options given (temperature, hold, endgame_temperature, stature_hold)."""
+        """The sampling options given (temperature, the holds, endgame_temperature)."""
         options = {
             "temperature": self.temperature,
             "hold": self.hold,
             "endgame_temperature": self.endgame_temperature,
             "stature_hold": self.stature_hold,
+            "move_hold": self.move_hold,
         }
         return {k: v for k, v in options.items() if v is not None}
 
@@ -114,6 +117,7 @@ _SAMPLING = {  # option: (valid, what is allowed)
     "hold": (lambda x: x >= 1, "a number of decisions, at least 1"),
     "endgame_temperature": (lambda x: x > 0, "a positive number"),
     "stature_hold": (lambda x: x >= 1, "a number of moving decisions, at least 1"),
+    "move_hold": (lambda x: x >= 1, "a number of decisions, at least 1"),
 }
 
 

@@ -87,7 +87,7 @@ def test_held_sampling_keeps_the_marginal_and_makes_decisions_agree(dust2):
     source = LearnedMove(dust2, np.random.default_rng(0), hold=8)
     half = np.zeros(N_CLASSES)
     half[[STAND_STILL, encode(0)]] = 0.5
-    choices = np.array([source._held_sample(3, half) for _ in range(4000)])
+    choices = np.array([source._sample(3, half) for _ in range(4000)])
     assert set(choices) == {STAND_STILL, encode(0)}
     assert abs(np.mean(choices == STAND_STILL) - 0.5) < 0.1
     assert np.mean(choices[1:] == choices[:-1]) > 0.85
@@ -112,6 +112,24 @@ def test_held_stature_keeps_direction_and_marginal_and_makes_players_keep_their_
     assert 0.3 < np.mean(walked) < 0.7 and switches < 10
     with pytest.raises(ValueError, match="stature_hold must be at least 1 decision"):
         LearnedMove(dust2, np.random.default_rng(0), stature_hold=0)
+
+
+def test_held_move_keeps_the_marginal_and_makes_stops_and_runs_last(dust2):
+    """move_hold=8: standing half the time, running east or west the other half: the draws
+    still stand half the time and pick both directions, but a decision to stand or move
+    repeats the one before far more often than independent draws (one in two), and the
+    direction among the moving classes is drawn afresh."""
+    source = LearnedMove(dust2, np.random.default_rng(0), move_hold=8)
+    split = np.zeros(N_CLASSES)
+    split[[STAND_STILL, encode(0), encode(8)]] = 0.5, 0.25, 0.25
+    choices = np.array([source._sample(3, split) for _ in range(4000)])
+    moving = choices != STAND_STILL
+    assert abs(np.mean(moving) - 0.5) < 0.1 and abs(np.mean(choices == encode(0)) - 0.25) < 0.05
+    assert np.mean(moving[1:] == moving[:-1]) > 0.85
+    both = moving[1:] & moving[:-1]
+    assert 0.3 < np.mean(choices[1:][both] != choices[:-1][both]) < 0.7
+    with pytest.raises(ValueError, match="move_hold must be at least 1 decision"):
+        LearnedMove(dust2, np.random.default_rng(0), move_hold=0.9)
 
 
 SMALL = dict(layers=1, width=32, feed_forward=64)

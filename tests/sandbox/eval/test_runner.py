@@ -134,6 +134,7 @@ def test_agents_parse_labels_checkpoints_and_errors(tmp_path):
         ("mlmove?hold=0.5", "hold must be a number of decisions, at least 1"),
         ("mlmove?endgame_temperature=-1", "endgame_temperature must be a positive number"),
         ("mlmove?stature_hold=0", "stature_hold must be a number of moving decisions"),
+        ("mlmove?move_hold=0.5", "move_hold must be a number of decisions, at least 1"),
     ):
         with pytest.raises(EvalError, match=message):
             parse_agents(text)
@@ -158,11 +159,11 @@ def test_sampling_options_reach_the_learned_policy(dust2):
     agents.reset(obs)
     models = {p.model for p in agents.instances.values()}
     assert {(m.temperature, m.endgame_temperature) for m in models} == {(1.0, 0.75)}
-    (kept,) = parse_agents("mlmove?stature_hold=1000")
-    assert kept.spec == "mlmove-s1000=mlmove?stature_hold=1000"
+    (kept,) = parse_agents("mlmove?move_hold=8&stature_hold=1000")
+    assert kept.spec == "mlmove-s1000-m8=mlmove?stature_hold=1000&move_hold=8"
     agents = AgentSystem(dust2, default_source="mlmove", source_options=kept.source_options())
     agents.reset(obs)
-    assert {p.stature_hold for p in agents.instances.values()} == {1000.0}
+    assert {(p.stature_hold, p.move_hold) for p in agents.instances.values()} == {(1000.0, 8.0)}
 
 
 def test_executors_run_every_task_and_raise_task_errors():
