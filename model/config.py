@@ -99,6 +99,8 @@ class TrainConfig:
     warmup_steps: int = 0
     final_lr_fraction: float = 0.05
     prior_rate_scale: float = 30.0  # the route prior's weights learn at this × the rate
+    # train only the route prior of a warm-started model; every other weight stays as it was
+    prior_only: bool = False
 
     def __post_init__(self):
         if self.schedule not in SCHEDULES:

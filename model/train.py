@@ -53,6 +53,10 @@ def train(
     nproc > 1: data-parallel in that many local processes (model/distributed.py); under
     torchrun the processes are torchrun's."""
     config = config or TrainConfig()
+    if config.prior_only and not (init and model_config and model_config.route_prior):
+        raise ValueError(
+            "prior_only trains a warm start's route prior: it needs init and route_prior"
+        )
     datasets = dataset_folders(dataset)
     for folder in datasets:
         check_shards(folder)  # fail early on a foreign or damaged dataset
@@ -86,6 +90,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
                 route=model_config.route,
                 route_prior=model_config.route_prior,
                 state_flags=model_config.state_flags,
+                route_takes_over=not config.prior_only,
             )
         else:
             model = MovementModel(model_config)
@@ -219,11 +224,13 @@ def _autocast_dtype(device: torch.device):
 def _parameter_groups(model: MovementModel, config: TrainConfig) -> list[dict]:
     """The optimizer's groups, each with the scale of the schedule's rate it learns at: the
     route prior's zero-initialised weights at prior_rate_scale (Adam moves a weight by at most
-    about the rate per step, too little for a prior of a few nats in a short fine-tune)."""
+    about the rate per step, too little for a prior of a few nats in a short fine-tune).
+    prior_only: the route prior alone; every other weight is frozen."""
     split = {False: [], True: []}
     for name, p in model.named_parameters():
         split[name.startswith("route_prior.")].append(p)
-    groups = [{"params": split[False], "scale": 1.0}]
+        p.requires_grad_(name.startswith("route_prior.") or not config.prior_only)
+    groups = [] if config.prior_only else [{"params": split[False], "scale": 1.0}]
     if split[True]:
         groups.append({"params": split[True], "scale": config.prior_rate_scale})
     return groups
@@ -408,6 +415,7 @@ def warm_start(
     route: bool = False,
     route_prior: bool = False,
     state_flags: bool = False,
+    route_takes_over: bool = True,
 ) -> MovementModel:
     """A checkpoint's model to fine-tune. An older feature schema is accepted when its tokens
     are as wide as today's (the weights of the changed features are relearned) or are schema
@@ -415,7 +423,9 @@ def warm_start(
     motion, stood, lead, route, route_prior, state_flags: give a HISTORY model without them the
     displacement input, the time stood still input, the teammate-ahead input (at zero weight),
     the way to the bomb (with the straight line's weights: widened, TAKES_OVER), the route
-    prior, the walk, crouch and defuse flags (at zero weight).
+    prior, the walk, crouch and defuse flags (at zero weight). route_takes_over=False: an added
+    route input starts at zero weight too (a model that keeps reading the straight line, the
+    route feeding only its prior).
     feed_forward: widen every encoder layer's feed-forward to this many units
     (grown_feed_forward)."""
     state = read_checkpoint(Path(path), check_features=False)
@@ -441,7 +451,7 @@ def warm_start(
         raise CheckpointError(
             f"cannot add motion, stood, state flags, lead, route or route_prior to {path}: {exc}"
         ) from exc
-    model = model if config == model.config else widened(model, config)
+    model = model if config == model.config else widened(model, config, route_takes_over)
     if feed_forward is None or feed_forward == model.config.feed_forward:
         return model
     if feed_forward < model.config.feed_forward:
@@ -481,11 +491,11 @@ TAKES_OVER = {
 }
 
 
-def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
+def widened(model: MovementModel, config: ModelConfig, take_over: bool = True) -> MovementModel:
     """The model taking config's wider input (more features, or the displacement) or an
     added route prior, the weights of the new inputs zero: it answers as before until
     training teaches it what they say. An added route input instead takes the straight
-    line's weights (TAKES_OVER), whose columns start at zero."""
+    line's weights (TAKES_OVER), whose columns start at zero, unless take_over is False."""
     wider = MovementModel(config)
     weights = model.state_dict()
     first = weights["embed.0.weight"]
@@ -495,7 +505,7 @@ def widened(model: MovementModel, config: ModelConfig) -> MovementModel:
     for j, name in enumerate(columns):
         if name in old:
             grown[:, j] = first[:, old[name]]
-    if config.route and not model.config.route:
+    if take_over and config.route and not model.config.route:
         for new, replaced in TAKES_OVER.items():
             grown[:, columns.index(new)] = first[:, old[replaced]]
             grown[:, columns.index(replaced)] = 0.0

@@ -124,6 +124,13 @@ def train_cmd(
         help="The route prior's weights learn at this multiple of the rate (they start at "
         "zero; Adam moves a weight about the rate per step).",
     ),
+    prior_only: bool = typer.Option(
+        False,
+        "--prior-only",
+        help="Train only the route prior (with --init and --route-prior): every other weight "
+        "stays as the checkpoint's, and an added route input feeds the prior alone (it does "
+        "not take over the straight line).",
+    ),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
     nproc: int = typer.Option(
@@ -171,6 +178,7 @@ def train_cmd(
             base_train,
             seed=seed,
             max_batches=max_batches,
+            prior_only=prior_only,
             **given(
                 epochs=epochs,
                 batch_size=batch_size,

@@ -293,6 +293,27 @@ def test_a_route_prior_is_added_at_zero_weight_and_learns_at_its_own_rate(datase
         warm_start(tmp_path / "h" / "best.pt", route_prior=True)
 
 
+def test_prior_only_training_moves_the_route_prior_alone(dataset, tmp_path):
+    """--prior-only on a model without the route: the route is added for the prior alone
+    (its input columns stay zero, the straight line's keep their weights), every other weight
+    stays the checkpoint's, and the prior learns."""
+    history = ModelConfig(layers=1, width=32, feed_forward=64, history=True, motion=True)
+    train(dataset, tmp_path / "h", history, TrainConfig(epochs=1, batch_size=64), progress=False)
+    init = ["--init", str(tmp_path / "h" / "best.pt"), "--epochs", "1", "--batch-size", "64"]
+    run = ["model", "train", str(dataset), "--out", str(tmp_path / "p"), "--route-prior"]
+    result = CliRunner().invoke(app, [*run, *init, "--prior-only", "--learning-rate", "1e-2"])
+    assert result.exit_code == 0, result.output
+    before, after = load_model(tmp_path / "h" / "best.pt"), load_model(tmp_path / "p" / "best.pt")
+    assert after.config.route and after.route_prior.linear.weight.abs().sum() > 0
+    old, new = before.state_dict(), after.state_dict()
+    embed = new.pop("embed.0.weight")
+    assert torch.equal(embed[:, : before.config.input_width], old.pop("embed.0.weight"))
+    assert not embed[:, before.config.input_width :].any()  # the route feeds the prior alone
+    assert all(torch.equal(new[k], v) for k, v in old.items())
+    result = CliRunner().invoke(app, [*run, "--prior-only", "--epochs", "1"])
+    assert result.exit_code != 0 and "needs init and route_prior" in result.output
+
+
 def test_a_schema_3_checkpoint_warm_starts_with_the_living_counts_at_zero_weight(tmp_path):
     from model import features as F
     from model.train import save_checkpoint
