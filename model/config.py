@@ -72,6 +72,7 @@ class ModelConfig:
 
 SCHEDULES = ("constant", "cosine")
 NOISE_SCOPES = ("all", "encoding")
+PRIOR_GROUPS = ("t", "ct", "ct_endgame")  # the route prior's: T; CT while a T lives; after
 
 
 @dataclass(frozen=True)
@@ -101,6 +102,9 @@ class TrainConfig:
     prior_rate_scale: float = 30.0  # the route prior's weights learn at this × the rate
     # train only the route prior of a warm-started model; every other weight stays as it was
     prior_only: bool = False
+    prior_groups: tuple[str, ...] = (
+        PRIOR_GROUPS  # the prior's groups that learn; others keep theirs
+    )
 
     def __post_init__(self):
         if self.schedule not in SCHEDULES:
@@ -115,6 +119,11 @@ class TrainConfig:
             raise ValueError("warmup_steps must be >= 0 and final_lr_fraction in 0..1")
         if self.position_noise < 0:
             raise ValueError(f"position_noise must be >= 0 units, got {self.position_noise}")
+        if not self.prior_groups or set(self.prior_groups) - set(PRIOR_GROUPS):
+            raise ValueError(
+                f"prior_groups {','.join(self.prior_groups)!r}; allowed: one or more of "
+                f"{', '.join(PRIOR_GROUPS)}"
+            )
         weights = ("endgame_weight", "bait_weight", "follow_weight", "push_weight")
         for name in (*weights, "prior_rate_scale"):
             if getattr(self, name) <= 0:

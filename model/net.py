@@ -15,7 +15,7 @@ import math
 import torch
 from torch import nn
 
-from model.config import ModelConfig
+from model.config import PRIOR_GROUPS, ModelConfig
 from model.features import IDX_TEAM
 from model.movement import HEADINGS, N_CLASSES, N_DIRECTIONS, encode
 from model.route import ROUTE_WIDTH
@@ -97,7 +97,7 @@ class RoutePrior(nn.Module):
     directions (1 on a direction, 0 from the neighbouring one on), in three groups (T; CT while
     a T lives; CT after the last T), and mapped linearly to each horizon's logits, from zero."""
 
-    GROUPS = 3
+    GROUPS = len(PRIOR_GROUPS)
 
     def __init__(self):
         super().__init__()
@@ -115,6 +115,12 @@ class RoutePrior(nn.Module):
         t_alive = (alive.float() * t).amax(dim=1, keepdim=True)
         groups = torch.stack([t, (1 - t) * t_alive, (1 - t) * (1 - t_alive)], dim=-1)
         return self.linear((groups[..., :, None] * tuned[..., None, :]).flatten(-2))
+
+    def learn_only(self, names: tuple[str, ...]) -> None:
+        """Let training move only these groups' weights (PRIOR_GROUPS): the others' gradient
+        is zero, so Adam leaves them as they are (at zero when the prior was just added)."""
+        keep = torch.tensor([g in names for g in PRIOR_GROUPS]).repeat_interleave(N_DIRECTIONS)
+        self.linear.weight.register_hook(lambda grad: grad * keep.to(grad))
 
 
 def masked_cross_entropy(

@@ -22,7 +22,7 @@ from tqdm import tqdm
 
 from model import distributed
 from model import features as F
-from model.config import ModelConfig, TrainConfig
+from model.config import PRIOR_GROUPS, ModelConfig, TrainConfig
 from model.data.store import check_shards, dataset_folders, iterate_batches, read_manifest
 from model.movement import STAND_STILL
 from model.net import MovementModel, masked_cross_entropy
@@ -96,6 +96,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
             model = MovementModel(model_config)
         model = model.to(device)
         state, rows = None, []
+    _restrict_prior(model, config)
     stepped = model if ranks.world == 1 else DistributedDataParallel(model)
     optim = torch.optim.Adam(
         _parameter_groups(model, config), lr=config.learning_rate, betas=(0.9, 0.999), eps=1e-8
@@ -219,6 +220,15 @@ def _autocast_dtype(device: torch.device):
     except (AttributeError, RuntimeError):
         native = False
     return torch.bfloat16 if device.type == "cpu" and native else None
+
+
+def _restrict_prior(model: MovementModel, config: TrainConfig) -> None:
+    """Only config.prior_groups of the route prior learn (all of them by default)."""
+    if set(config.prior_groups) == set(PRIOR_GROUPS):
+        return
+    if model.route_prior is None:
+        raise ValueError("prior_groups chooses groups of the route prior: the model has none")
+    model.route_prior.learn_only(config.prior_groups)
 
 
 def _parameter_groups(model: MovementModel, config: TrainConfig) -> list[dict]:

@@ -131,6 +131,12 @@ def train_cmd(
         "stays as the checkpoint's, and an added route input feeds the prior alone (it does "
         "not take over the straight line).",
     ),
+    prior_groups: str = typer.Option(
+        None,
+        help="Comma-separated groups of the route prior that learn: t (T), ct (CT while a T "
+        "lives), ct_endgame (CT after the last T); the others keep their weights (zero when "
+        "the prior is added). Default: all.",
+    ),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
     nproc: int = typer.Option(
@@ -192,6 +198,9 @@ def train_cmd(
                 follow_weight=follow_weight,
                 push_weight=push_weight,
                 prior_rate_scale=prior_rate_scale,
+                prior_groups=tuple(g.strip() for g in prior_groups.split(","))
+                if prior_groups
+                else None,
             ),
         )
         grow = feed_forward if init is not None else None

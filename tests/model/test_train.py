@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 from model.config import ModelConfig, TrainConfig
 from model.data.curate import curate
 from model.data.store import DatasetWriter
+from model.movement import N_DIRECTIONS
 from model.net import MovementModel
 from model.train import CheckpointError, load_model, train, warm_start
 from sandbox.cli import app
@@ -312,6 +313,13 @@ def test_prior_only_training_moves_the_route_prior_alone(dataset, tmp_path):
     assert all(torch.equal(new[k], v) for k, v in old.items())
     result = CliRunner().invoke(app, [*run, "--prior-only", "--epochs", "1"])
     assert result.exit_code != 0 and "needs init and route_prior" in result.output
+    ct = ["--prior-only", "--prior-groups", "ct,ct_endgame", "--out", str(tmp_path / "c")]
+    result = CliRunner().invoke(app, [*run[:-3], "--route-prior", *init, *ct])
+    assert result.exit_code == 0, result.output
+    prior = load_model(tmp_path / "c" / "best.pt").route_prior.linear.weight
+    assert not prior[:, :N_DIRECTIONS].any() and prior[:, N_DIRECTIONS:].abs().sum() > 0
+    result = CliRunner().invoke(app, [*run, *init, "--prior-groups", "ct,walls"])
+    assert result.exit_code != 0 and "allowed: one or more of t, ct, ct_endgame" in result.output
 
 
 def test_a_schema_3_checkpoint_warm_starts_with_the_living_counts_at_zero_weight(tmp_path):
