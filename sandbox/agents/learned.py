@@ -50,7 +50,9 @@ class LearnedMove(MovementSource):
     that lasts (a round's, for a large K) instead of a coin flipped every 125 ms.
     move_hold: mean number of decisions a player keeps its quantile for standing still or
     moving (the class among the moving ones is then drawn as hold says): where the model is
-    torn between waiting and going, consecutive decisions agree, so stops and runs last."""
+    torn between waiting and going, consecutive decisions agree, so stops and runs last.
+    With SOUP12 all the holds play worse (MODEL_CARD, session 47): a motion model already
+    reads its own speed and stops, so a held quantile counts that persistence twice."""
 
     shared_across_teams = True
 
