@@ -102,9 +102,8 @@ class TrainConfig:
     prior_rate_scale: float = 30.0  # the route prior's weights learn at this × the rate
     # train only the route prior of a warm-started model; every other weight stays as it was
     prior_only: bool = False
-    prior_groups: tuple[str, ...] = (
-        PRIOR_GROUPS  # the prior's groups that learn; others keep theirs
-    )
+    # the route prior's groups that learn; the others keep their weights
+    prior_groups: tuple[str, ...] = PRIOR_GROUPS
 
     def __post_init__(self):
         if self.schedule not in SCHEDULES:

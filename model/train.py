@@ -96,7 +96,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
             model = MovementModel(model_config)
         model = model.to(device)
         state, rows = None, []
-    _restrict_prior(model, config)
+    _restrict_training(model, config)
     stepped = model if ranks.world == 1 else DistributedDataParallel(model)
     optim = torch.optim.Adam(
         _parameter_groups(model, config), lr=config.learning_rate, betas=(0.9, 0.999), eps=1e-8
@@ -130,7 +130,8 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
                 **test,
                 "seconds": time.perf_counter() - t0,
             }
-            row["learning_rate"] = optim.param_groups[0]["lr"]  # at the epoch's last step
+            first = optim.param_groups[0]  # the schedule's rate at the epoch's last step
+            row["learning_rate"] = first["lr"] / first.get("scale", 1.0)
             rows.append(row)
             if test["test_loss"] < best:
                 best = test["test_loss"]
@@ -222,8 +223,12 @@ def _autocast_dtype(device: torch.device):
     return torch.bfloat16 if device.type == "cpu" and native else None
 
 
-def _restrict_prior(model: MovementModel, config: TrainConfig) -> None:
-    """Only config.prior_groups of the route prior learn (all of them by default)."""
+def _restrict_training(model: MovementModel, config: TrainConfig) -> None:
+    """What learns: with prior_only the route prior alone (every other weight frozen), and
+    of the prior only config.prior_groups (all of them by default)."""
+    if config.prior_only:
+        for name, p in model.named_parameters():
+            p.requires_grad_(name.startswith("route_prior."))
     if set(config.prior_groups) == set(PRIOR_GROUPS):
         return
     if model.route_prior is None:
@@ -232,18 +237,16 @@ def _restrict_prior(model: MovementModel, config: TrainConfig) -> None:
 
 
 def _parameter_groups(model: MovementModel, config: TrainConfig) -> list[dict]:
-    """The optimizer's groups, each with the scale of the schedule's rate it learns at: the
-    route prior's zero-initialised weights at prior_rate_scale (Adam moves a weight by at most
-    about the rate per step, too little for a prior of a few nats in a short fine-tune).
-    prior_only: the route prior alone; every other weight is frozen."""
+    """The optimizer's groups of the weights that learn, each with the scale of the
+    schedule's rate it learns at: the route prior's zero-initialised weights at
+    prior_rate_scale (Adam moves a weight by at most about the rate per step, too little for
+    a prior of a few nats in a short fine-tune)."""
     split = {False: [], True: []}
     for name, p in model.named_parameters():
-        split[name.startswith("route_prior.")].append(p)
-        p.requires_grad_(name.startswith("route_prior.") or not config.prior_only)
-    groups = [] if config.prior_only else [{"params": split[False], "scale": 1.0}]
-    if split[True]:
-        groups.append({"params": split[True], "scale": config.prior_rate_scale})
-    return groups
+        if p.requires_grad:
+            split[name.startswith("route_prior.")].append(p)
+    scales = {False: 1.0, True: config.prior_rate_scale}
+    return [{"params": split[k], "scale": scales[k]} for k in (False, True) if split[k]]
 
 
 def _train_epoch(model, optim, scaler, dataset, config, epoch, device, amp, progress, ranks):

@@ -130,7 +130,8 @@ class LearnedMove(MovementSource):
         if self.move_hold > 1:
             if self._held(self._move_quantile, slot, self.move_hold) * p.sum() < p[STAND_STILL]:
                 return STAND_STILL
-            p = np.where(np.arange(N_CLASSES) == STAND_STILL, 0.0, p)
+            p = p.copy()
+            p[STAND_STILL] = 0.0
         cls = class_at(np.cumsum(p, dtype=np.float64), self._held(self._quantile, slot, self.hold))
         options = statures_of(cls) if self.stature_hold > 1 else None
         if options is None:
