@@ -24,6 +24,7 @@ class ModelConfig:
     lead: bool = False  # with history: the nearest teammate ahead's lead and closing (model.bait)
     route: bool = False  # with history: where the walk to the bomb heads next (model.route)
     route_prior: bool = False  # with route: logit bonuses read off it directly (net.RoutePrior)
+    prior_defusing: bool = False  # the prior's CT endgame group split on a CT defusing (flags)
     features: int = N_FEATURES
     dropout: float = 0.0
 
@@ -46,6 +47,11 @@ class ModelConfig:
             raise ValueError("route is an input of the history models: it needs history")
         if self.route_prior and not self.route:
             raise ValueError("route_prior reads the route input: it needs route")
+        if self.prior_defusing and not (self.route_prior and self.state_flags):
+            raise ValueError(
+                "prior_defusing splits the route prior by the defuse flag: it needs "
+                "route_prior and state_flags"
+            )
 
     @property
     def input_width(self) -> int:
@@ -58,6 +64,17 @@ class ModelConfig:
         extra += len(STATE_FLAGS) if self.state_flags else 0
         extra += LEAD_WIDTH if self.lead else 0
         return pair + extra + (ROUTE_WIDTH if self.route else 0)
+
+    def flag_column(self, name: str) -> int:
+        """The input column of a state flag (STATE_FLAGS) in a state_flags model's token."""
+        pair = self.features * (2 if self.history else 1)
+        before = pair + (MOTION_WIDTH if self.motion else 0) + (1 if self.stood else 0)
+        return before + STATE_FLAGS.index(name)
+
+    @property
+    def prior_groups(self) -> tuple[str, ...]:
+        """The route prior's groups (PRIOR_GROUPS; ct_defusing only with prior_defusing)."""
+        return PRIOR_GROUPS if self.prior_defusing else PRIOR_GROUPS[:-1]
 
     @property
     def acting_horizon(self) -> int:
@@ -72,7 +89,9 @@ class ModelConfig:
 
 SCHEDULES = ("constant", "cosine")
 NOISE_SCOPES = ("all", "encoding")
-PRIOR_GROUPS = ("t", "ct", "ct_endgame")  # the route prior's: T; CT while a T lives; after
+# the route prior's groups: T; CT while a T lives; CT after the last T (with prior_defusing:
+# while no CT defuses); CT after the last T while a CT defuses (prior_defusing)
+PRIOR_GROUPS = ("t", "ct", "ct_endgame", "ct_defusing")
 
 
 @dataclass(frozen=True)

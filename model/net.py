@@ -50,7 +50,7 @@ class MovementModel(nn.Module):
         )
         self.encoder = nn.TransformerEncoder(layer, c.layers, enable_nested_tensor=False)
         self.head = nn.Linear(c.width, N_CLASSES)
-        self.route_prior = RoutePrior() if c.route_prior else None
+        self.route_prior = RoutePrior(c.prior_groups) if c.route_prior else None
 
     def forward(
         self, tokens: torch.Tensor, alive: torch.Tensor, temperature: float = 1.0
@@ -70,7 +70,10 @@ class MovementModel(nn.Module):
         if self.route_prior is None:
             return logits
         is_t = tokens[..., IDX_TEAM] > 0.5
-        bonus = self.route_prior(tokens[..., -ROUTE_WIDTH:], is_t, alive)
+        defusing = None
+        if self.config.prior_defusing:
+            defusing = tokens[..., self.config.flag_column("defusing")] > 0.5
+        bonus = self.route_prior(tokens[..., -ROUTE_WIDTH:], is_t, alive, defusing)
         return logits + bonus.reshape(logits.shape)
 
     def _attention_mask(self, alive: torch.Tensor, h: int) -> torch.Tensor:
@@ -94,32 +97,46 @@ class RoutePrior(nn.Module):
     the transformer's answers spread over the neighbouring bins: a linear read of a unit
     vector is broadly tuned, and near the bomb its top-1 was 0.17 where the route bin alone
     gets 0.77 (MODEL_CARD, session 42). So the route's direction is tuned to the 16 movement
-    directions (1 on a direction, 0 from the neighbouring one on), in three groups (T; CT while
-    a T lives; CT after the last T), and mapped linearly to each horizon's logits, from zero."""
+    directions (1 on a direction, 0 from the neighbouring one on), in groups (T; CT while a T
+    lives; CT after the last T), and mapped linearly to each horizon's logits, from zero.
+    With ct_defusing the last group splits on whether a living CT defuses: beside a defuser
+    the demonstrator's CTs stand half the time, otherwise they walk onto the bomb (MODEL_CARD,
+    session 48), and one bonus for both is too weak for the second."""
 
-    GROUPS = len(PRIOR_GROUPS)
-
-    def __init__(self):
+    def __init__(self, groups: tuple[str, ...] = PRIOR_GROUPS[:-1]):
         super().__init__()
         headings = HEADINGS[[encode(d) for d in range(N_DIRECTIONS)]]
         self.register_buffer("headings", torch.tensor(headings, dtype=torch.float32), False)
         self.neighbour = math.cos(2 * math.pi / N_DIRECTIONS)
+        self.groups = groups
         outputs = len(HORIZONS_MS) * N_CLASSES
-        self.linear = nn.Linear(self.GROUPS * N_DIRECTIONS, outputs, bias=False)
+        self.linear = nn.Linear(len(groups) * N_DIRECTIONS, outputs, bias=False)
         nn.init.zeros_(self.linear.weight)
 
-    def forward(self, route: torch.Tensor, is_t: torch.Tensor, alive: torch.Tensor):
-        """route (B, P, 2), is_t and alive (B, P) bool → (B, P, 3 × N_CLASSES)."""
+    def forward(
+        self,
+        route: torch.Tensor,
+        is_t: torch.Tensor,
+        alive: torch.Tensor,
+        defusing: torch.Tensor | None = None,
+    ):
+        """route (B, P, 2), is_t and alive (B, P) bool, with a ct_defusing group defusing
+        (B, P) bool → (B, P, 3 × N_CLASSES)."""
         tuned = torch.relu(route @ self.headings.T - self.neighbour) / (1 - self.neighbour)
         t = is_t.float()
         t_alive = (alive.float() * t).amax(dim=1, keepdim=True)
-        groups = torch.stack([t, (1 - t) * t_alive, (1 - t) * (1 - t_alive)], dim=-1)
-        return self.linear((groups[..., :, None] * tuned[..., None, :]).flatten(-2))
+        endgame = (1 - t) * (1 - t_alive)
+        groups = [t, (1 - t) * t_alive, endgame]
+        if defusing is not None:  # the endgame group splits on whether a living CT defuses
+            someone = (defusing.float() * alive.float() * (1 - t)).amax(dim=1, keepdim=True)
+            groups[2:] = [endgame * (1 - someone), endgame * someone]
+        weights = torch.stack(groups, dim=-1)
+        return self.linear((weights[..., :, None] * tuned[..., None, :]).flatten(-2))
 
     def learn_only(self, names: tuple[str, ...]) -> None:
         """Let training move only these groups' weights (PRIOR_GROUPS): the others' gradient
         is zero, so Adam leaves them as they are (at zero when the prior was just added)."""
-        keep = torch.tensor([g in names for g in PRIOR_GROUPS]).repeat_interleave(N_DIRECTIONS)
+        keep = torch.tensor([g in names for g in self.groups]).repeat_interleave(N_DIRECTIONS)
         self.linear.weight.register_hook(lambda grad: grad * keep.to(grad))
 
 

@@ -24,7 +24,7 @@ from model import distributed
 from model import features as F
 from model.config import PRIOR_GROUPS, ModelConfig, TrainConfig
 from model.data.store import check_shards, dataset_folders, iterate_batches, read_manifest
-from model.movement import STAND_STILL
+from model.movement import N_DIRECTIONS, STAND_STILL
 from model.net import MovementModel, masked_cross_entropy
 from model.route import ROUTE_WIDTH
 from simulator.files import atomic_write, write_json
@@ -90,6 +90,7 @@ def _train(datasets, run, model_config, config, progress, init, init_feed_forwar
                 route=model_config.route,
                 route_prior=model_config.route_prior,
                 state_flags=model_config.state_flags,
+                prior_defusing=model_config.prior_defusing,
                 route_takes_over=not config.prior_only,
             )
         else:
@@ -233,6 +234,8 @@ def _restrict_training(model: MovementModel, config: TrainConfig) -> None:
         return
     if model.route_prior is None:
         raise ValueError("prior_groups chooses groups of the route prior: the model has none")
+    if set(model.route_prior.groups) <= set(config.prior_groups):
+        return
     model.route_prior.learn_only(config.prior_groups)
 
 
@@ -428,6 +431,7 @@ def warm_start(
     route: bool = False,
     route_prior: bool = False,
     state_flags: bool = False,
+    prior_defusing: bool = False,
     route_takes_over: bool = True,
 ) -> MovementModel:
     """A checkpoint's model to fine-tune. An older feature schema is accepted when its tokens
@@ -436,9 +440,10 @@ def warm_start(
     motion, stood, lead, route, route_prior, state_flags: give a HISTORY model without them the
     displacement input, the time stood still input, the teammate-ahead input (at zero weight),
     the way to the bomb (with the straight line's weights: widened, TAKES_OVER), the route
-    prior, the walk, crouch and defuse flags (at zero weight). route_takes_over=False: an added
-    route input starts at zero weight too (a model that keeps reading the straight line, the
-    route feeding only its prior).
+    prior, the walk, crouch and defuse flags (at zero weight); prior_defusing: split the
+    prior's CT endgame group on the defuse flag (both halves start as it was).
+    route_takes_over=False: an added route input starts at zero weight too (a model that
+    keeps reading the straight line, the route feeding only its prior).
     feed_forward: widen every encoder layer's feed-forward to this many units
     (grown_feed_forward)."""
     state = read_checkpoint(Path(path), check_features=False)
@@ -459,10 +464,12 @@ def warm_start(
             route=model.config.route or route,
             route_prior=model.config.route_prior or route_prior,
             state_flags=model.config.state_flags or state_flags,
+            prior_defusing=model.config.prior_defusing or prior_defusing,
         )
     except ValueError as exc:
         raise CheckpointError(
-            f"cannot add motion, stood, state flags, lead, route or route_prior to {path}: {exc}"
+            f"cannot add motion, stood, state flags, lead, route, route_prior or "
+            f"prior_defusing to {path}: {exc}"
         ) from exc
     model = model if config == model.config else widened(model, config, route_takes_over)
     if feed_forward is None or feed_forward == model.config.feed_forward:
@@ -523,6 +530,10 @@ def widened(model: MovementModel, config: ModelConfig, take_over: bool = True) -
             grown[:, columns.index(new)] = first[:, old[replaced]]
             grown[:, columns.index(replaced)] = 0.0
     weights["embed.0.weight"] = grown
+    prior = weights.get("route_prior.linear.weight")
+    if prior is not None and config.prior_defusing and not model.config.prior_defusing:
+        endgame = prior[:, -N_DIRECTIONS:]  # the CT endgame group becomes both of its halves
+        weights["route_prior.linear.weight"] = torch.cat([prior, endgame], dim=1)
     wider.load_state_dict({**wider.state_dict(), **weights})  # an added route prior: its zeros
     return wider.eval()
 

@@ -81,6 +81,13 @@ def train_cmd(
         "movement directions, by side and phase (implies --route; model.net.RoutePrior). With "
         "--init, added at zero weight.",
     ),
+    prior_defusing: bool = typer.Option(
+        False,
+        "--prior-defusing",
+        help="Split the route prior's CT endgame group on whether a living CT defuses now "
+        "(implies --route-prior and --state-flags; group ct_defusing). With --init, both "
+        "halves start as the checkpoint's endgame group.",
+    ),
     epochs: int = typer.Option(None, min=1),
     batch_size: int = typer.Option(None, min=1),
     learning_rate: float = typer.Option(None, help="Peak rate (the constant one for 'constant')."),
@@ -134,8 +141,9 @@ def train_cmd(
     prior_groups: str = typer.Option(
         None,
         help="Comma-separated groups of the route prior that learn: t (T), ct (CT while a T "
-        "lives), ct_endgame (CT after the last T); the others keep their weights (zero when "
-        "the prior is added). Default: all.",
+        "lives), ct_endgame (CT after the last T; with --prior-defusing while no CT "
+        "defuses), ct_defusing (CT after the last T while a CT defuses); the others keep "
+        "their weights (zero when the prior is added). Default: all.",
     ),
     seed: int = typer.Option(0),
     max_batches: int = typer.Option(None, help="Per epoch, for quick runs."),
@@ -158,15 +166,16 @@ def train_cmd(
     if init is not None and (layers or heads or width or no_attention or history):
         fail(
             "--init takes the checkpoint's architecture: of the model options only "
-            "--feed-forward (wider), --motion, --stood, --state-flags, --lead, --route and "
-            "--route-prior "
-            "can change it"
+            "--feed-forward (wider), --motion, --stood, --state-flags, --lead, --route, "
+            "--route-prior and --prior-defusing can change it"
         )
     base_model, base_train = RECIPES[recipe]
 
     def given(**values):
         return {k: v for k, v in values.items() if v is not None}
 
+    route_prior = route_prior or prior_defusing
+    state_flags = state_flags or prior_defusing
     try:
         model = dataclasses.replace(
             base_model,
@@ -178,6 +187,7 @@ def train_cmd(
             lead=lead,
             route=route or route_prior,
             route_prior=route_prior,
+            prior_defusing=prior_defusing,
             **given(layers=layers, heads=heads, width=width, feed_forward=feed_forward),
         )
         config = dataclasses.replace(

@@ -100,16 +100,22 @@ def test_bench_inference_times_a_route_checkpoints_way_to_the_bomb(tmp_path):
     assert "route_inputs" not in out["checkpoint"]
 
 
-def test_onnx_matches_torch_with_a_route_prior_as_the_ts_die():
+@pytest.mark.parametrize("defusing", [False, True])
+def test_onnx_matches_torch_with_a_route_prior_as_the_ts_die(defusing):
     from model.features import IDX_TEAM
 
     torch.manual_seed(2)
     config = ModelConfig(layers=1, width=64, feed_forward=128, history=True, route=True)
-    model = MovementModel(dataclasses.replace(config, route_prior=True)).eval()
+    config = dataclasses.replace(
+        config, route_prior=True, state_flags=defusing, prior_defusing=defusing
+    )
+    model = MovementModel(config).eval()
     torch.nn.init.normal_(model.route_prior.linear.weight, std=2.0)
     fast = FastPolicyModel(model)
     tokens = np.random.default_rng(0).normal(size=(10, config.input_width)).astype(np.float32)
     tokens[:, IDX_TEAM] = np.arange(10) >= 5  # CTs 0-4, Ts 5-9
+    if defusing:  # CT 1 defuses: the endgame's other half for every CT
+        tokens[:, config.flag_column("defusing")] = np.arange(10) == 1
     angles = np.random.default_rng(1).uniform(0, 2 * np.pi, 10)
     tokens[:, -2:] = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
     for dead in ([], [5, 6, 7, 8], [5, 6, 7, 8, 9], [0, 9]):  # the last T's death flips the CTs

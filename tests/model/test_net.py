@@ -105,7 +105,7 @@ def test_the_route_prior_favours_the_routes_direction_for_its_own_side_and_phase
     prior = RoutePrior()
     assert torch.all(prior.linear.weight == 0)  # it starts out adding nothing
     # outputs: (horizon, class); inputs: (group T / CT while a T lives / CT after, direction)
-    weight = prior.linear.weight.detach().view(3, N_CLASSES, RoutePrior.GROUPS, N_DIRECTIONS)
+    weight = prior.linear.weight.detach().view(3, N_CLASSES, len(prior.groups), N_DIRECTIONS)
     for d in range(N_DIRECTIONS):
         weight[:, encode(d), 2, d] = 5.0  # after the last T: each direction votes for its run
     angle = torch.tensor(2 * torch.pi * 3 / N_DIRECTIONS + 0.05)  # near direction 3, off centre
@@ -121,3 +121,31 @@ def test_the_route_prior_favours_the_routes_direction_for_its_own_side_and_phase
     assert ct.argmax() == encode(3) and ct[encode(3)] > ct[encode(4)] > 0
     assert ct[encode(2)] == 0 and ct[encode(5)] == 0  # tuned: nothing past the neighbour bin
     assert torch.all(bonus[5:] == 0)  # the Ts' group has no weights here
+
+
+def test_the_defusing_split_gives_the_ct_endgame_two_bonuses():
+    """With ct_defusing, a CT after the last T takes the ct_defusing group's bonus while a
+    living CT defuses and the ct_endgame group's otherwise; a dead defuser counts for
+    nothing."""
+    from model.config import PRIOR_GROUPS
+    from model.movement import N_DIRECTIONS, STAND_STILL, encode
+    from model.net import RoutePrior
+
+    prior = RoutePrior(PRIOR_GROUPS)
+    weight = prior.linear.weight.detach().view(3, N_CLASSES, len(PRIOR_GROUPS), N_DIRECTIONS)
+    weight[:, encode(3), PRIOR_GROUPS.index("ct_endgame"), 3] = 5.0  # no one defuses: run
+    weight[:, STAND_STILL, PRIOR_GROUPS.index("ct_defusing"), 3] = 2.0  # beside one: stand
+    angle = torch.tensor(2 * torch.pi * 3 / N_DIRECTIONS)
+    route = torch.stack([torch.cos(angle), torch.sin(angle)]).expand(1, 10, 2)
+    is_t = torch.arange(10)[None] >= 5
+    alive = torch.arange(10)[None] < 5  # every T dead
+    defusing = torch.zeros(1, 10, dtype=torch.bool)
+    with torch.no_grad():
+        alone = prior(route, is_t, alive, defusing).view(10, 3, N_CLASSES)
+        defusing[0, 1] = True
+        beside = prior(route, is_t, alive, defusing).view(10, 3, N_CLASSES)
+        alive[0, 1] = False
+        dead = prior(route, is_t, alive, defusing).view(10, 3, N_CLASSES)
+    assert alone[0, 0, encode(3)] == pytest.approx(5.0) and alone[0, 0, STAND_STILL] == 0
+    assert beside[0, 0, STAND_STILL] == pytest.approx(2.0) and beside[0, 0, encode(3)] == 0
+    assert torch.equal(dead[0], alone[0])

@@ -531,3 +531,36 @@ def test_bait_follow_and_push_weights_fall_on_their_players_and_count_in_the_mea
         TrainConfig(follow_weight=-1.0)
     with pytest.raises(ValueError, match="push_weight must be > 0"):
         TrainConfig(push_weight=0.0)
+
+
+def test_a_defusing_split_starts_as_the_endgame_group_and_learns_its_half(dataset, tmp_path):
+    """--prior-defusing on a route-prior checkpoint: both halves of the CT endgame group
+    start as its weights (the model answers as before, defuser or not), and with
+    --prior-groups ct_endgame only the half without a defuser moves (the fixture's CT runs
+    on alone after the T dies)."""
+    from model.train import save_checkpoint
+
+    flagged = ModelConfig(layers=1, width=32, feed_forward=64, history=True, route=True)
+    flagged = dataclasses.replace(flagged, route_prior=True, state_flags=True)
+    train(dataset, tmp_path / "f", flagged, TrainConfig(epochs=1, batch_size=64), progress=False)
+    before = load_model(tmp_path / "f" / "best.pt")
+    torch.nn.init.normal_(before.route_prior.linear.weight, std=1.0)
+    save_checkpoint(tmp_path / "f" / "prior.pt", before, torch.optim.Adam(before.parameters()), [])
+    after = warm_start(tmp_path / "f" / "prior.pt", prior_defusing=True)
+    assert after.config == dataclasses.replace(flagged, prior_defusing=True)
+    tokens, alive = torch.randn(2, 10, flagged.input_width), torch.rand(2, 10) > 0.3
+    tokens[..., flagged.flag_column("defusing")] = (torch.rand(2, 10) > 0.5).float()
+    assert torch.allclose(before(tokens, alive), after(tokens, alive), atol=1e-6)
+    init = ["--init", str(tmp_path / "f" / "prior.pt"), "--epochs", "1", "--batch-size", "64"]
+    run = ["model", "train", str(dataset), "--out", str(tmp_path / "d"), *init]
+    split = ["--prior-defusing", "--prior-only", "--prior-groups", "ct_endgame"]
+    result = CliRunner().invoke(app, [*run, *split, "--learning-rate", "1e-2"])
+    assert result.exit_code == 0, result.output
+    learned = load_model(tmp_path / "d" / "best.pt").route_prior.linear.weight
+    start = after.route_prior.linear.weight
+    endgame, defusing = (slice(k * N_DIRECTIONS, (k + 1) * N_DIRECTIONS) for k in (2, 3))
+    assert torch.equal(learned[:, : 2 * N_DIRECTIONS], start[:, : 2 * N_DIRECTIONS])
+    assert torch.equal(learned[:, defusing], start[:, defusing])
+    assert not torch.equal(learned[:, endgame], start[:, endgame])
+    with pytest.raises(ValueError, match="needs route_prior and state_flags"):
+        ModelConfig(history=True, route=True, route_prior=True, prior_defusing=True)
