@@ -29,10 +29,20 @@ DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "model" / "checkpoint
 
 
 @lru_cache(maxsize=4)
-def _policy_model(checkpoint: str, temperature: float, endgame: float | None) -> FastPolicyModel:
+def _policy_model(
+    checkpoint: str, temperature: float, endgame: float | None, prior_scale: float = 1.0
+) -> FastPolicyModel:
     from model.train import load_model  # torch import only when the model is used
 
-    return FastPolicyModel(load_model(Path(checkpoint)), temperature, endgame)
+    model = load_model(Path(checkpoint))
+    if prior_scale != 1.0:
+        if model.route_prior is None:
+            raise ValueError(
+                f"prior_scale scales a route prior: {checkpoint} has none (train one with "
+                "mlmove model train --route-prior)"
+            )
+        model.route_prior.linear.weight.data.mul_(prior_scale)
+    return FastPolicyModel(model, temperature, endgame)
 
 
 class LearnedMove(MovementSource):
@@ -52,7 +62,11 @@ class LearnedMove(MovementSource):
     moving (the class among the moving ones is then drawn as hold says): where the model is
     torn between waiting and going, consecutive decisions agree, so stops and runs last.
     With SOUP12 all the holds play worse (MODEL_CARD, session 47): a motion model already
-    reads its own speed and stops, so a held quantile counts that persistence twice."""
+    reads its own speed and stops, so a held quantile counts that persistence twice.
+    prior_scale: multiply a route prior's bonuses (net.RoutePrior) by this. The prior is fit
+    on the teacher's states (and DAgger's), where the rest of the model already heads along
+    the route; in the student's own endgame states it heads there far less often than its
+    teacher does (MODEL_CARD, session 48), so a closed-loop scale above 1 is the knob."""
 
     shared_across_teams = True
 
@@ -67,10 +81,12 @@ class LearnedMove(MovementSource):
         endgame_temperature: float | None = None,
         stature_hold: float = 1.0,
         move_hold: float = 1.0,
+        prior_scale: float = 1.0,
     ):
         for name, value in (
             ("temperature", temperature),
             ("endgame_temperature", endgame_temperature),
+            ("prior_scale", prior_scale),
         ):
             if value is not None and value <= 0:
                 raise ValueError(f"{name} must be positive, got {value}")
@@ -80,7 +96,7 @@ class LearnedMove(MovementSource):
                 raise ValueError(f"{name} must be at least 1 decision, got {value}")
         super().__init__(world, rng)
         endgame = None if endgame_temperature is None else float(endgame_temperature)
-        self.model = _policy_model(str(checkpoint), float(temperature), endgame)
+        self.model = _policy_model(str(checkpoint), float(temperature), endgame, float(prior_scale))
         self.argmax = argmax
         self.hold, self.stature_hold, self.move_hold = (float(h) for h in holds.values())
         self.reset()

@@ -22,7 +22,8 @@ def eval_command(
         "a temperature; a hold: mean decisions a player keeps its sampling quantile; "
         "an endgame_temperature: the temperature once every T is dead; a stature_hold: "
         "mean moving decisions a player keeps its stature quantile; a move_hold: mean "
-        "decisions it keeps its quantile for standing or moving); "
+        "decisions it keeps its quantile for standing or moving; a prior_scale: a multiple "
+        "of a route prior's bonuses); "
         "e.g. mlmove,noattn=mlmove@runs/noattn/best.pt,mlmove?temperature=0.7,mlmove?hold=8.",
     ),
     iterations: int = typer.Option(5, min=1, help="Rounds per scenario and configuration."),

@@ -1,16 +1,19 @@
 """Agent configurations under evaluation: `--agents mlmove,rulemove,noattn=mlmove@ckpt.pt`.
 
 Each item is [LABEL=]SOURCE[@CHECKPOINT][?OPTION=VALUE[&...]] with the sampling options
-temperature=T, hold=K, endgame_temperature=E, stature_hold=K and move_hold=K. The label
+temperature=T, hold=K, endgame_temperature=E, stature_hold=K, move_hold=K and
+prior_scale=S. The label
 names the configuration in the report and its trace folder; by default it is the source, or
 SOURCE-<checkpoint stem> with a checkpoint, plus -tT with a temperature, -hK with a hold, -eE
-with an endgame temperature, -sK with a stature hold and -mK with a move hold.
+with an endgame temperature, -sK with a stature hold, -mK with a move hold and -pS with a
+prior scale.
 A checkpoint (the ablations and size variants of Tables 7.3 and 7.5), a sampling temperature
 (how the distribution over movement classes is sharpened before sampling), a hold (mean
 decisions a player keeps its sampling quantile, LearnedMove) and an endgame temperature (the
 temperature once every T is dead), a stature hold (mean moving decisions a player keeps
 its stature quantile) and a move hold (mean decisions a player keeps its quantile for
-standing or moving; both LearnedMove) are only meaningful for the learned source.
+standing or moving; both LearnedMove) and a prior scale (a multiple of a route prior's
+bonuses) are only meaningful for the learned source.
 """
 
 from __future__ import annotations
@@ -45,6 +48,7 @@ class AgentConfig:
     endgame_temperature: float | None = None  # None: temperature once every T is dead too
     stature_hold: float | None = None  # None: each moving decision's stature drawn afresh
     move_hold: float | None = None  # None: standing or moving drawn afresh every decision
+    prior_scale: float | None = None  # None: the route prior's bonuses as trained
 
     @property
     def spec(self) -> str:
@@ -61,6 +65,7 @@ class AgentConfig:
             "endgame_temperature": self.endgame_temperature,
             "stature_hold": self.stature_hold,
             "move_hold": self.move_hold,
+            "prior_scale": self.prior_scale,
         }
         return {k: v for k, v in options.items() if v is not None}
 
@@ -118,6 +123,7 @@ _SAMPLING = {  # option: (valid, what is allowed)
     "endgame_temperature": (lambda x: x > 0, "a positive number"),
     "stature_hold": (lambda x: x >= 1, "a number of moving decisions, at least 1"),
     "move_hold": (lambda x: x >= 1, "a number of decisions, at least 1"),
+    "prior_scale": (lambda x: x > 0, "a positive number"),
 }
 
 

@@ -247,3 +247,37 @@ def test_a_route_model_reads_the_way_to_the_bomb_live(dust2, tmp_path):
         assert np.allclose(np.linalg.norm(tokens[obs.alive, -2:], axis=-1), 1.0, atol=1e-4)
         for _ in range(16):
             sim.step(agents.act(sim.observe()))
+
+
+def test_prior_scale_multiplies_the_route_priors_bonuses(dust2, tmp_path):
+    """prior_scale=S plays as a checkpoint whose route prior weights are S times larger;
+    a checkpoint without a prior, or a scale that is not positive, is refused by name."""
+    import dataclasses
+
+    import torch
+
+    from model.net import MovementModel
+    from model.train import save_checkpoint
+
+    config = ModelConfig(layers=1, width=32, feed_forward=64, history=True, route=True)
+    config = dataclasses.replace(config, route_prior=True)
+    model = MovementModel(config)
+    torch.nn.init.normal_(model.route_prior.linear.weight, std=1.0)
+    save_checkpoint(tmp_path / "p.pt", model, torch.optim.Adam(model.parameters()), [])
+    model.route_prior.linear.weight.data.mul_(3.0)
+    save_checkpoint(tmp_path / "p3.pt", model, torch.optim.Adam(model.parameters()), [])
+    obs = Simulator(dust2).reset(RetakesConfig(), seed=1)
+    scaled = LearnedMove(dust2, np.random.default_rng(0), tmp_path / "p.pt", prior_scale=3.0)
+    plain = LearnedMove(dust2, np.random.default_rng(0), tmp_path / "p.pt")
+    tripled = LearnedMove(dust2, np.random.default_rng(0), tmp_path / "p3.pt")
+    got = {}
+    for name, source in (("scaled", scaled), ("plain", plain), ("tripled", tripled)):
+        source.observe(obs)
+        got[name] = source.model.query(source.tokens(obs), obs.alive & obs.present)
+    np.testing.assert_allclose(got["scaled"], got["tripled"], atol=1e-5)
+    assert np.abs(got["scaled"] - got["plain"]).max() > 1e-3
+    bare = random_checkpoint(tmp_path / "bare.pt", ModelConfig(layers=1, width=32, history=True))
+    with pytest.raises(ValueError, match="prior_scale scales a route prior: .* has none"):
+        LearnedMove(dust2, np.random.default_rng(0), bare, prior_scale=2.0)
+    with pytest.raises(ValueError, match="prior_scale must be positive"):
+        LearnedMove(dust2, np.random.default_rng(0), tmp_path / "p.pt", prior_scale=0.0)

@@ -135,6 +135,7 @@ def test_agents_parse_labels_checkpoints_and_errors(tmp_path):
         ("mlmove?endgame_temperature=-1", "endgame_temperature must be a positive number"),
         ("mlmove?stature_hold=0", "stature_hold must be a number of moving decisions"),
         ("mlmove?move_hold=0.5", "move_hold must be a number of decisions, at least 1"),
+        ("mlmove?prior_scale=0", "prior_scale must be a positive number"),
     ):
         with pytest.raises(EvalError, match=message):
             parse_agents(text)
@@ -164,6 +165,9 @@ def test_sampling_options_reach_the_learned_policy(dust2):
     agents = AgentSystem(dust2, default_source="mlmove", source_options=kept.source_options())
     agents.reset(obs)
     assert {(p.stature_hold, p.move_hold) for p in agents.instances.values()} == {(1000.0, 8.0)}
+    (scaled,) = parse_agents("mlmove?prior_scale=2")
+    assert scaled.spec == "mlmove-p2=mlmove?prior_scale=2"
+    assert scaled.source_options() == {"mlmove": {"prior_scale": 2.0}}
 
 
 def test_executors_run_every_task_and_raise_task_errors():
