@@ -53,6 +53,20 @@ def site_occupancy_emd(
     return MetricResult.of(values)
 
 
+@register("phase_occupancy_emd")
+def phase_occupancy_emd(
+    traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions
+) -> MetricResult:
+    """The CTs' occupancy EMD (CT before, CT after) within the ticks while a T lives and
+    those once every T is dead (the walk to the defuse, a third of CT time): which phase of
+    the round the CT figure comes from. Valid where both sides have ticks in the phase."""
+    values = []
+    for phase in occupancy.PHASES:
+        test, ref = (occupancy.occupancy(t, options.world, phase) for t in (traces, reference))
+        values.append(occupancy.emd(test[0], ref[0]))
+    return MetricResult.of(values)
+
+
 @register("kill_location_emd")
 def kill_location_emd(
     traces: Sequence[Trace], reference: Sequence[Trace], options: MetricOptions

@@ -42,12 +42,19 @@ def emd(a: np.ndarray, b: np.ndarray) -> float:
     return float(ot.emd2(wa, wb, cost, numItermax=EMD_MAX_ITERATIONS))
 
 
-def occupancy(traces: Sequence[Trace], world: Map) -> np.ndarray:
+PHASES = ("before", "after")  # the last T's death splits a round's ticks
+
+
+def occupancy(traces: Sequence[Trace], world: Map, phase: str | None = None) -> np.ndarray:
     """(2, GRID * GRID) alive-player time per cell for CT and T (ticks weighted by their
-    duration, so traces recorded at different rates pool fairly)."""
+    duration, so traces recorded at different rates pool fairly). phase: only the ticks
+    while a T lives ("before") or once every T is dead ("after")."""
     out = np.zeros((2, GRID * GRID))
     for trace in traces:
         on = trace.alive
+        if phase is not None:
+            t_lives = rounds.team_alive(trace)[:, 1] > 0
+            on = on & (t_lives if phase == "before" else ~t_lives)[:, None]
         team = np.broadcast_to(trace.teams, on.shape)[on]
         cells = radar_cells(world, trace.positions[on][:, :2])
         flat = team * GRID * GRID + cells

@@ -293,6 +293,7 @@ def _digits(digits: int):
 OCCUPANCY_SPLITS = {  # vector occupancy metrics and their columns, in the table's order
     "side_occupancy_emd": ["all: CT", "all: T"],
     "site_occupancy_emd": ["A: CT", "A: T", "B: CT", "B: T"],
+    "phase_occupancy_emd": ["CT while a T lives", "CT after the last T"],
 }
 
 
@@ -317,8 +318,9 @@ def site_table(metrics: dict) -> str:
     return _table(
         ["configuration", *(column for name in splits for column in OCCUPANCY_SPLITS[name])],
         rows,
-        "Occupancy by side and bombsite — each team's map-occupancy EMD to the reference, over "
-        "all rounds and within the rounds played at each site (radar cells; × the noise "
+        "Occupancy by side, bombsite and phase — each team's map-occupancy EMD to the "
+        "reference, over all rounds, within the rounds played at each site, and the CTs' "
+        "within the ticks before and after the last T's death (radar cells; × the noise "
         "floor's), median ± IQR over iterations",
     )
 

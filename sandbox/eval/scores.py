@@ -287,7 +287,8 @@ FIDELITY_METRICS = (
     "shots_per_kill_wasserstein",
     "speed_wasserstein",
 )
-FIDELITY_ENTRIES = ("side_occupancy_emd", "site_occupancy_emd")  # divided entry by entry
+# divided entry by entry
+FIDELITY_ENTRIES = ("side_occupancy_emd", "site_occupancy_emd", "phase_occupancy_emd")
 
 
 def noise_floor_ratios(summary: dict, floor: str) -> dict:
@@ -302,6 +303,8 @@ def noise_floor_ratios(summary: dict, floor: str) -> dict:
             for name in FIDELITY_METRICS
         }
         for name in FIDELITY_ENTRIES:
+            if name not in config["entries"] or name not in base["entries"]:
+                continue  # scored before that split existed
             pairs = zip(config["entries"][name], base["entries"][name], strict=True)
             row[name] = [_ratio(mine, theirs) for mine, theirs in pairs]
         ratios[label] = row

@@ -97,6 +97,24 @@ def test_site_occupancy_emd_compares_each_site_within_its_rounds(dust2):
     assert only_a.valid.tolist() == [True, True, False, False]  # no B rounds under test
 
 
+def test_phase_occupancy_emd_splits_the_cts_at_the_last_ts_death(dust2):
+    def dies_at_25(after_cell):
+        pos = np.zeros((50, 10, 3))
+        pos[:, 0], pos[:, 5] = cell_centre(dust2, 30, 30), cell_centre(dust2, 60, 60)
+        pos[25:, 0] = cell_centre(dust2, *after_cell)  # where the CT goes once the T died
+        alive = np.zeros((50, 10), np.int64)
+        alive[:, 0], alive[:25, 5] = 1, 1
+        return make_trace(pos, alive)
+
+    options = MetricOptions(dust2)
+    result = METRICS["phase_occupancy_emd"]([dies_at_25((30, 34))], [dies_at_25((30, 30))], options)
+    np.testing.assert_allclose(result.value, [0.0, 4.0], atol=1e-9)  # only after it
+    assert result.valid.all()
+    survives = [two_player_rounds(dust2, (30, 30), (60, 60))]
+    result = METRICS["phase_occupancy_emd"](survives, [dies_at_25((30, 30))], options)
+    assert result.valid.tolist() == [True, False]  # no CT tick after a T death under test
+
+
 def test_kill_location_emd_uses_the_killers_position(dust2):
     def round_with_kill(ct_cell):
         trace = two_player_rounds(dust2, ct_cell, (60, 60))

@@ -21,6 +21,7 @@ EXPECTED = {
     "occupancy_emd": (),
     "side_occupancy_emd": (2,),
     "site_occupancy_emd": (4,),
+    "phase_occupancy_emd": (2,),
     "kill_location_emd": (),
     "lifetime_wasserstein": (),
     "shots_per_kill_wasserstein": (),

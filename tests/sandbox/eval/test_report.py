@@ -48,7 +48,7 @@ def test_report_builds_from_a_tiny_run(tmp_path):
         "paper 87",
         "not measured",
         "Movement",
-        "Occupancy by side and bombsite",
+        "Occupancy by side, bombsite and phase",
         "all: CT",
         "Bombsite balance",
         "CT time in A rounds %",
@@ -101,3 +101,4 @@ def test_the_site_table_gives_each_cell_as_a_multiple_of_the_noise_floor():
     older = report.site_table(metrics)
     assert "all: CT" not in older and "<th>A: CT</th>" in older
     assert report.site_table({"configurations": {"old": {"entries": {}}}}) == ""
+    assert "phase_occupancy_emd" not in ratios  # scored before the phase split existed
