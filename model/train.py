@@ -370,10 +370,21 @@ def save_checkpoint(path: Path, model: MovementModel, optim, rows: list[dict]) -
     atomic_write(path, lambda f: torch.save(state, f))
 
 
-def package_checkpoint(src: Path, dst: Path) -> dict:
+def package_checkpoint(src: Path, dst: Path, prior_scale: float = 1.0) -> dict:
     """Write src's weights, configuration and metrics without the optimizer state (the form
-    shipped with the project, a third of the size); returns the last metrics row."""
+    shipped with the project, a third of the size); returns the last metrics row.
+    prior_scale: its route prior's weights multiplied by this (it plays as src played with
+    the learned source's prior_scale; recorded in the state)."""
     state = read_checkpoint(Path(src))
+    if prior_scale != 1.0:
+        name = "route_prior.linear.weight"
+        if name not in state["model"] or not prior_scale > 0:
+            raise CheckpointError(
+                f"prior_scale {prior_scale:g} needs a positive scale and a checkpoint with a "
+                f"route prior; {src} has {'one' if name in state['model'] else 'none'}"
+            )
+        weights = {**state["model"], name: state["model"][name] * prior_scale}
+        state = {**state, "model": weights, "prior_scale": prior_scale}
     write_shipped(state, Path(dst))
     return state["metrics"][-1] if state.get("metrics") else {}
 

@@ -224,12 +224,17 @@ def train_cmd(
 def model_package(
     checkpoint: Path = typer.Argument(..., help="A run's best.pt or last.pt."),
     out: Path = typer.Option(..., help="Where to write the shippable checkpoint."),
+    prior_scale: float = typer.Option(
+        1.0,
+        help="Multiply the route prior's weights by this: the checkpoint then plays as "
+        "mlmove?prior_scale=S played the original.",
+    ),
 ) -> None:
     """Strip the optimizer state from a checkpoint (the form bundled with the project)."""
     from model.train import CheckpointError, package_checkpoint
 
     try:
-        row = package_checkpoint(checkpoint, out)
+        row = package_checkpoint(checkpoint, out, prior_scale)
     except CheckpointError as exc:
         fail(str(exc))
     typer.echo(json.dumps({"out": str(out), "bytes": out.stat().st_size, **row}))

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from model import features as F
 from model.config import ModelConfig
@@ -11,6 +12,7 @@ from model.movement import N_CLASSES, RUN, STAND_STILL, WALK, encode
 from sandbox.agents import AgentSystem
 from sandbox.agents.learned import DEFAULT_CHECKPOINT, LearnedMove
 from sandbox.agents.view import TeamView
+from sandbox.cli import app
 from simulator.scenario import RetakesConfig
 from simulator.sim import Simulator
 from tests.checkpoint_helpers import random_checkpoint
@@ -266,17 +268,29 @@ def test_prior_scale_multiplies_the_route_priors_bonuses(dust2, tmp_path):
     save_checkpoint(tmp_path / "p.pt", model, torch.optim.Adam(model.parameters()), [])
     model.route_prior.linear.weight.data.mul_(3.0)
     save_checkpoint(tmp_path / "p3.pt", model, torch.optim.Adam(model.parameters()), [])
+    package = ["model", "package", str(tmp_path / "p.pt"), "--prior-scale", "3"]
+    result = CliRunner().invoke(app, [*package, "--out", str(tmp_path / "packed.pt")])
+    assert result.exit_code == 0, result.output
     obs = Simulator(dust2).reset(RetakesConfig(), seed=1)
-    scaled = LearnedMove(dust2, np.random.default_rng(0), tmp_path / "p.pt", prior_scale=3.0)
-    plain = LearnedMove(dust2, np.random.default_rng(0), tmp_path / "p.pt")
-    tripled = LearnedMove(dust2, np.random.default_rng(0), tmp_path / "p3.pt")
     got = {}
-    for name, source in (("scaled", scaled), ("plain", plain), ("tripled", tripled)):
+    for name, path, scale in (
+        ("scaled", "p.pt", 3.0),
+        ("plain", "p.pt", 1.0),
+        ("tripled", "p3.pt", 1.0),
+        ("packaged", "packed.pt", 1.0),
+    ):
+        source = LearnedMove(dust2, np.random.default_rng(0), tmp_path / path, prior_scale=scale)
         source.observe(obs)
         got[name] = source.model.query(source.tokens(obs), obs.alive & obs.present)
     np.testing.assert_allclose(got["scaled"], got["tripled"], atol=1e-5)
+    np.testing.assert_allclose(got["packaged"], got["tripled"], atol=1e-5)
     assert np.abs(got["scaled"] - got["plain"]).max() > 1e-3
     bare = random_checkpoint(tmp_path / "bare.pt", ModelConfig(layers=1, width=32, history=True))
+    package = ["model", "package", str(bare), "--prior-scale", "2", "--out", str(tmp_path / "b")]
+    result = CliRunner().invoke(app, package)
+    assert result.exit_code != 0 and "needs a positive scale and a checkpoint with a route" in (
+        result.output
+    )
     with pytest.raises(ValueError, match="prior_scale scales a route prior: .* has none"):
         LearnedMove(dust2, np.random.default_rng(0), bare, prior_scale=2.0)
     with pytest.raises(ValueError, match="prior_scale must be positive"):
