@@ -234,6 +234,12 @@ def _restrict_training(model: MovementModel, config: TrainConfig) -> None:
         return
     if model.route_prior is None:
         raise ValueError("prior_groups chooses groups of the route prior: the model has none")
+    missing = set(config.prior_groups) - set(model.route_prior.groups)
+    if missing:
+        raise ValueError(
+            f"prior_groups {','.join(sorted(missing))}: the model's route prior has only "
+            f"{', '.join(model.route_prior.groups)} (ct_defusing needs prior_defusing)"
+        )
     if set(model.route_prior.groups) <= set(config.prior_groups):
         return
     model.route_prior.learn_only(config.prior_groups)

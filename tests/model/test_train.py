@@ -318,6 +318,9 @@ def test_prior_only_training_moves_the_route_prior_alone(dataset, tmp_path):
     assert result.exit_code == 0, result.output
     prior = load_model(tmp_path / "c" / "best.pt").route_prior.linear.weight
     assert not prior[:, :N_DIRECTIONS].any() and prior[:, N_DIRECTIONS:].abs().sum() > 0
+    split = ["--prior-only", "--prior-groups", "ct,ct_defusing", "--out", str(tmp_path / "x")]
+    result = CliRunner().invoke(app, [*run[:-3], "--route-prior", *init, *split])
+    assert result.exit_code != 0 and "ct_defusing needs prior_defusing" in result.output
     result = CliRunner().invoke(app, [*run, *init, "--prior-groups", "ct,walls"])
     assert result.exit_code != 0 and "allowed: one or more of t, ct, ct_endgame" in result.output
 
