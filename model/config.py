@@ -53,23 +53,28 @@ class ModelConfig:
                 "route_prior and state_flags"
             )
 
+    def input_columns(self) -> list[tuple[str, int]]:
+        """What each number of a player token is: ("now" or "before", feature index), then
+        ("motion", axis) with motion, ("stood", 0) with stood, ("flags", k) (the walk, crouch
+        and defuse flags) with state_flags, ("lead", k) (the teammate ahead) with lead,
+        ("route", k) (the way to the bomb) with route. Feature indices carry across schemas
+        because new ones are appended."""
+        blocks = ("now", "before") if self.history else ("now",)
+        columns = [(b, i) for b in blocks for i in range(self.features)]
+        columns += [("motion", i) for i in range(MOTION_WIDTH if self.motion else 0)]
+        columns += [("stood", 0)] if self.stood else []
+        columns += [("flags", k) for k in range(len(STATE_FLAGS) if self.state_flags else 0)]
+        columns += [("lead", k) for k in range(LEAD_WIDTH if self.lead else 0)]
+        return columns + [("route", k) for k in range(ROUTE_WIDTH if self.route else 0)]
+
     @property
     def input_width(self) -> int:
-        """Numbers per player token: the features, twice with HISTORY (now and 125 ms before),
-        then the displacement with motion, the time stood still with stood, the walk, crouch
-        and defuse flags with state_flags, the teammate ahead with lead, the way to the bomb
-        with route."""
-        pair = self.features * (2 if self.history else 1)
-        extra = (MOTION_WIDTH if self.motion else 0) + (1 if self.stood else 0)
-        extra += len(STATE_FLAGS) if self.state_flags else 0
-        extra += LEAD_WIDTH if self.lead else 0
-        return pair + extra + (ROUTE_WIDTH if self.route else 0)
+        """Numbers per player token (input_columns)."""
+        return len(self.input_columns())
 
     def flag_column(self, name: str) -> int:
         """The input column of a state flag (STATE_FLAGS) in a state_flags model's token."""
-        pair = self.features * (2 if self.history else 1)
-        before = pair + (MOTION_WIDTH if self.motion else 0) + (1 if self.stood else 0)
-        return before + STATE_FLAGS.index(name)
+        return self.input_columns().index(("flags", STATE_FLAGS.index(name)))
 
     @property
     def prior_groups(self) -> tuple[str, ...]:

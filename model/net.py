@@ -51,6 +51,8 @@ class MovementModel(nn.Module):
         self.encoder = nn.TransformerEncoder(layer, c.layers, enable_nested_tensor=False)
         self.head = nn.Linear(c.width, N_CLASSES)
         self.route_prior = RoutePrior(c.prior_groups) if c.route_prior else None
+        # the defuse flag's input column, which splits the prior's endgame group
+        self.defusing_column = c.flag_column("defusing") if c.prior_defusing else None
 
     def forward(
         self, tokens: torch.Tensor, alive: torch.Tensor, temperature: float = 1.0
@@ -71,8 +73,8 @@ class MovementModel(nn.Module):
             return logits
         is_t = tokens[..., IDX_TEAM] > 0.5
         defusing = None
-        if self.config.prior_defusing:
-            defusing = tokens[..., self.config.flag_column("defusing")] > 0.5
+        if self.defusing_column is not None:
+            defusing = tokens[..., self.defusing_column] > 0.5
         bonus = self.route_prior(tokens[..., -ROUTE_WIDTH:], is_t, alive, defusing)
         return logits + bonus.reshape(logits.shape)
 

@@ -26,7 +26,6 @@ from model.config import PRIOR_GROUPS, ModelConfig, TrainConfig
 from model.data.store import check_shards, dataset_folders, iterate_batches, read_manifest
 from model.movement import N_DIRECTIONS, STAND_STILL
 from model.net import MovementModel, masked_cross_entropy
-from model.route import ROUTE_WIDTH
 from simulator.files import atomic_write, write_json
 
 CHECKPOINT_SCHEMA = 1
@@ -383,16 +382,25 @@ def package_checkpoint(src: Path, dst: Path, prior_scale: float = 1.0) -> dict:
     the learned source's prior_scale; recorded in the state)."""
     state = read_checkpoint(Path(src))
     if prior_scale != 1.0:
-        name = "route_prior.linear.weight"
-        if name not in state["model"] or not prior_scale > 0:
-            raise CheckpointError(
-                f"prior_scale {prior_scale:g} needs a positive scale and a checkpoint with a "
-                f"route prior; {src} has {'one' if name in state['model'] else 'none'}"
-            )
-        weights = {**state["model"], name: state["model"][name] * prior_scale}
-        state = {**state, "model": weights, "prior_scale": prior_scale}
+        if not prior_scale > 0:
+            raise CheckpointError(f"prior_scale must be positive, got {prior_scale:g}")
+        model = model_from_checkpoint(state)
+        scale_route_prior(model, prior_scale, src)
+        state = {**state, "model": model.state_dict(), "prior_scale": prior_scale}
     write_shipped(state, Path(dst))
     return state["metrics"][-1] if state.get("metrics") else {}
+
+
+def scale_route_prior(model: MovementModel, scale: float, source) -> None:
+    """Multiply the model's route prior bonuses by scale, in place (the learned source's
+    prior_scale, and a package made with one); source names the checkpoint in the error."""
+    if model.route_prior is None:
+        raise CheckpointError(
+            f"prior_scale scales a route prior: {source} has none (it needs a positive scale "
+            "and a checkpoint with a route prior; train one with mlmove model train "
+            "--route-prior)"
+        )
+    model.route_prior.linear.weight.data.mul_(scale)
 
 
 def write_shipped(state: dict, dst: Path) -> None:
@@ -536,8 +544,8 @@ def widened(model: MovementModel, config: ModelConfig, take_over: bool = True) -
     wider = MovementModel(config)
     weights = model.state_dict()
     first = weights["embed.0.weight"]
-    old = {name: i for i, name in enumerate(_input_columns(model.config))}
-    columns = _input_columns(config)
+    old = {name: i for i, name in enumerate(model.config.input_columns())}
+    columns = config.input_columns()
     grown = first.new_zeros(len(first), config.input_width)
     for j, name in enumerate(columns):
         if name in old:
@@ -553,19 +561,6 @@ def widened(model: MovementModel, config: ModelConfig, take_over: bool = True) -
         weights["route_prior.linear.weight"] = torch.cat([prior, endgame], dim=1)
     wider.load_state_dict({**wider.state_dict(), **weights})  # an added route prior: its zeros
     return wider.eval()
-
-
-def _input_columns(config: ModelConfig) -> list[tuple[str, int]]:
-    """What each input of the embedding is: ("now" or "before", feature index), then
-    ("motion", axis), then ("stood", 0), then ("flags", k), then ("lead", k), then
-    ("route", k). Feature indices carry across schemas because new ones are appended."""
-    blocks = ("now", "before") if config.history else ("now",)
-    columns = [(b, i) for b in blocks for i in range(config.features)]
-    columns += [("motion", i) for i in range(F.MOTION_WIDTH if config.motion else 0)]
-    columns += [("stood", 0)] if config.stood else []
-    columns += [("flags", k) for k in range(len(F.STATE_FLAGS) if config.state_flags else 0)]
-    columns += [("lead", k) for k in range(F.LEAD_WIDTH if config.lead else 0)]
-    return columns + [("route", k) for k in range(ROUTE_WIDTH if config.route else 0)]
 
 
 def _write_metrics(run: Path, rows: list[dict]) -> None:

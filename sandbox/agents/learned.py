@@ -32,16 +32,11 @@ DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "model" / "checkpoint
 def _policy_model(
     checkpoint: str, temperature: float, endgame: float | None, prior_scale: float = 1.0
 ) -> FastPolicyModel:
-    from model.train import load_model  # torch import only when the model is used
+    from model.train import load_model, scale_route_prior  # torch only when the model is used
 
     model = load_model(Path(checkpoint))
     if prior_scale != 1.0:
-        if model.route_prior is None:
-            raise ValueError(
-                f"prior_scale scales a route prior: {checkpoint} has none (train one with "
-                "mlmove model train --route-prior)"
-            )
-        model.route_prior.linear.weight.data.mul_(prior_scale)
+        scale_route_prior(model, prior_scale, checkpoint)
     return FastPolicyModel(model, temperature, endgame)
 
 
